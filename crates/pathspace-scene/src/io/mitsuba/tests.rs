@@ -1,0 +1,96 @@
+use super::*;
+use crate::light::LightKind;
+use crate::material::Material;
+use crate::shape::Shape;
+
+fn load(xml: &str) -> Result<Scene, SceneError> {
+    load_mitsuba_str(xml, Path::new("/nonexistent/test.xml"), &[])
+}
+
+#[test]
+fn parses_defaults_refs_transforms_and_names() {
+    let s = load(
+        r#"<scene version="3.0.0">
+            <default name="spp" value="16"/>
+            <integrator type="path"><integer name="max_depth" value="6"/></integrator>
+            <sensor type="perspective">
+                <float name="fov" value="40"/>
+                <transform name="to_world"><lookat origin="0,0,-5" target="0,0,0" up="0,1,0"/></transform>
+                <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+                <film type="hdrfilm"><integer name="width" value="64"/><integer name="height" value="32"/><rfilter type="box"/></film>
+            </sensor>
+            <bsdf type="diffuse" id="white"><rgb name="reflectance" value="0.8, 0.7, 0.6"/></bsdf>
+            <shape type="sphere" id="ball"><point name="center" x="1" y="2" z="3"/><float name="radius" value="0.5"/><ref id="white"/></shape>
+            <shape type="rectangle" id="lamp">
+                <transform name="to_world"><scale value="2"/><translate y="3"/></transform>
+                <emitter type="area"><rgb name="radiance" value="5"/></emitter>
+            </shape>
+            <emitter type="spot" id="key"><rgb name="intensity" value="10"/></emitter>
+        </scene>"#,
+    )
+    .unwrap();
+    assert_eq!(s.settings.spp, 16);
+    assert_eq!(s.settings.integrator.max_depth, 6);
+    assert_eq!((s.settings.film.width, s.settings.film.height), (64, 32));
+    assert_eq!(s.objects.iter().map(|o| o.name.as_str()).collect::<Vec<_>>(), ["ball", "lamp", "key"]);
+    assert_eq!(s.find_object("lamp"), Some(crate::ObjectId(1)));
+    assert_eq!(s.find_object("2"), Some(crate::ObjectId(2)));
+    match &s.shapes[0].shape {
+        Shape::Sphere { center, radius, .. } => {
+            assert_eq!(*center, Vec3::new(1.0, 2.0, 3.0));
+            assert_eq!(*radius, 0.5);
+        }
+        other => panic!("expected a sphere, got {other:?}"),
+    }
+    assert!(matches!(s.materials[s.shapes[0].material.0 as usize], Material::Diffuse { .. }));
+    // Scale first, then translate: the rectangle spans [-2,2] at y = 3.
+    let b = s.shapes[1].shape.bounds();
+    assert!((b.min - Vec3::new(-2.0, 1.0, 0.0)).length() < 1e-5 && (b.max - Vec3::new(2.0, 5.0, 0.0)).length() < 1e-5);
+    assert_eq!(s.lights.len(), 2);
+    assert!(matches!(s.lights[0].kind, LightKind::Area { shape: 1, .. }));
+    match s.lights[1].kind {
+        LightKind::Spot { cutoff_angle, beam_width, .. } => assert_eq!((cutoff_angle, beam_width), (20.0, 15.0)),
+        _ => panic!("expected a spot light"),
+    }
+}
+
+use pathspace_math::Vec3;
+
+fn error_of(xml: &str) -> String {
+    load(xml).unwrap_err().to_string()
+}
+
+#[test]
+fn malformed_xml_names_line_and_column() {
+    let e = error_of("<scene>\n  <shape type=\"obj\">\n</scene>");
+    assert!(e.starts_with("/nonexistent/test.xml:3:"), "{e}");
+    assert!(e.contains("malformed XML"), "{e}");
+}
+
+#[test]
+fn unknown_plugin_is_an_error_with_position() {
+    let e = error_of("<scene>\n  <bsdf type=\"principled\"/>\n</scene>");
+    assert!(e.starts_with("/nonexistent/test.xml:2:3: unsupported bsdf type 'principled'"), "{e}");
+    assert!(e.contains("roughplastic"), "{e}");
+}
+
+#[test]
+fn missing_mesh_is_an_error_naming_the_file() {
+    let e = error_of("<scene>\n<shape type=\"obj\">\n  <string name=\"filename\" value=\"nope.obj\"/>\n</shape></scene>");
+    assert!(e.starts_with("/nonexistent/test.xml:3:3: cannot load '/nonexistent/nope.obj'"), "{e}");
+}
+
+#[test]
+fn undefined_parameter_and_bad_numbers_are_errors() {
+    assert!(error_of(r#"<scene><integrator type="path"><integer name="max_depth" value="$md"/></integrator></scene>"#).contains("'$md'"));
+    assert!(error_of(r#"<scene><bsdf type="diffuse"><rgb name="reflectance" value="0.1, x"/></bsdf></scene>"#).contains("expected one or three numbers"));
+    assert!(error_of(r#"<scene><bsdf type="dielectric"><string name="int_ior" value="unobtainium"/></bsdf></scene>"#).contains("unknown IOR"));
+    assert!(error_of(r#"<scene><shape type="sphere"><ref id="nothing"/></shape></scene>"#).contains("no bsdf with id 'nothing'"));
+}
+
+#[test]
+fn command_line_parameters_override_defaults() {
+    let xml = r#"<scene><default name="spp" value="4"/><sensor type="perspective"><sampler type="independent"><integer name="sample_count" value="$spp"/></sampler></sensor></scene>"#;
+    let s = load_mitsuba_str(xml, Path::new("x.xml"), &[("spp".into(), "9".into())]).unwrap();
+    assert_eq!(s.settings.spp, 9);
+}

@@ -1,0 +1,75 @@
+//! The pathspace scene model: objects with stable ids and names, triangle meshes and analytic
+//! shapes, materials as sums of typed lobes, lights, a perspective camera and render settings.
+//! Loaders for Mitsuba 3 XML, OBJ and PLY live in [`io`].
+
+pub mod camera;
+pub mod error;
+pub mod io;
+pub mod light;
+pub mod material;
+pub mod mesh;
+pub mod object;
+pub mod settings;
+pub mod shape;
+pub mod texture;
+pub mod track;
+
+pub use camera::{Camera, FovAxis};
+pub use error::{SceneError, SourceLocation};
+pub use light::{Light, LightKind};
+pub use material::{Distribution, LobeKind, LobeSet, Material, MaterialId};
+pub use mesh::TriangleMesh;
+pub use object::{ObjectId, ObjectInfo, ObjectKind};
+pub use settings::{FilmSettings, IntegratorSettings, ReconstructionFilter, RenderSettings};
+pub use shape::{Shape, ShapeInstance};
+pub use texture::{Bitmap, Texture};
+pub use track::Track;
+
+use pathspace_math::Bounds3;
+
+/// A complete scene as loaded from a file.
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    /// Every object (shape or light) in file order; index = [`ObjectId`].
+    pub objects: Vec<ObjectInfo>,
+    /// Geometry, one entry per shape object.
+    pub shapes: Vec<ShapeInstance>,
+    /// Materials referenced by shapes.
+    pub materials: Vec<Material>,
+    /// Name of each material (the file's `id`, else generated), parallel to `materials`.
+    pub material_names: Vec<String>,
+    /// Light sources (area lights point at their shape).
+    pub lights: Vec<Light>,
+    /// The camera.
+    pub camera: Camera,
+    /// Film, sampler and integrator settings from the file.
+    pub settings: RenderSettings,
+}
+
+impl Scene {
+    /// World-space bounds of all geometry.
+    pub fn bounds(&self) -> Bounds3 {
+        self.shapes.iter().fold(Bounds3::EMPTY, |b, s| b.union(s.shape.bounds()))
+    }
+
+    /// Object id for a name or a decimal id, if it exists.
+    pub fn find_object(&self, key: &str) -> Option<ObjectId> {
+        if let Some(o) = self.objects.iter().find(|o| o.name == key) {
+            return Some(o.id);
+        }
+        key.parse::<u32>().ok().filter(|&i| (i as usize) < self.objects.len()).map(ObjectId)
+    }
+
+    /// Name of an object.
+    pub fn object_name(&self, id: ObjectId) -> &str {
+        &self.objects[id.0 as usize].name
+    }
+
+    /// Add an object record and return its id.
+    pub fn push_object(&mut self, name: Option<String>, kind: ObjectKind) -> ObjectId {
+        let id = ObjectId(self.objects.len() as u32);
+        let name = name.unwrap_or_else(|| format!("{}_{}", kind.label(), id.0));
+        self.objects.push(ObjectInfo { id, name, kind });
+        id
+    }
+}
