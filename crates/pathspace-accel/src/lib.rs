@@ -1,1 +1,124 @@
-//! placeholder
+//! Ray acceleration: one bottom-level structure per shape (a CWBVH from `obvhs` over a mesh's
+//! triangles, or an analytic sphere / disk) and a top level over *proxy groups*.
+//!
+//! A group is one object together with its proxies (later issues add those): it has a joint
+//! box over all its representations, and a ray that reaches that box asks the caller which
+//! representation to test. Primary rays and unedited scenes always test representation 0, the
+//! original. Moving a proxy changes only the top level.
+
+mod blas;
+mod tlas;
+mod triangle;
+
+pub use blas::Blas;
+pub use tlas::{GroupId, Representation, TopLevel};
+
+use pathspace_math::{Bounds3, Ray, Transform};
+use pathspace_scene::{ObjectId, Scene, Shape};
+
+/// The closest intersection found along a ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Ray parameter of the hit.
+    pub t: f32,
+    /// Triangle index within the mesh (0 for analytic shapes).
+    pub prim: u32,
+    /// Barycentric coordinates (b1, b2) for triangles; unused for analytic shapes.
+    pub uv: (f32, f32),
+    /// The group (object) that was hit.
+    pub group: GroupId,
+    /// Which representation of the group (0 = original).
+    pub rep: u16,
+}
+
+/// Which representation of a group a ray should test.
+pub type RepChoice = Option<u16>;
+
+/// Ray queries over a whole scene.
+pub struct Accel {
+    blas: Vec<Blas>,
+    top: TopLevel,
+}
+
+impl Accel {
+    /// Build the bottom levels of every shape and a top level with one group per shape.
+    pub fn build(scene: &Scene) -> Self {
+        let blas: Vec<Blas> = scene.shapes.iter().map(|s| Blas::build(&s.shape)).collect();
+        let reps = scene
+            .shapes
+            .iter()
+            .enumerate()
+            .map(|(i, s)| vec![Representation { blas: i as u32, to_world: None, object: s.object, shape: i as u32 }])
+            .collect();
+        let top = TopLevel::build(&blas, reps);
+        Self { blas, top }
+    }
+
+    /// Bottom-level structure of shape `i`.
+    pub fn blas(&self, i: usize) -> &Blas {
+        &self.blas[i]
+    }
+
+    /// The top level (groups and their representations).
+    pub fn top_level(&self) -> &TopLevel {
+        &self.top
+    }
+
+    /// Replace the representations of a group and rebuild the top level.
+    pub fn set_representations(&mut self, group: GroupId, reps: Vec<Representation>) {
+        self.top.set_representations(&self.blas, group, reps);
+    }
+
+    /// The representation that a hit belongs to.
+    pub fn representation(&self, hit: &Hit) -> &Representation {
+        &self.top.group(hit.group)[hit.rep as usize]
+    }
+
+    /// Object → world transform of the hit's representation (`None` = identity).
+    pub fn hit_transform(&self, hit: &Hit) -> Option<&Transform> {
+        self.representation(hit).to_world.as_ref()
+    }
+
+    /// Object hit.
+    pub fn hit_object(&self, hit: &Hit) -> ObjectId {
+        self.representation(hit).object
+    }
+
+    /// World bounds of everything.
+    pub fn bounds(&self) -> Bounds3 {
+        self.top.bounds()
+    }
+
+    /// Closest hit, testing only original representations.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        self.top.intersect(&self.blas, ray, &mut |_, _| Some(0))
+    }
+
+    /// Closest hit, asking `choose(group, representations)` which representation to test when the
+    /// ray reaches a group's joint box.
+    #[inline]
+    pub fn intersect_with(&self, ray: &Ray, choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice) -> Option<Hit> {
+        self.top.intersect(&self.blas, ray, choose)
+    }
+
+    /// Whether anything blocks the ray before `ray.t_max` (originals only).
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        self.top.occluded(&self.blas, ray, &mut |_, _| Some(0))
+    }
+
+    /// Whether anything blocks the ray, choosing representations like [`Self::intersect_with`].
+    #[inline]
+    pub fn occluded_with(&self, ray: &Ray, choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice) -> bool {
+        self.top.occluded(&self.blas, ray, choose)
+    }
+}
+
+/// Bounds of a shape's geometry in its own (object) space.
+pub fn shape_bounds(shape: &Shape) -> Bounds3 {
+    shape.bounds()
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,113 @@
+use super::*;
+use pathspace_math::{Pcg32, Vec3, sampling::square_to_uniform_sphere};
+use pathspace_scene::{MaterialId, ShapeInstance, TriangleMesh};
+use std::sync::Arc;
+
+fn scene_of(shapes: Vec<Shape>) -> Scene {
+    let mut s = Scene::default();
+    for (i, shape) in shapes.into_iter().enumerate() {
+        let object = s.push_object(None, pathspace_scene::ObjectKind::Shape(i));
+        s.shapes.push(ShapeInstance { object, type_name: "test".into(), shape, material: MaterialId(0), emission: None });
+    }
+    s
+}
+
+/// A bumpy closed-ish mesh big enough to need a real hierarchy.
+fn sphere_mesh(center: Vec3, r: f32, n: usize) -> TriangleMesh {
+    let mut m = TriangleMesh::default();
+    for i in 0..=n {
+        for j in 0..=2 * n {
+            let th = std::f32::consts::PI * i as f32 / n as f32;
+            let ph = std::f32::consts::PI * j as f32 / n as f32;
+            m.positions.push(center + r * Vec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()));
+        }
+    }
+    let w = (2 * n + 1) as u32;
+    for i in 0..n as u32 {
+        for j in 0..2 * n as u32 {
+            let a = i * w + j;
+            m.indices.push([a, a + w, a + 1]);
+            m.indices.push([a + 1, a + w, a + w + 1]);
+        }
+    }
+    m.remove_degenerate();
+    m
+}
+
+/// Brute force over all triangles: the reference the BVH must agree with.
+fn brute(scene: &Scene, ray: &Ray) -> Option<f32> {
+    let mut best: Option<f32> = None;
+    for s in &scene.shapes {
+        let Shape::Mesh(m) = &s.shape else { continue };
+        for i in 0..m.triangle_count() {
+            let t = crate::triangle::TriAccel::new(m.triangle(i), 0);
+            if let Some((th, ..)) = t.intersect(ray.o, ray.d, best.unwrap_or(ray.t_max)) {
+                best = Some(th);
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn bvh_agrees_with_brute_force() {
+    let scene = scene_of(vec![
+        Shape::Mesh(Arc::new(sphere_mesh(Vec3::ZERO, 1.0, 24))),
+        Shape::Mesh(Arc::new(sphere_mesh(Vec3::new(1.5, 0.2, 0.0), 0.7, 16))),
+        Shape::Mesh(Arc::new(TriangleMesh::rectangle())),
+    ]);
+    let accel = Accel::build(&scene);
+    let mut rng = Pcg32::new(11, 3);
+    let mut hits = 0;
+    for _ in 0..4000 {
+        let o = square_to_uniform_sphere(rng.next_2d()) * 4.0;
+        let target = square_to_uniform_sphere(rng.next_2d()) * 1.2;
+        let ray = Ray::new(o, (target - o).normalize());
+        let a = accel.intersect(&ray).map(|h| h.t);
+        let b = brute(&scene, &ray);
+        match (a, b) {
+            (Some(x), Some(y)) => assert!((x - y).abs() < 1e-4, "{x} vs {y}"),
+            (None, None) => {}
+            other => panic!("mismatch {other:?} for {ray:?}"),
+        }
+        assert_eq!(accel.occluded(&ray), b.is_some());
+        hits += b.is_some() as usize;
+    }
+    assert!(hits > 1000, "test rays should mostly hit ({hits})");
+}
+
+#[test]
+fn analytic_sphere_and_disk_hits() {
+    let scene = scene_of(vec![
+        Shape::Sphere { center: Vec3::new(0.0, 0.0, 5.0), radius: 1.0, flip_normals: false },
+        Shape::Disk { to_world: Transform::translate(Vec3::new(0.0, 3.0, 0.0)) },
+    ]);
+    let accel = Accel::build(&scene);
+    let h = accel.intersect(&Ray::new(Vec3::ZERO, Vec3::Z)).unwrap();
+    assert!((h.t - 4.0).abs() < 1e-5);
+    assert_eq!(accel.hit_object(&h), ObjectId(0));
+    // From inside the sphere the far side is hit.
+    let h = accel.intersect(&Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::Z)).unwrap();
+    assert!((h.t - 1.0).abs() < 1e-5);
+    let h = accel.intersect(&Ray::new(Vec3::new(0.5, 3.0, -2.0), Vec3::Z)).unwrap();
+    assert_eq!(h.group, GroupId(1));
+    assert!((h.t - 2.0).abs() < 1e-5);
+    assert!(accel.intersect(&Ray::new(Vec3::new(1.5, 3.0, -2.0), Vec3::Z)).is_none());
+}
+
+#[test]
+fn representations_are_chosen_by_the_caller() {
+    let scene = scene_of(vec![Shape::Mesh(Arc::new(TriangleMesh::rectangle()))]);
+    let mut accel = Accel::build(&scene);
+    let original = accel.top_level().group(GroupId(0))[0].clone();
+    let proxy = Representation { to_world: Some(Transform::translate(Vec3::new(5.0, 0.0, 0.0))), object: ObjectId(7), ..original.clone() };
+    accel.set_representations(GroupId(0), vec![original, proxy]);
+    let ray = Ray::new(Vec3::new(5.0, 0.0, -1.0), Vec3::Z);
+    // The joint box covers both; the original is not under this ray, the proxy is.
+    assert!(accel.intersect(&ray).is_none());
+    let h = accel.intersect_with(&ray, &mut |_, _| Some(1)).unwrap();
+    assert_eq!((h.rep, accel.hit_object(&h)), (1, ObjectId(7)));
+    assert!((h.t - 1.0).abs() < 1e-6);
+    assert!(accel.occluded_with(&ray, &mut |_, _| Some(1)));
+    assert!(!accel.occluded_with(&ray, &mut |_, _| None));
+}
