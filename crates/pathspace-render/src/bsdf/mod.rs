@@ -1,0 +1,312 @@
+//! BSDFs as sums of typed lobes, evaluated in the local shading frame (+z = shading normal).
+//!
+//! Conventions (pbrt's names, Mitsuba's semantics): `wo` points towards the previous vertex (the
+//! camera side), `wi` is the sampled or queried direction; [`Bsdf::eval`] returns f · |cos θi|;
+//! [`Bsdf::sample`] returns the weight f · |cos θi| / pdf and reports the lobe it chose, so that
+//! every path vertex can be classified (D/G/S, R/T).
+
+pub mod conductor;
+pub mod dielectric;
+pub mod diffuse;
+pub mod fresnel;
+pub mod microfacet;
+pub mod plastic;
+
+#[cfg(test)]
+mod tests;
+
+use microfacet::Microfacet;
+use pathspace_math::{Rgb, Vec2, Vec3};
+use pathspace_scene::{LobeKind, Material};
+use plastic::{Plastic, PlasticSample};
+
+/// What a path carries: radiance (from the camera) or importance (from the lights).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// Paths traced from the camera.
+    Radiance,
+    /// Paths traced from the lights (adjoint BSDF, Veach thesis §5.2).
+    Importance,
+}
+
+/// A lobe a sample or contribution went through.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Lobe {
+    /// D, G or S.
+    pub kind: LobeKind,
+    /// True for transmission (`^T`), false for reflection (`^R`).
+    pub transmission: bool,
+}
+
+impl Lobe {
+    const fn new(kind: LobeKind, transmission: bool) -> Self {
+        Self { kind, transmission }
+    }
+    const DR: Lobe = Lobe::new(LobeKind::Diffuse, false);
+    const GR: Lobe = Lobe::new(LobeKind::Glossy, false);
+    const GT: Lobe = Lobe::new(LobeKind::Glossy, true);
+    const SR: Lobe = Lobe::new(LobeKind::Specular, false);
+    const ST: Lobe = Lobe::new(LobeKind::Specular, true);
+}
+
+/// A sampled direction.
+#[derive(Clone, Copy, Debug)]
+pub struct BsdfSample {
+    /// Sampled direction (local frame).
+    pub wi: Vec3,
+    /// f · |cos θi| / pdf.
+    pub weight: Rgb,
+    /// Solid-angle density (discrete probability for delta lobes).
+    pub pdf: f32,
+    /// Lobe chosen.
+    pub lobe: Lobe,
+    /// Relative IOR crossed (1 for reflection).
+    pub eta: f32,
+}
+
+impl BsdfSample {
+    /// True when the sampled lobe is a Dirac delta.
+    pub fn is_delta(&self) -> bool {
+        self.lobe.kind == LobeKind::Specular
+    }
+}
+
+/// Up to two lobe values of one evaluation.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LobeValues {
+    /// (lobe, f · |cos θi|) pairs; unused entries are zero.
+    pub values: [(Option<Lobe>, Rgb); 2],
+}
+
+impl LobeValues {
+    fn one(lobe: Lobe, v: Rgb) -> Self {
+        Self { values: [(Some(lobe), v), (None, Rgb::ZERO)] }
+    }
+    /// Sum over lobes.
+    pub fn total(&self) -> Rgb {
+        self.values[0].1 + self.values[1].1
+    }
+}
+
+/// Result of a rough dielectric evaluation.
+pub enum Reflected {
+    /// Configuration not possible.
+    None,
+    /// Reflection value.
+    Reflection(Rgb),
+    /// Transmission value.
+    Transmission(Rgb),
+}
+
+/// A material's BSDF with textures evaluated at one surface point.
+#[derive(Clone, Copy, Debug)]
+pub enum BsdfModel {
+    /// Lambertian.
+    Diffuse(Rgb),
+    /// Smooth conductor.
+    Conductor { eta: Rgb, k: Rgb, spec: Rgb },
+    /// Rough conductor.
+    RoughConductor { mf: Microfacet, eta: Rgb, k: Rgb, spec: Rgb },
+    /// Smooth dielectric.
+    Dielectric { eta: f32, r: Rgb, t: Rgb },
+    /// Thin dielectric.
+    ThinDielectric { eta: f32, r: Rgb, t: Rgb },
+    /// Rough dielectric.
+    RoughDielectric { mf: Microfacet, eta: f32, r: Rgb, t: Rgb },
+    /// Smooth or rough plastic.
+    Plastic(Plastic),
+}
+
+/// The BSDF at a surface point.
+#[derive(Clone, Copy, Debug)]
+pub struct Bsdf {
+    /// The lobes.
+    pub model: BsdfModel,
+    /// Mirror the back side onto the front (`twosided`).
+    pub two_sided: bool,
+}
+
+/// Per-material constants, computed once per scene.
+#[derive(Clone, Debug)]
+pub struct MaterialParams {
+    material: Material,
+    two_sided: bool,
+    fdr_int: f32,
+    specular_weight: f32,
+}
+
+impl MaterialParams {
+    /// Precompute what does not vary over the surface.
+    pub fn new(material: &Material) -> Self {
+        let (material, two_sided) = match material {
+            Material::TwoSided(inner) => ((**inner).clone(), true),
+            m => (m.clone(), false),
+        };
+        let (fdr_int, specular_weight) = match &material {
+            Material::Plastic { diffuse_reflectance: d, specular_reflectance: s, eta, .. }
+            | Material::RoughPlastic { diffuse_reflectance: d, specular_reflectance: s, eta, .. } => {
+                let dm = d.mean().element_sum() / 3.0;
+                let sm = s.mean().element_sum() / 3.0;
+                (fresnel::fresnel_diffuse_reflectance(1.0 / eta), if dm + sm > 0.0 { sm / (dm + sm) } else { 0.5 })
+            }
+            _ => (0.0, 0.0),
+        };
+        Self { material, two_sided, fdr_int, specular_weight }
+    }
+
+    /// The BSDF at texture coordinates `uv`.
+    pub fn bsdf(&self, uv: Vec2) -> Bsdf {
+        let model = match &self.material {
+            Material::Diffuse { reflectance } => BsdfModel::Diffuse(reflectance.eval(uv)),
+            Material::Conductor { eta, k, specular_reflectance } => {
+                BsdfModel::Conductor { eta: *eta, k: *k, spec: specular_reflectance.eval(uv) }
+            }
+            Material::RoughConductor { distribution, alpha, eta, k, specular_reflectance } => BsdfModel::RoughConductor {
+                mf: Microfacet::new(*distribution, alpha.0, alpha.1),
+                eta: *eta,
+                k: *k,
+                spec: specular_reflectance.eval(uv),
+            },
+            Material::Dielectric { eta, specular_reflectance, specular_transmittance } => {
+                BsdfModel::Dielectric { eta: *eta, r: specular_reflectance.eval(uv), t: specular_transmittance.eval(uv) }
+            }
+            Material::ThinDielectric { eta, specular_reflectance, specular_transmittance } => {
+                BsdfModel::ThinDielectric { eta: *eta, r: specular_reflectance.eval(uv), t: specular_transmittance.eval(uv) }
+            }
+            Material::RoughDielectric { distribution, alpha, eta, specular_reflectance, specular_transmittance } => {
+                BsdfModel::RoughDielectric {
+                    mf: Microfacet::new(*distribution, *alpha, *alpha),
+                    eta: *eta,
+                    r: specular_reflectance.eval(uv),
+                    t: specular_transmittance.eval(uv),
+                }
+            }
+            Material::Plastic { diffuse_reflectance, specular_reflectance, eta, nonlinear } => BsdfModel::Plastic(Plastic {
+                diffuse: diffuse_reflectance.eval(uv),
+                specular: specular_reflectance.eval(uv),
+                eta: *eta,
+                fdr_int: self.fdr_int,
+                specular_weight: self.specular_weight,
+                nonlinear: *nonlinear,
+                rough: None,
+            }),
+            Material::RoughPlastic { distribution, alpha, diffuse_reflectance, specular_reflectance, eta, nonlinear } => {
+                BsdfModel::Plastic(Plastic {
+                    diffuse: diffuse_reflectance.eval(uv),
+                    specular: specular_reflectance.eval(uv),
+                    eta: *eta,
+                    fdr_int: self.fdr_int,
+                    specular_weight: self.specular_weight,
+                    nonlinear: *nonlinear,
+                    rough: Some(Microfacet::new(*distribution, *alpha, *alpha)),
+                })
+            }
+            Material::TwoSided(_) => unreachable!("MaterialParams::new unwraps twosided"),
+        };
+        Bsdf { model, two_sided: self.two_sided }
+    }
+}
+
+#[inline]
+fn flip_z(v: Vec3) -> Vec3 {
+    Vec3::new(v.x, v.y, -v.z)
+}
+
+impl Bsdf {
+    /// True when some lobe is not a delta (next-event estimation can help).
+    pub fn has_smooth(&self) -> bool {
+        !matches!(self.model, BsdfModel::Conductor { .. } | BsdfModel::Dielectric { .. } | BsdfModel::ThinDielectric { .. })
+    }
+
+    /// Per-lobe f · |cos θi|.
+    pub fn eval_lobes(&self, wo: Vec3, wi: Vec3, mode: Mode) -> LobeValues {
+        if self.two_sided && wo.z < 0.0 {
+            return self.eval_front(flip_z(wo), flip_z(wi), mode);
+        }
+        self.eval_front(wo, wi, mode)
+    }
+
+    fn eval_front(&self, wo: Vec3, wi: Vec3, mode: Mode) -> LobeValues {
+        match &self.model {
+            BsdfModel::Diffuse(r) => LobeValues::one(Lobe::DR, diffuse::eval(*r, wo, wi)),
+            BsdfModel::RoughConductor { mf, eta, k, spec } => LobeValues::one(Lobe::GR, conductor::eval_rough(mf, *eta, *k, *spec, wo, wi)),
+            BsdfModel::RoughDielectric { mf, eta, r, t } => match dielectric::eval_rough(mf, *eta, *r, *t, wo, wi, mode) {
+                Reflected::None => LobeValues::default(),
+                Reflected::Reflection(v) => LobeValues::one(Lobe::GR, v),
+                Reflected::Transmission(v) => LobeValues::one(Lobe::GT, v),
+            },
+            BsdfModel::Plastic(p) => {
+                let (base, coat) = p.eval_lobes(wo, wi);
+                let coat_lobe = if p.rough.is_some() { Lobe::GR } else { Lobe::SR };
+                LobeValues { values: [(Some(Lobe::DR), base), (Some(coat_lobe), coat)] }
+            }
+            BsdfModel::Conductor { .. } | BsdfModel::Dielectric { .. } | BsdfModel::ThinDielectric { .. } => LobeValues::default(),
+        }
+    }
+
+    /// f · |cos θi| summed over lobes.
+    #[inline]
+    pub fn eval(&self, wo: Vec3, wi: Vec3, mode: Mode) -> Rgb {
+        self.eval_lobes(wo, wi, mode).total()
+    }
+
+    /// Solid-angle pdf of sampling `wi` (zero for delta lobes).
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        let (wo, wi) = if self.two_sided && wo.z < 0.0 { (flip_z(wo), flip_z(wi)) } else { (wo, wi) };
+        match &self.model {
+            BsdfModel::Diffuse(_) => diffuse::pdf(wo, wi),
+            BsdfModel::RoughConductor { mf, .. } => conductor::pdf_rough(mf, wo, wi),
+            BsdfModel::RoughDielectric { mf, eta, .. } => dielectric::pdf_rough(mf, *eta, wo, wi),
+            BsdfModel::Plastic(p) => p.pdf(wo, wi),
+            BsdfModel::Conductor { .. } | BsdfModel::Dielectric { .. } | BsdfModel::ThinDielectric { .. } => 0.0,
+        }
+    }
+
+    /// Sample a direction with `u1` (lobe choice) and `u2` (direction).
+    pub fn sample(&self, wo: Vec3, u1: f32, u2: Vec2, mode: Mode) -> Option<BsdfSample> {
+        if self.two_sided && wo.z < 0.0 {
+            let mut s = self.sample_front(flip_z(wo), u1, u2, mode)?;
+            s.wi = flip_z(s.wi);
+            return Some(s);
+        }
+        self.sample_front(wo, u1, u2, mode)
+    }
+
+    /// Continuous lobes: weight from eval / pdf, so sampling and evaluation cannot disagree.
+    fn smooth_sample(&self, wo: Vec3, wi: Vec3, lobe: Lobe, eta: f32, mode: Mode) -> Option<BsdfSample> {
+        let pdf = self.pdf(wo, wi);
+        let f = self.eval(wo, wi, mode);
+        (pdf > 0.0 && f.is_finite()).then(|| BsdfSample { wi, weight: f / pdf, pdf, lobe, eta })
+    }
+
+    fn sample_front(&self, wo: Vec3, u1: f32, u2: Vec2, mode: Mode) -> Option<BsdfSample> {
+        match &self.model {
+            BsdfModel::Diffuse(r) => {
+                diffuse::sample(*r, wo, u2).map(|(wi, weight, pdf)| BsdfSample { wi, weight, pdf, lobe: Lobe::DR, eta: 1.0 })
+            }
+            BsdfModel::Conductor { eta, k, spec } => conductor::sample_smooth(*eta, *k, *spec, wo)
+                .map(|(wi, weight)| BsdfSample { wi, weight, pdf: 1.0, lobe: Lobe::SR, eta: 1.0 }),
+            BsdfModel::RoughConductor { mf, .. } => {
+                let wi = conductor::sample_rough(mf, wo, u2)?;
+                self.smooth_sample(wo, wi, Lobe::GR, 1.0, mode)
+            }
+            BsdfModel::Dielectric { eta, r, t } => {
+                let (wi, weight, pdf, eta, tr) = dielectric::sample_smooth(*eta, *r, *t, wo, u1, mode);
+                Some(BsdfSample { wi, weight, pdf, lobe: if tr { Lobe::ST } else { Lobe::SR }, eta })
+            }
+            BsdfModel::ThinDielectric { eta, r, t } => {
+                let (wi, weight, pdf, tr) = dielectric::sample_thin(*eta, *r, *t, wo, u1);
+                Some(BsdfSample { wi, weight, pdf, lobe: if tr { Lobe::ST } else { Lobe::SR }, eta: 1.0 })
+            }
+            BsdfModel::RoughDielectric { mf, eta, .. } => {
+                let (wi, tr, eta_s) = dielectric::sample_rough(mf, *eta, wo, u1, u2)?;
+                self.smooth_sample(wo, wi, if tr { Lobe::GT } else { Lobe::GR }, eta_s, mode)
+            }
+            BsdfModel::Plastic(p) => match p.sample(wo, u1, u2)? {
+                PlasticSample::Base(wi) => self.smooth_sample(wo, wi, Lobe::DR, 1.0, mode),
+                PlasticSample::Coat(wi) => self.smooth_sample(wo, wi, Lobe::GR, 1.0, mode),
+                PlasticSample::SmoothCoat { wi, weight, pdf } => Some(BsdfSample { wi, weight, pdf, lobe: Lobe::SR, eta: 1.0 }),
+            },
+        }
+    }
+}
