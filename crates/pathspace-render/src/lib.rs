@@ -1,3 +1,20 @@
-//! Rendering for pathspace: BSDFs, lights, the camera, film, integrators and image output.
+//! Rendering for pathspace: BSDFs, lights, the camera, film, integrators, the tile scheduler
+//! and image output.
 
 pub mod bsdf;
+pub mod camera;
+pub mod film;
+pub mod image_io;
+pub mod integrator;
+pub mod interaction;
+pub mod light;
+pub mod render;
+pub mod scene;
+
+pub use camera::PerspectiveCamera;
+pub use film::Film;
+pub use image_io::{RgbImage, read_exr, write_image};
+pub use integrator::path::PathTracer;
+pub use integrator::{PathSettings, PixelIntegrator};
+pub use render::{RenderStats, render_film};
+pub use scene::RenderScene;

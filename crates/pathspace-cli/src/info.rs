@@ -1,0 +1,72 @@
+//! `pathspace info`: what a scene contains.
+
+use anyhow::Result;
+use pathspace_scene::{LightKind, ObjectKind, Scene};
+use std::path::PathBuf;
+
+/// Arguments of `pathspace info`.
+#[derive(clap::Args, Debug)]
+pub struct InfoArgs {
+    /// Scene file (Mitsuba 3 XML).
+    pub scene: PathBuf,
+    /// Set a scene parameter, like Mitsuba's -D (repeatable): NAME=VALUE.
+    #[arg(short = 'D', value_parser = crate::render::parse_param)]
+    pub define: Vec<(String, String)>,
+}
+
+/// Print the scene summary.
+pub fn run(a: InfoArgs) -> Result<()> {
+    let scene = pathspace_scene::io::load_mitsuba(&a.scene, &a.define)?;
+    print!("{}", describe(&scene));
+    Ok(())
+}
+
+fn describe(s: &Scene) -> String {
+    let mut out = String::new();
+    let f = &s.settings.film;
+    out += &format!(
+        "film {}x{}, {} spp, integrator {} (max_depth {}, rr_depth {})\n",
+        f.width, f.height, s.settings.spp, s.settings.integrator.kind, s.settings.integrator.max_depth, s.settings.integrator.rr_depth
+    );
+    let c = &s.camera;
+    let pos = c.to_world.at(0.0).point(pathspace_math::Vec3::ZERO);
+    let dir = c.to_world.at(0.0).vector(pathspace_math::Vec3::Z).normalize();
+    out += &format!("camera perspective fov {} ({:?}) at ({:.3}, {:.3}, {:.3}) looking ({:.3}, {:.3}, {:.3})\n", c.fov, c.fov_axis, pos.x, pos.y, pos.z, dir.x, dir.y, dir.z);
+    out += "objects:\n";
+    out += &format!("  {:>4}  {:<24} {:<10} {:<20} {}\n", "id", "name", "shape", "material", "lobes");
+    for o in &s.objects {
+        match o.kind {
+            ObjectKind::Shape(i) => {
+                let sh = &s.shapes[i];
+                let m = &s.materials[sh.material.0 as usize];
+                let mut lobes = m.lobes().describe();
+                if sh.emission.is_some() {
+                    lobes += " + L (area)";
+                }
+                out += &format!(
+                    "  {:>4}  {:<24} {:<10} {:<20} {}\n",
+                    o.id.0,
+                    o.name,
+                    sh.type_name,
+                    format!("{} ({})", s.material_names[sh.material.0 as usize], m.type_name()),
+                    lobes
+                );
+            }
+            ObjectKind::Light(l) => {
+                out += &format!("  {:>4}  {:<24} {:<10} {:<20} L\n", o.id.0, o.name, "-", s.lights[l].kind.type_name());
+            }
+        }
+    }
+    out += "lights:\n";
+    for l in &s.lights {
+        let detail = match &l.kind {
+            LightKind::Area { radiance, .. } => format!("radiance {radiance:?}"),
+            LightKind::Point { position, intensity } => format!("at {position:?}, intensity {intensity:?}"),
+            LightKind::Spot { intensity, cutoff_angle, beam_width, .. } => format!("intensity {intensity:?}, cutoff {cutoff_angle}°, beam {beam_width}°"),
+            LightKind::Directional { direction, irradiance } => format!("direction {direction:?}, irradiance {irradiance:?}"),
+            LightKind::Constant { radiance } => format!("radiance {radiance:?}"),
+        };
+        out += &format!("  {:>4}  {:<24} {:<10} {}\n", l.object.0, s.object_name(l.object), l.kind.type_name(), detail);
+    }
+    out
+}

@@ -1,0 +1,121 @@
+//! `pathspace render`: load, render with progress, write the image (also on Ctrl-C).
+
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use pathspace_render::{Film, PathSettings, PathTracer, PerspectiveCamera, RenderScene, render_film, write_image};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Arguments of `pathspace render`.
+#[derive(clap::Args, Debug)]
+pub struct RenderArgs {
+    /// Scene file (Mitsuba 3 XML).
+    pub scene: PathBuf,
+    /// Samples per pixel (default: the scene's sampler).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub spp: Option<u32>,
+    /// Longest path in segments, -1 = unlimited (default: the scene's integrator).
+    #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(i32).range(-1..))]
+    pub max_depth: Option<i32>,
+    /// Image width (default: the scene's film).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=65536))]
+    pub width: Option<u32>,
+    /// Image height (default: the scene's film).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=65536))]
+    pub height: Option<u32>,
+    /// Seed of the random streams; the image is a pure function of scene, settings and seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub threads: Option<u32>,
+    /// Set a scene parameter, like Mitsuba's -D (repeatable): NAME=VALUE.
+    #[arg(short = 'D', value_parser = parse_param)]
+    pub define: Vec<(String, String)>,
+    /// Output image: .exr (linear float RGB) or .png (sRGB).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Parse `NAME=VALUE`.
+pub fn parse_param(s: &str) -> Result<(String, String), String> {
+    let (k, v) = s.split_once('=').ok_or_else(|| format!("expected NAME=VALUE, found '{s}'"))?;
+    if k.is_empty() {
+        return Err(format!("expected NAME=VALUE, found '{s}'"));
+    }
+    Ok((k.to_string(), v.to_string()))
+}
+
+/// Render as the arguments say.
+pub fn run(a: RenderArgs) -> Result<()> {
+    match a.output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("exr" | "png") => {}
+        _ => bail!("{}: unsupported output format (expected a .exr or .png file name)", a.output.display()),
+    }
+    if let Some(dir) = a.output.parent().filter(|d| !d.as_os_str().is_empty())
+        && !dir.is_dir()
+    {
+        bail!("{}: the output folder does not exist", dir.display());
+    }
+    let scene = pathspace_scene::io::load_mitsuba(&a.scene, &a.define)?;
+    let film_settings = scene.settings.film;
+    let (width, height) = (a.width.unwrap_or(film_settings.width), a.height.unwrap_or(film_settings.height));
+    let spp = a.spp.unwrap_or(scene.settings.spp);
+    let max_depth = a.max_depth.unwrap_or(scene.settings.integrator.max_depth);
+    let settings = PathSettings::from_mitsuba(max_depth, scene.settings.integrator.rr_depth);
+    if let pathspace_scene::ReconstructionFilter::Gaussian { .. } = film_settings.filter {
+        tracing::warn!("the scene asks for a gaussian reconstruction filter; pathspace renders with a box filter");
+    }
+
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(a.threads.unwrap_or(0) as usize).build().context("cannot start worker threads")?;
+    let t0 = Instant::now();
+    let rscene = pool.install(|| RenderScene::new(scene));
+    let build_s = t0.elapsed().as_secs_f64();
+    let camera = PerspectiveCamera::new(&rscene.scene.camera, width, height, 0.0);
+    let integrator = PathTracer { settings };
+    let mut film = Film::new(width, height);
+
+    let cancel = Arc::new(AtomicBool::new(false));
+    {
+        let c = cancel.clone();
+        // A second Ctrl-C while writing falls through to the default handler's exit.
+        let _ = ctrlc::set_handler(move || {
+            if c.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+    }
+    let total = width as u64 * height as u64 * spp as u64;
+    let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent}% ({eta} left)").unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let t1 = Instant::now();
+    let stats = pool.install(|| render_film(&rscene, &camera, &integrator, &mut film, spp, a.seed, &cancel, &|d| bar.set_position(d)));
+    let render_s = t1.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let image = film.image();
+    write_image(&a.output, &image, &[]).with_context(|| "cannot write the image".to_string())?;
+    let sps = stats.samples as f64 / render_s.max(1e-9);
+    eprintln!(
+        "{}: {}x{} at {} spp{} in {:.2} s (scene setup {:.2} s), {:.3} M samples/s{}",
+        a.output.display(),
+        width,
+        height,
+        film.min_spp(),
+        if stats.cancelled { " (interrupted)" } else { "" },
+        render_s,
+        build_s,
+        sps / 1e6,
+        if stats.invalid > 0 { format!(", {} invalid samples dropped", stats.invalid) } else { String::new() }
+    );
+    if stats.cancelled {
+        bail!("interrupted; wrote the {} spp rendered so far", film.min_spp());
+    }
+    Ok(())
+}

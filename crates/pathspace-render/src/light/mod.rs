@@ -1,0 +1,258 @@
+//! Light sources prepared for rendering: sampling of incident radiance for next-event
+//! estimation, its pdf for multiple importance sampling, emitted radiance, and light
+//! selection proportional to power.
+//!
+//! | light         | parameters (Mitsuba)                                        |
+//! |---------------|-------------------------------------------------------------|
+//! | `area`        | `radiance` (rgb); emits on the front side of its shape      |
+//! | `point`       | `intensity` (rgb), `position` or `to_world`                 |
+//! | `spot`        | `intensity`, `cutoff_angle` (20°), `beam_width` (15°), `to_world` |
+//! | `directional` | `irradiance`, `direction` or `to_world`                     |
+//! | `constant`    | `radiance`                                                  |
+
+pub mod area;
+
+use area::ShapeSampler;
+use pathspace_math::sampling::{square_to_uniform_sphere, square_to_uniform_sphere_pdf};
+use pathspace_math::{Bounds3, Distribution1D, PI, Rgb, Transform, Vec2, Vec3, luminance};
+use pathspace_scene::{LightKind, ObjectId, Scene};
+
+/// A light ready for sampling.
+#[derive(Clone, Debug)]
+pub enum RenderLight {
+    /// Emitting shape.
+    Area {
+        /// Scene shape index.
+        shape: u32,
+        /// Emitted radiance.
+        radiance: Rgb,
+        /// Point sampler.
+        sampler: ShapeSampler,
+    },
+    /// Point light.
+    Point {
+        /// Position.
+        position: Vec3,
+        /// Intensity.
+        intensity: Rgb,
+    },
+    /// Spot light.
+    Spot {
+        /// Light → world.
+        to_world: Transform,
+        /// Intensity on the axis.
+        intensity: Rgb,
+        /// cos of the cutoff angle.
+        cos_cutoff: f32,
+        /// cos of the beam width.
+        cos_beam: f32,
+        /// Cutoff angle (radians).
+        cutoff: f32,
+        /// 1 / (cutoff − beam width) in radians.
+        inv_transition: f32,
+    },
+    /// Distant light.
+    Directional {
+        /// Direction of travel.
+        direction: Vec3,
+        /// Irradiance.
+        irradiance: Rgb,
+    },
+    /// Uniform environment.
+    Constant {
+        /// Radiance.
+        radiance: Rgb,
+    },
+}
+
+/// Incident radiance sampled towards a light.
+#[derive(Clone, Copy, Debug)]
+pub struct LightSample {
+    /// Unit direction from the reference point to the light.
+    pub wi: Vec3,
+    /// Radiance (or intensity / d²) arriving along `-wi`, not divided by the pdf.
+    pub li: Rgb,
+    /// Solid-angle density (1 for delta lights), without the light selection probability.
+    pub pdf: f32,
+    /// Point on the light (for the shadow ray); far away for distant lights.
+    pub p: Vec3,
+    /// The light is a delta distribution (MIS does not apply).
+    pub delta: bool,
+    /// The light is at infinity.
+    pub infinite: bool,
+}
+
+impl RenderLight {
+    /// Prepare a scene light.
+    pub fn new(scene: &Scene, kind: &LightKind) -> Self {
+        match kind {
+            LightKind::Area { shape, radiance } => RenderLight::Area {
+                shape: *shape as u32,
+                radiance: *radiance,
+                sampler: ShapeSampler::new(&scene.shapes[*shape].shape),
+            },
+            LightKind::Point { position, intensity } => RenderLight::Point { position: *position, intensity: *intensity },
+            LightKind::Spot { to_world, intensity, cutoff_angle, beam_width } => {
+                let (cutoff, beam) = (cutoff_angle.to_radians(), beam_width.to_radians());
+                RenderLight::Spot {
+                    to_world: *to_world,
+                    intensity: *intensity,
+                    cos_cutoff: cutoff.cos(),
+                    cos_beam: beam.cos(),
+                    cutoff,
+                    inv_transition: if cutoff > beam { 1.0 / (cutoff - beam) } else { f32::INFINITY },
+                }
+            }
+            LightKind::Directional { direction, irradiance } => RenderLight::Directional { direction: *direction, irradiance: *irradiance },
+            LightKind::Constant { radiance } => RenderLight::Constant { radiance: *radiance },
+        }
+    }
+
+    /// Spot falloff: 1 inside the beam, linear in angle to 0 at the cutoff (Mitsuba `spot`).
+    #[inline]
+    pub fn spot_falloff(cos_theta: f32, cos_cutoff: f32, cos_beam: f32, cutoff: f32, inv_transition: f32) -> f32 {
+        if cos_theta <= cos_cutoff {
+            0.0
+        } else if cos_theta >= cos_beam {
+            1.0
+        } else {
+            ((cutoff - cos_theta.clamp(-1.0, 1.0).acos()) * inv_transition).clamp(0.0, 1.0)
+        }
+    }
+
+    /// Approximate emitted power, for light selection.
+    pub fn power(&self, scene_bounds: &Bounds3) -> f32 {
+        let r = scene_bounds.bounding_sphere().1.max(1e-3);
+        match self {
+            RenderLight::Area { radiance, sampler, .. } => PI * sampler.area() * luminance(*radiance),
+            RenderLight::Point { intensity, .. } => 4.0 * PI * luminance(*intensity),
+            RenderLight::Spot { intensity, cos_cutoff, cos_beam, .. } => {
+                2.0 * PI * (1.0 - 0.5 * (cos_cutoff + cos_beam)) * luminance(*intensity)
+            }
+            RenderLight::Directional { irradiance, .. } => PI * r * r * luminance(*irradiance),
+            RenderLight::Constant { radiance } => 4.0 * PI * PI * r * r * luminance(*radiance),
+        }
+    }
+
+    /// Whether rays that escape the scene see this light.
+    pub fn is_environment(&self) -> bool {
+        matches!(self, RenderLight::Constant { .. })
+    }
+
+    /// Sample incident radiance at `reference` (point with the scene's `scene_radius`).
+    pub fn sample_li(&self, reference: Vec3, u: Vec2, scene_radius: f32) -> Option<LightSample> {
+        let far = 2.0 * scene_radius.max(1.0);
+        match self {
+            RenderLight::Area { radiance, sampler, .. } => {
+                let ps = sampler.sample(reference, u)?;
+                let d = ps.p - reference;
+                let dist = d.length();
+                let wi = d / dist;
+                if ps.n.dot(-wi) <= 0.0 || !(dist > 0.0) {
+                    return None;
+                }
+                Some(LightSample { wi, li: *radiance, pdf: ps.pdf, p: ps.p, delta: false, infinite: false })
+            }
+            RenderLight::Point { position, intensity } => {
+                let d = *position - reference;
+                let dist2 = d.length_squared();
+                let wi = d / dist2.sqrt();
+                Some(LightSample { wi, li: *intensity / dist2, pdf: 1.0, p: *position, delta: true, infinite: false })
+            }
+            RenderLight::Spot { to_world, intensity, cos_cutoff, cos_beam, cutoff, inv_transition } => {
+                let pos = to_world.point(Vec3::ZERO);
+                let d = pos - reference;
+                let dist2 = d.length_squared();
+                let wi = d / dist2.sqrt();
+                let local = to_world.inv.transform_vector3(-wi).normalize();
+                let falloff = Self::spot_falloff(local.z, *cos_cutoff, *cos_beam, *cutoff, *inv_transition);
+                if falloff == 0.0 {
+                    return None;
+                }
+                Some(LightSample { wi, li: *intensity * (falloff / dist2), pdf: 1.0, p: pos, delta: true, infinite: false })
+            }
+            RenderLight::Directional { direction, irradiance } => {
+                let wi = -*direction;
+                Some(LightSample { wi, li: *irradiance, pdf: 1.0, p: reference + wi * far, delta: true, infinite: true })
+            }
+            RenderLight::Constant { radiance } => {
+                let wi = square_to_uniform_sphere(u);
+                Some(LightSample {
+                    wi,
+                    li: *radiance,
+                    pdf: square_to_uniform_sphere_pdf(),
+                    p: reference + wi * far,
+                    delta: false,
+                    infinite: true,
+                })
+            }
+        }
+    }
+
+    /// Solid-angle pdf that [`Self::sample_li`] picks the point `p` (normal `n`) from `reference`.
+    pub fn pdf_li(&self, reference: Vec3, p: Vec3, n: Vec3) -> f32 {
+        match self {
+            RenderLight::Area { sampler, .. } => sampler.pdf(reference, p, n),
+            RenderLight::Constant { .. } => square_to_uniform_sphere_pdf(),
+            _ => 0.0,
+        }
+    }
+
+    /// Radiance an escaped ray in direction `d` receives from an environment light.
+    pub fn le_environment(&self, _d: Vec3) -> Rgb {
+        match self {
+            RenderLight::Constant { radiance } => *radiance,
+            _ => Rgb::ZERO,
+        }
+    }
+}
+
+/// All lights of a scene with selection by power.
+#[derive(Clone, Debug)]
+pub struct LightSet {
+    /// The lights, in scene order.
+    pub lights: Vec<RenderLight>,
+    /// Object id of each light.
+    pub objects: Vec<ObjectId>,
+    /// Selection distribution.
+    pub selection: Distribution1D,
+    /// Light index of each shape's area light.
+    pub shape_light: Vec<Option<u32>>,
+    /// Indices of environment lights.
+    pub environment: Vec<u32>,
+}
+
+impl LightSet {
+    /// Prepare all lights of `scene`.
+    pub fn new(scene: &Scene) -> Self {
+        let bounds = scene.bounds();
+        let lights: Vec<RenderLight> = scene.lights.iter().map(|l| RenderLight::new(scene, &l.kind)).collect();
+        let powers: Vec<f32> = lights.iter().map(|l| l.power(&bounds)).collect();
+        let mut shape_light = vec![None; scene.shapes.len()];
+        for (i, l) in lights.iter().enumerate() {
+            if let RenderLight::Area { shape, .. } = l {
+                shape_light[*shape as usize] = Some(i as u32);
+            }
+        }
+        let environment = lights.iter().enumerate().filter(|(_, l)| l.is_environment()).map(|(i, _)| i as u32).collect();
+        let selection = if lights.is_empty() { Distribution1D::new(&[1.0]) } else { Distribution1D::new(&powers) };
+        Self { lights, objects: scene.lights.iter().map(|l| l.object).collect(), selection, shape_light, environment }
+    }
+
+    /// True when there is nothing to sample.
+    pub fn is_empty(&self) -> bool {
+        self.lights.is_empty()
+    }
+
+    /// Choose a light; returns (index, probability, remapped u).
+    #[inline]
+    pub fn select(&self, u: f32) -> (usize, f32, f32) {
+        self.selection.sample(u)
+    }
+
+    /// Probability of choosing light `i`.
+    #[inline]
+    pub fn pmf(&self, i: usize) -> f32 {
+        self.selection.pmf(i)
+    }
+}
