@@ -1,25 +1,21 @@
-//! Bottom-level structures: a CWBVH (obvhs, PLOC build) over a mesh's triangles, a plain list
-//! for tiny meshes, or an analytic sphere / disk.
+//! Bottom-level structures: a binned-SAH BVH over a mesh's triangles, a plain list for tiny
+//! meshes, or an analytic sphere / disk.
 
 use crate::triangle::TriAccel;
-use obvhs::BvhBuildParams;
-use obvhs::cwbvh::CwBvh;
-use obvhs::cwbvh::builder::build_cwbvh_from_tris;
-use obvhs::triangle::Triangle;
-use pathspace_math::{Bounds3, Ray, Transform, Vec3, Vec3A};
+use crate::bvh2::Bvh2;
+use pathspace_math::{Bounds3, Ray, Transform, Vec3};
 use pathspace_scene::Shape;
-use std::time::Duration;
 
 /// Meshes with at most this many triangles are tested without a hierarchy.
 const LINEAR_LIMIT: usize = 8;
 
 /// The geometry of one shape, ready for ray queries in its object space.
 pub enum Blas {
-    /// Triangles in a compressed wide BVH; `tris` follows the BVH's primitive order.
+    /// Triangles in a BVH; `tris` is in the BVH's leaf order.
     Bvh {
         /// The hierarchy.
-        bvh: CwBvh,
-        /// Triangles in `bvh.primitive_indices` order.
+        bvh: Bvh2,
+        /// Triangles in leaf order.
         tris: Vec<TriAccel>,
         /// Object-space bounds.
         bounds: Bounds3,
@@ -55,20 +51,13 @@ impl Blas {
     pub fn build(shape: &Shape) -> Self {
         match shape {
             Shape::Mesh(m) => {
-                let tris: Vec<TriAccel> = (0..m.triangle_count()).map(|i| TriAccel::new(m.triangle(i), i as u32)).collect();
+                let tris: Vec<TriAccel> = (0..m.triangle_count()).map(|i| TriAccel::new(m.triangle(i), i as u32, 0)).collect();
                 let bounds = m.bounds();
                 if tris.len() <= LINEAR_LIMIT {
                     return Blas::List { tris, bounds };
                 }
-                let input: Vec<Triangle> = (0..m.triangle_count())
-                    .map(|i| {
-                        let [a, b, c] = m.triangle(i);
-                        Triangle { v0: Vec3A::from(a), v1: Vec3A::from(b), v2: Vec3A::from(c) }
-                    })
-                    .collect();
-                let bvh = build_cwbvh_from_tris(&input, BvhBuildParams::medium_build(), &mut Duration::default());
-                let ordered = bvh.primitive_indices.iter().map(|&i| tris[i as usize]).collect();
-                Blas::Bvh { bvh, tris: ordered, bounds }
+                let (bvh, tris) = build_triangle_bvh(tris);
+                Blas::Bvh { bvh, tris, bounds }
             }
             Shape::Sphere { center, radius, .. } => Blas::Sphere { center: *center, radius: *radius },
             Shape::Disk { to_world } => Blas::Disk { to_local: to_world.inverse(), bounds: shape.bounds() },
@@ -86,7 +75,7 @@ impl Blas {
     /// Number of triangles (0 for analytic shapes).
     pub fn triangle_count(&self) -> usize {
         match self {
-            Blas::Bvh { bvh, .. } => bvh.primitive_indices.len(),
+            Blas::Bvh { tris, .. } => tris.len(),
             Blas::List { tris, .. } => tris.len(),
             _ => 0,
         }
@@ -96,22 +85,7 @@ impl Blas {
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<LocalHit> {
         match self {
-            Blas::Bvh { bvh, tris, .. } => {
-                let r = obvhs::ray::Ray::new(Vec3A::from(ray.o), Vec3A::from(ray.d), 0.0, ray.t_max);
-                let mut hit = obvhs::ray::RayHit::none();
-                let mut best: Option<LocalHit> = None;
-                bvh.ray_traverse(r, &mut hit, |r, i| {
-                    let tri = &tris[i];
-                    match tri.intersect(Vec3::from(r.origin), Vec3::from(r.direction), r.tmax) {
-                        Some((t, u, v)) => {
-                            best = Some((t, tri.prim, u, v));
-                            t
-                        }
-                        None => f32::INFINITY,
-                    }
-                });
-                best
-            }
+            Blas::Bvh { bvh, tris, .. } => intersect_triangle_bvh(bvh, tris, ray).map(|(t, tri, u, v)| (t, tri.prim, u, v)),
             Blas::List { tris, .. } => {
                 let mut best: Option<LocalHit> = None;
                 let mut t_max = ray.t_max;
@@ -141,16 +115,53 @@ impl Blas {
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         match self {
-            Blas::Bvh { bvh, tris, .. } => {
-                let r = obvhs::ray::Ray::new(Vec3A::from(ray.o), Vec3A::from(ray.d), 0.0, ray.t_max);
-                !bvh.ray_traverse_miss(r, |r, i| {
-                    tris[i].intersect(Vec3::from(r.origin), Vec3::from(r.direction), r.tmax).map_or(f32::INFINITY, |h| h.0)
-                })
-            }
+            Blas::Bvh { bvh, tris, .. } => occluded_triangle_bvh(bvh, tris, ray),
             Blas::List { tris, .. } => tris.iter().any(|t| t.intersect_ray(ray).is_some()),
             _ => self.intersect(ray).is_some(),
         }
     }
+}
+
+/// Largest number of triangles in a BVH leaf.
+const MAX_LEAF_TRIANGLES: usize = 4;
+
+/// Build a BVH over triangles; returns it with the triangles in leaf order, so that leaf
+/// ranges index the triangle array directly.
+pub fn build_triangle_bvh(tris: Vec<TriAccel>) -> (Bvh2, Vec<TriAccel>) {
+    let bounds: Vec<Bounds3> = tris.iter().map(|t| Bounds3::from_points([t.v0, t.v0 + t.e1, t.v0 + t.e2])).collect();
+    let mut bvh = Bvh2::build(&bounds, MAX_LEAF_TRIANGLES);
+    let ordered = bvh.indices.iter().map(|&i| tris[i as usize]).collect();
+    bvh.indices.iter_mut().enumerate().for_each(|(k, i)| *i = k as u32);
+    (bvh, ordered)
+}
+
+/// Closest triangle hit: (t, triangle, b1, b2).
+#[inline]
+pub fn intersect_triangle_bvh<'a>(bvh: &Bvh2, tris: &'a [TriAccel], ray: &Ray) -> Option<(f32, &'a TriAccel, f32, f32)> {
+    let mut best = None;
+    bvh.traverse(ray, |i, t_max| {
+        let tri = &tris[i as usize];
+        if let Some((t, u, v)) = tri.intersect(ray.o, ray.d, t_max) {
+            best = Some((t, tri, u, v));
+            return Some(t);
+        }
+        Some(t_max)
+    });
+    best
+}
+
+/// Whether any triangle lies in (0, ray.t_max).
+#[inline]
+pub fn occluded_triangle_bvh(bvh: &Bvh2, tris: &[TriAccel], ray: &Ray) -> bool {
+    let mut hit = false;
+    bvh.traverse(ray, |i, t_max| {
+        if tris[i as usize].intersect(ray.o, ray.d, t_max).is_some() {
+            hit = true;
+            return None;
+        }
+        Some(t_max)
+    });
+    hit
 }
 
 /// Ray–sphere distance, with the discriminant computed from the closest-approach vector for

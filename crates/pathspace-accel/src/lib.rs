@@ -1,5 +1,6 @@
-//! Ray acceleration: one bottom-level structure per shape (a CWBVH from `obvhs` over a mesh's
-//! triangles, or an analytic sphere / disk) and a top level over *proxy groups*.
+//! Ray acceleration: one bottom-level structure per shape (a BVH over a mesh's triangles, or an
+//! analytic sphere / disk), a merged static level over the meshes nobody edits, and a top level
+//! over *proxy groups*.
 //!
 //! A group is one object together with its proxies (later issues add those): it has a joint
 //! box over all its representations, and a ray that reaches that box asks the caller which
@@ -7,6 +8,8 @@
 //! original. Moving a proxy changes only the top level.
 
 mod blas;
+pub mod bvh2;
+mod static_level;
 mod tlas;
 mod triangle;
 
@@ -14,6 +17,8 @@ pub use blas::Blas;
 pub use tlas::{GroupId, Representation, TopLevel};
 
 use pathspace_math::{Bounds3, Ray, Transform};
+use static_level::StaticLevel;
+use triangle::TriAccel;
 use pathspace_scene::{ObjectId, Scene, Shape};
 
 /// The closest intersection found along a ray.
@@ -37,6 +42,7 @@ pub type RepChoice = Option<u16>;
 /// Ray queries over a whole scene.
 pub struct Accel {
     blas: Vec<Blas>,
+    merged: StaticLevel,
     top: TopLevel,
 }
 
@@ -50,8 +56,19 @@ impl Accel {
             .enumerate()
             .map(|(i, s)| vec![Representation { blas: i as u32, to_world: None, object: s.object, shape: i as u32 }])
             .collect();
-        let top = TopLevel::build(&blas, reps);
-        Self { blas, top }
+        let source: Vec<TriAccel> = scene
+            .shapes
+            .iter()
+            .enumerate()
+            .filter_map(|(g, s)| match &s.shape {
+                Shape::Mesh(m) => Some((g, m)),
+                _ => None,
+            })
+            .flat_map(|(g, m)| (0..m.triangle_count()).map(move |i| TriAccel::new(m.triangle(i), i as u32, g as u32)))
+            .collect();
+        let merged = StaticLevel::new(source, scene.shapes.len());
+        let top = TopLevel::build(&blas, reps, &|g| merged.contains(g));
+        Self { blas, merged, top }
     }
 
     /// Bottom-level structure of shape `i`.
@@ -66,7 +83,11 @@ impl Accel {
 
     /// Replace the representations of a group and rebuild the top level.
     pub fn set_representations(&mut self, group: GroupId, reps: Vec<Representation>) {
-        self.top.set_representations(&self.blas, group, reps);
+        if reps.len() != 1 || reps[0].to_world.is_some() {
+            self.merged.remove(group);
+        }
+        let merged = &self.merged;
+        self.top.set_representations(&self.blas, group, reps, &|g| merged.contains(g));
     }
 
     /// The representation that a hit belongs to.
@@ -89,29 +110,36 @@ impl Accel {
         self.top.bounds()
     }
 
+    /// Whether a group is traced in the merged static hierarchy (it has no proxies).
+    pub fn is_static(&self, g: GroupId) -> bool {
+        self.merged.contains(g)
+    }
+
     /// Closest hit, testing only original representations.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        self.top.intersect(&self.blas, ray, &mut |_, _| Some(0))
+        self.intersect_with(ray, &mut |_, _| Some(0))
     }
 
     /// Closest hit, asking `choose(group, representations)` which representation to test when the
     /// ray reaches a group's joint box.
     #[inline]
     pub fn intersect_with(&self, ray: &Ray, choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice) -> Option<Hit> {
-        self.top.intersect(&self.blas, ray, choose)
+        let near = self.merged.intersect(ray);
+        let limited = Ray { t_max: near.map_or(ray.t_max, |h| h.t), ..*ray };
+        self.top.intersect(&self.blas, &limited, choose).or(near)
     }
 
     /// Whether anything blocks the ray before `ray.t_max` (originals only).
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
-        self.top.occluded(&self.blas, ray, &mut |_, _| Some(0))
+        self.occluded_with(ray, &mut |_, _| Some(0))
     }
 
     /// Whether anything blocks the ray, choosing representations like [`Self::intersect_with`].
     #[inline]
     pub fn occluded_with(&self, ray: &Ray, choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice) -> bool {
-        self.top.occluded(&self.blas, ray, choose)
+        self.merged.occluded(ray) || self.top.occluded(&self.blas, ray, choose)
     }
 }
 

@@ -40,7 +40,7 @@ fn brute(scene: &Scene, ray: &Ray) -> Option<f32> {
     for s in &scene.shapes {
         let Shape::Mesh(m) = &s.shape else { continue };
         for i in 0..m.triangle_count() {
-            let t = crate::triangle::TriAccel::new(m.triangle(i), 0);
+            let t = crate::triangle::TriAccel::new(m.triangle(i), 0, 0);
             if let Some((th, ..)) = t.intersect(ray.o, ray.d, best.unwrap_or(ray.t_max)) {
                 best = Some(th);
             }

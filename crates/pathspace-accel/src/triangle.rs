@@ -10,12 +10,14 @@ pub struct TriAccel {
     pub e2: Vec3,
     /// Index of the triangle in its mesh.
     pub prim: u32,
+    /// Group (shape) the triangle belongs to, for the merged static level.
+    pub group: u32,
 }
 
 impl TriAccel {
     /// Corners → accelerated triangle.
-    pub fn new(p: [Vec3; 3], prim: u32) -> Self {
-        Self { v0: p[0], e1: p[1] - p[0], e2: p[2] - p[0], prim }
+    pub fn new(p: [Vec3; 3], prim: u32, group: u32) -> Self {
+        Self { v0: p[0], e1: p[1] - p[0], e2: p[2] - p[0], prim, group }
     }
 
     /// Hit distance and barycentrics (b1, b2) when the ray meets the triangle in (0, t_max).

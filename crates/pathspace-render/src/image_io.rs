@@ -87,7 +87,8 @@ pub fn write_exr(path: &Path, beauty: &RgbImage, layers: &[(String, RgbImage)]) 
         push(name, img);
     }
     let image = Image::from_channels((beauty.width, beauty.height), AnyChannels::sort(SmallVec::from_vec(channels)));
-    write_atomic(path, |tmp| image.write().to_file(tmp).map_err(|e| e.to_string()))
+    // Sequential block order, so that the same pixels always give the same bytes.
+    write_atomic(path, |tmp| image.write().non_parallel().to_file(tmp).map_err(|e| e.to_string()))
 }
 
 /// Write an 8-bit sRGB PNG (values clamped to [0, 1] after the transfer function).

@@ -207,6 +207,26 @@ impl RenderLight {
     }
 }
 
+/// Share of the light selection probability spread uniformly over all lights.
+pub const UNIFORM_SHARE: f32 = 0.5;
+
+/// Selection weights: proportional to power, mixed with a uniform share so that a dim light
+/// which dominates somewhere (a small bright sphere seen in a sharp highlight) is never starved.
+pub fn selection_weights(powers: &[f32]) -> Vec<f32> {
+    if powers.is_empty() {
+        return vec![1.0];
+    }
+    let total: f32 = powers.iter().filter(|p| p.is_finite() && **p > 0.0).sum();
+    let n = powers.len() as f32;
+    powers
+        .iter()
+        .map(|&p| {
+            let by_power = if total > 0.0 && p.is_finite() && p > 0.0 { p / total } else if total > 0.0 { 0.0 } else { 1.0 / n };
+            (1.0 - UNIFORM_SHARE) * by_power + UNIFORM_SHARE / n
+        })
+        .collect()
+}
+
 /// All lights of a scene with selection by power.
 #[derive(Clone, Debug)]
 pub struct LightSet {
@@ -235,7 +255,7 @@ impl LightSet {
             }
         }
         let environment = lights.iter().enumerate().filter(|(_, l)| l.is_environment()).map(|(i, _)| i as u32).collect();
-        let selection = if lights.is_empty() { Distribution1D::new(&[1.0]) } else { Distribution1D::new(&powers) };
+        let selection = Distribution1D::new(&selection_weights(&powers));
         Self { lights, objects: scene.lights.iter().map(|l| l.object).collect(), selection, shape_light, environment }
     }
 

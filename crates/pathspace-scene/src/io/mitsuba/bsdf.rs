@@ -59,7 +59,9 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
 
     /// An IOR given as a number or a material name.
     fn ior(&self, props: &Props, name: &str, default: f32) -> Result<f32, SceneError> {
-        if let Some((s, n)) = props.string(self.ctx, name)? {
+        if props.is_string(name)
+            && let Some((s, n)) = props.string(self.ctx, name)?
+        {
             return lookup_ior(&s)
                 .ok_or_else(|| self.ctx.invalid(n, format!("unknown IOR name '{s}' (expected a number or one of: {IOR_NAMES})")));
         }

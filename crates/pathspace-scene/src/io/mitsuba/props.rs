@@ -76,6 +76,11 @@ impl<'a, 'input> Props<'a, 'input> {
         ctx.invalid(*node, format!("property '{name}' is a {}, expected {expected}", v.type_name()))
     }
 
+    /// Whether the property is present and holds a string.
+    pub fn is_string(&self, name: &str) -> bool {
+        self.entries.iter().any(|e| e.0 == name && matches!(e.2, Value::Str(_)))
+    }
+
     /// Whether the property is present.
     pub fn has(&self, name: &str) -> bool {
         self.entries.iter().any(|e| e.0 == name)
