@@ -3,6 +3,7 @@
 
 use crate::triangle::TriAccel;
 use crate::bvh2::Bvh2;
+use crate::bvh4::Bvh4;
 use pathspace_math::{Bounds3, Ray, Transform, Vec3};
 use pathspace_scene::Shape;
 
@@ -14,7 +15,7 @@ pub enum Blas {
     /// Triangles in a BVH; `tris` is in the BVH's leaf order.
     Bvh {
         /// The hierarchy.
-        bvh: Bvh2,
+        bvh: Bvh4,
         /// Triangles in leaf order.
         tris: Vec<TriAccel>,
         /// Object-space bounds.
@@ -127,9 +128,9 @@ const MAX_LEAF_TRIANGLES: usize = 4;
 
 /// Build a BVH over triangles; returns it with the triangles in leaf order, so that leaf
 /// ranges index the triangle array directly.
-pub fn build_triangle_bvh(tris: Vec<TriAccel>) -> (Bvh2, Vec<TriAccel>) {
+pub fn build_triangle_bvh(tris: Vec<TriAccel>) -> (Bvh4, Vec<TriAccel>) {
     let bounds: Vec<Bounds3> = tris.iter().map(|t| Bounds3::from_points([t.v0, t.v0 + t.e1, t.v0 + t.e2])).collect();
-    let mut bvh = Bvh2::build(&bounds, MAX_LEAF_TRIANGLES);
+    let mut bvh = Bvh4::from_bvh2(&Bvh2::build(&bounds, MAX_LEAF_TRIANGLES));
     let ordered = bvh.indices.iter().map(|&i| tris[i as usize]).collect();
     bvh.indices.iter_mut().enumerate().for_each(|(k, i)| *i = k as u32);
     (bvh, ordered)
@@ -137,7 +138,7 @@ pub fn build_triangle_bvh(tris: Vec<TriAccel>) -> (Bvh2, Vec<TriAccel>) {
 
 /// Closest triangle hit: (t, triangle, b1, b2).
 #[inline]
-pub fn intersect_triangle_bvh<'a>(bvh: &Bvh2, tris: &'a [TriAccel], ray: &Ray) -> Option<(f32, &'a TriAccel, f32, f32)> {
+pub fn intersect_triangle_bvh<'a>(bvh: &Bvh4, tris: &'a [TriAccel], ray: &Ray) -> Option<(f32, &'a TriAccel, f32, f32)> {
     let mut best = None;
     bvh.traverse(ray, |i, t_max| {
         let tri = &tris[i as usize];
@@ -152,7 +153,7 @@ pub fn intersect_triangle_bvh<'a>(bvh: &Bvh2, tris: &'a [TriAccel], ray: &Ray) -
 
 /// Whether any triangle lies in (0, ray.t_max).
 #[inline]
-pub fn occluded_triangle_bvh(bvh: &Bvh2, tris: &[TriAccel], ray: &Ray) -> bool {
+pub fn occluded_triangle_bvh(bvh: &Bvh4, tris: &[TriAccel], ray: &Ray) -> bool {
     let mut hit = false;
     bvh.traverse(ray, |i, t_max| {
         if tris[i as usize].intersect(ray.o, ray.d, t_max).is_some() {

@@ -33,18 +33,18 @@ impl BoxA {
 }
 
 #[derive(Clone, Copy, Debug)]
-struct Node {
-    bounds: BoxA,
+pub(crate) struct Node {
+    pub(crate) bounds: BoxA,
     /// Leaf: first index into `indices`; interior: index of the second child (the first follows).
-    offset: u32,
+    pub(crate) offset: u32,
     /// Primitives in a leaf; 0 for interior nodes.
-    count: u32,
+    pub(crate) count: u32,
 }
 
 /// A binary BVH; primitives are referred to by their index in the build input.
 #[derive(Clone, Debug, Default)]
 pub struct Bvh2 {
-    nodes: Vec<Node>,
+    pub(crate) nodes: Vec<Node>,
     /// Primitive indices in leaf order.
     pub indices: Vec<u32>,
 }

@@ -9,6 +9,7 @@
 
 mod blas;
 pub mod bvh2;
+pub mod bvh4;
 mod static_level;
 mod tlas;
 mod triangle;

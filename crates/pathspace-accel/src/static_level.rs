@@ -6,7 +6,7 @@
 use crate::blas::{build_triangle_bvh, intersect_triangle_bvh, occluded_triangle_bvh};
 use crate::triangle::TriAccel;
 use crate::{GroupId, Hit};
-use crate::bvh2::Bvh2;
+use crate::bvh4::Bvh4;
 use pathspace_math::Ray;
 
 /// Merged triangles of the static groups.
@@ -15,7 +15,7 @@ pub struct StaticLevel {
     source: Vec<TriAccel>,
     /// Which groups are currently merged.
     members: Vec<bool>,
-    bvh: Option<(Bvh2, Vec<TriAccel>)>,
+    bvh: Option<(Bvh4, Vec<TriAccel>)>,
 }
 
 impl StaticLevel {

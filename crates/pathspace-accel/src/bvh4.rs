@@ -1,0 +1,163 @@
+//! A 4-wide BVH collapsed from a [`Bvh2`] (the SAH tree with its grandchildren pulled up,
+//! Wald et al. 2008): each node tests its four child boxes with one set of SIMD operations,
+//! and hit children are visited nearest first.
+
+use crate::bvh2::Bvh2;
+use pathspace_math::glam::{BVec4A, Vec4};
+use arrayvec::ArrayVec;
+use pathspace_math::{Bounds3, Ray};
+
+/// Four child boxes in structure-of-arrays layout plus their references.
+#[derive(Clone, Copy, Debug)]
+struct Node4 {
+    min: [Vec4; 3],
+    max: [Vec4; 3],
+    /// Interior child: node index; leaf child: first primitive.
+    child: [u32; 4],
+    /// 0 for an interior child, else the leaf's primitive count.
+    count: [u32; 4],
+    /// Which lanes hold a child.
+    valid: u32,
+}
+
+/// A 4-wide BVH; primitive indices refer to the build input, like [`Bvh2::indices`].
+#[derive(Clone, Debug, Default)]
+pub struct Bvh4 {
+    nodes: Vec<Node4>,
+    /// Primitive indices in leaf order.
+    pub indices: Vec<u32>,
+    /// The root is a single leaf (tiny inputs): (first, count).
+    root_leaf: Option<(u32, u32)>,
+    bounds: Option<Bounds3>,
+}
+
+/// Traversal stack capacity. A node pushes at most 4 entries and pops one, so the stack holds
+/// at most 3·depth + 1 entries; the SAH build caps the binary depth at 64 + log2(n) ≤ 85, and
+/// collapsing never deepens the tree.
+const STACK: usize = 256;
+
+impl Bvh4 {
+    /// Collapse a binary BVH.
+    pub fn from_bvh2(b: &Bvh2) -> Self {
+        let mut out = Bvh4 { nodes: vec![], indices: b.indices.clone(), root_leaf: None, bounds: None };
+        let Some(root) = b.nodes.first() else { return out };
+        out.bounds = Some(b.bounds());
+        if root.count > 0 {
+            out.root_leaf = Some((root.offset, root.count));
+            return out;
+        }
+        out.collapse(b, 0);
+        out
+    }
+
+    fn collapse(&mut self, b: &Bvh2, n: usize) -> u32 {
+        let node = &b.nodes[n];
+        let mut kids: Vec<usize> = vec![n + 1, node.offset as usize];
+        // Open the interior child with the largest box until there are four.
+        while kids.len() < 4 {
+            let open = kids
+                .iter()
+                .enumerate()
+                .filter(|(_, k)| b.nodes[**k].count == 0)
+                .max_by(|a, c| area(b, *a.1).total_cmp(&area(b, *c.1)))
+                .map(|(i, _)| i);
+            let Some(i) = open else { break };
+            let k = kids.swap_remove(i);
+            kids.push(k + 1);
+            kids.push(b.nodes[k].offset as usize);
+        }
+        let index = self.nodes.len();
+        let inf = Vec4::splat(f32::INFINITY);
+        self.nodes.push(Node4 { min: [inf; 3], max: [-inf; 3], child: [0; 4], count: [0; 4], valid: 0 });
+        for (lane, &k) in kids.iter().enumerate() {
+            let c = &b.nodes[k];
+            let child = if c.count > 0 { c.offset } else { self.collapse(b, k) };
+            let nd = &mut self.nodes[index];
+            for axis in 0..3 {
+                nd.min[axis][lane] = c.bounds.min[axis];
+                nd.max[axis][lane] = c.bounds.max[axis];
+            }
+            nd.child[lane] = child;
+            nd.count[lane] = c.count;
+            nd.valid |= 1 << lane;
+        }
+        index as u32
+    }
+
+    /// World box of everything.
+    pub fn bounds(&self) -> Bounds3 {
+        self.bounds.unwrap_or(Bounds3::EMPTY)
+    }
+
+    /// Visit leaf primitives front to back; `leaf(primitive, t_max)` returns the new t_max or
+    /// `None` to stop (any-hit queries), as in [`Bvh2::traverse`].
+    #[inline(always)]
+    pub fn traverse(&self, ray: &Ray, mut leaf: impl FnMut(u32, f32) -> Option<f32>) {
+        let mut t_max = ray.t_max;
+        if let Some((first, count)) = self.root_leaf {
+            for &p in &self.indices[first as usize..(first + count) as usize] {
+                match leaf(p, t_max) {
+                    Some(t) => t_max = t,
+                    None => return,
+                }
+            }
+            return;
+        }
+        if self.nodes.is_empty() {
+            return;
+        }
+        let o = [Vec4::splat(ray.o.x), Vec4::splat(ray.o.y), Vec4::splat(ray.o.z)];
+        let inv = [Vec4::splat(1.0 / ray.d.x), Vec4::splat(1.0 / ray.d.y), Vec4::splat(1.0 / ray.d.z)];
+        // Stack entries: (child, count, entry distance); count 0 = interior node. ArrayVec
+        // leaves the storage uninitialised, which matters: zeroing it cost more than a node test.
+        let mut stack: ArrayVec<(u32, u32, f32), STACK> = ArrayVec::new();
+        stack.push((0, 0, 0.0));
+        while let Some((child, count, t_enter)) = stack.pop() {
+            if t_enter > t_max {
+                continue;
+            }
+            if count > 0 {
+                for &p in &self.indices[child as usize..(child + count) as usize] {
+                    match leaf(p, t_max) {
+                        Some(t) => t_max = t,
+                        None => return,
+                    }
+                }
+                continue;
+            }
+            let node = &self.nodes[child as usize];
+            let mut tmin = Vec4::ZERO;
+            let mut tmax = Vec4::splat(t_max);
+            for axis in 0..3 {
+                let t0 = (node.min[axis] - o[axis]) * inv[axis];
+                let t1 = (node.max[axis] - o[axis]) * inv[axis];
+                tmin = tmin.max(t0.min(t1));
+                tmax = tmax.min(t0.max(t1));
+            }
+            let hit: BVec4A = tmin.cmple(tmax);
+            let mut mask = hit.bitmask() & node.valid;
+            if mask == 0 {
+                continue;
+            }
+            // Push hit children far to near so the nearest is popped first.
+            let base = stack.len();
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let entry = (node.child[lane], node.count[lane], tmin[lane]);
+                let mut j = stack.len();
+                while j > base && stack[j - 1].2 < entry.2 {
+                    j -= 1;
+                }
+                stack.insert(j, entry);
+            }
+        }
+    }
+}
+
+fn area(b: &Bvh2, k: usize) -> f32 {
+    let bx = &b.nodes[k].bounds;
+    let d = bx.max - bx.min;
+    d.x * d.y + d.y * d.z + d.z * d.x
+}
+
