@@ -232,6 +232,9 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         let (file, fnode) =
             props.string(self.ctx, "filename")?.ok_or_else(|| self.ctx.invalid(node, format!("{ty} shape needs a 'filename' string")))?;
         let path = self.ctx.resolve(&file);
+        if !path.is_file() {
+            return Err(SceneError::Asset { at: self.ctx.loc(fnode), path, message: "no such file".into() });
+        }
         let loaded = if ty == "obj" { io::obj::load_obj(&path) } else { io::ply::load_ply(&path) };
         let mut mesh = loaded.map_err(|message| SceneError::Asset { at: self.ctx.loc(fnode), path: path.clone(), message })?;
         let removed = mesh.remove_degenerate();
