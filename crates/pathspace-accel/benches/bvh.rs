@@ -11,12 +11,26 @@ use std::path::Path;
 use std::sync::Arc;
 
 fn mesh_scene(file: &str) -> Option<Scene> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/meshes").join(file);
-    let path = if path.exists() { path } else { Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/meshes").join(file) };
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes/meshes")
+        .join(file);
+    let path = if path.exists() {
+        path
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../../shared/assets/meshes")
+            .join(file)
+    };
     let mesh = load_obj(&path).ok()?;
     let mut s = Scene::default();
     let object = s.push_object(Some(file.into()), ObjectKind::Shape(0));
-    s.shapes.push(ShapeInstance { object, type_name: "obj".into(), shape: Shape::Mesh(Arc::new(mesh)), material: MaterialId(0), emission: None });
+    s.shapes.push(ShapeInstance {
+        object,
+        type_name: "obj".into(),
+        shape: Shape::Mesh(Arc::new(mesh)),
+        material: MaterialId(0),
+        emission: None,
+    });
     Some(s)
 }
 
@@ -28,7 +42,10 @@ fn primary_rays(accel: &Accel) -> Vec<Ray> {
     let side = (RAYS as f32).sqrt() as usize;
     (0..side * side)
         .map(|i| {
-            let (x, y) = ((i % side) as f32 / side as f32 - 0.5, (i / side) as f32 / side as f32 - 0.5);
+            let (x, y) = (
+                (i % side) as f32 / side as f32 - 0.5,
+                (i / side) as f32 / side as f32 - 0.5,
+            );
             let o = c + Vec3::new(0.0, 0.0, 3.0 * r);
             let target = c + Vec3::new(2.0 * r * x, 2.0 * r * y, 0.0);
             Ray::new(o, (target - o).normalize())
@@ -44,7 +61,10 @@ fn diffuse_rays(accel: &Accel, primary: &[Ray]) -> Vec<Ray> {
             let h = accel.intersect(r)?;
             let p = r.at(h.t);
             let n = -r.d;
-            let d = Frame::from_normal(n).to_world(square_to_cosine_hemisphere(Vec2::new(rng.next_f32(), rng.next_f32())));
+            let d = Frame::from_normal(n).to_world(square_to_cosine_hemisphere(Vec2::new(
+                rng.next_f32(),
+                rng.next_f32(),
+            )));
             Some(Ray::new(p + n * 1e-4 * (1.0 + p.abs().max_element()), d))
         })
         .collect()
@@ -62,10 +82,26 @@ fn bench_mesh(c: &mut Criterion, file: &str) {
     let primary = primary_rays(&accel);
     let diffuse = diffuse_rays(&accel, &primary);
     g.throughput(Throughput::Elements(primary.len() as u64));
-    g.bench_function("primary_rays", |b| b.iter(|| primary.iter().filter(|r| accel.intersect(r).is_some()).count()));
+    g.bench_function("primary_rays", |b| {
+        b.iter(|| {
+            primary
+                .iter()
+                .filter(|r| accel.intersect(r).is_some())
+                .count()
+        })
+    });
     g.throughput(Throughput::Elements(diffuse.len() as u64));
-    g.bench_function("diffuse_rays", |b| b.iter(|| diffuse.iter().filter(|r| accel.intersect(r).is_some()).count()));
-    g.bench_function("diffuse_shadow_rays", |b| b.iter(|| diffuse.iter().filter(|r| accel.occluded(r)).count()));
+    g.bench_function("diffuse_rays", |b| {
+        b.iter(|| {
+            diffuse
+                .iter()
+                .filter(|r| accel.intersect(r).is_some())
+                .count()
+        })
+    });
+    g.bench_function("diffuse_shadow_rays", |b| {
+        b.iter(|| diffuse.iter().filter(|r| accel.occluded(r)).count())
+    });
     g.finish();
 }
 

@@ -1,9 +1,9 @@
 //! Bottom-level structures: a binned-SAH BVH over a mesh's triangles, a plain list for tiny
 //! meshes, or an analytic sphere / disk.
 
-use crate::triangle::TriAccel;
 use crate::bvh2::Bvh2;
 use crate::bvh4::Bvh4;
+use crate::triangle::TriAccel;
 use pathspace_math::{Bounds3, Ray, Transform, Vec3};
 use pathspace_scene::Shape;
 
@@ -52,7 +52,9 @@ impl Blas {
     pub fn build(shape: &Shape) -> Self {
         match shape {
             Shape::Mesh(m) => {
-                let tris: Vec<TriAccel> = (0..m.triangle_count()).map(|i| TriAccel::new(m.triangle(i), i as u32, 0)).collect();
+                let tris: Vec<TriAccel> = (0..m.triangle_count())
+                    .map(|i| TriAccel::new(m.triangle(i), i as u32, 0))
+                    .collect();
                 let bounds = m.bounds();
                 if tris.len() <= LINEAR_LIMIT {
                     return Blas::List { tris, bounds };
@@ -60,16 +62,26 @@ impl Blas {
                 let (bvh, tris) = build_triangle_bvh(tris);
                 Blas::Bvh { bvh, tris, bounds }
             }
-            Shape::Sphere { center, radius, .. } => Blas::Sphere { center: *center, radius: *radius },
-            Shape::Disk { to_world } => Blas::Disk { to_local: to_world.inverse(), bounds: shape.bounds() },
+            Shape::Sphere { center, radius, .. } => Blas::Sphere {
+                center: *center,
+                radius: *radius,
+            },
+            Shape::Disk { to_world } => Blas::Disk {
+                to_local: to_world.inverse(),
+                bounds: shape.bounds(),
+            },
         }
     }
 
     /// Object-space bounds.
     pub fn bounds(&self) -> Bounds3 {
         match self {
-            Blas::Bvh { bounds, .. } | Blas::List { bounds, .. } | Blas::Disk { bounds, .. } => *bounds,
-            Blas::Sphere { center, radius } => Bounds3::new(center - Vec3::splat(*radius), center + Vec3::splat(*radius)),
+            Blas::Bvh { bounds, .. } | Blas::List { bounds, .. } | Blas::Disk { bounds, .. } => {
+                *bounds
+            }
+            Blas::Sphere { center, radius } => {
+                Bounds3::new(center - Vec3::splat(*radius), center + Vec3::splat(*radius))
+            }
         }
     }
 
@@ -86,7 +98,9 @@ impl Blas {
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<LocalHit> {
         match self {
-            Blas::Bvh { bvh, tris, .. } => intersect_triangle_bvh(bvh, tris, ray).map(|(t, tri, u, v)| (t, tri.prim, u, v)),
+            Blas::Bvh { bvh, tris, .. } => {
+                intersect_triangle_bvh(bvh, tris, ray).map(|(t, tri, u, v)| (t, tri.prim, u, v))
+            }
             Blas::List { tris, .. } => {
                 let mut best: Option<LocalHit> = None;
                 let mut t_max = ray.t_max;
@@ -98,7 +112,9 @@ impl Blas {
                 }
                 best
             }
-            Blas::Sphere { center, radius } => intersect_sphere(*center, *radius, ray).map(|t| (t, 0, 0.0, 0.0)),
+            Blas::Sphere { center, radius } => {
+                intersect_sphere(*center, *radius, ray).map(|t| (t, 0, 0.0, 0.0))
+            }
             Blas::Disk { to_local, .. } => {
                 let o = to_local.point(ray.o);
                 let d = to_local.vector(ray.d);
@@ -107,7 +123,8 @@ impl Blas {
                 }
                 let t = -o.z / d.z;
                 let p = o + d * t;
-                (t > 0.0 && t < ray.t_max && p.x * p.x + p.y * p.y <= 1.0).then_some((t, 0, p.x, p.y))
+                (t > 0.0 && t < ray.t_max && p.x * p.x + p.y * p.y <= 1.0)
+                    .then_some((t, 0, p.x, p.y))
             }
         }
     }
@@ -129,16 +146,26 @@ const MAX_LEAF_TRIANGLES: usize = 4;
 /// Build a BVH over triangles; returns it with the triangles in leaf order, so that leaf
 /// ranges index the triangle array directly.
 pub fn build_triangle_bvh(tris: Vec<TriAccel>) -> (Bvh4, Vec<TriAccel>) {
-    let bounds: Vec<Bounds3> = tris.iter().map(|t| Bounds3::from_points([t.v0, t.v0 + t.e1, t.v0 + t.e2])).collect();
+    let bounds: Vec<Bounds3> = tris
+        .iter()
+        .map(|t| Bounds3::from_points([t.v0, t.v0 + t.e1, t.v0 + t.e2]))
+        .collect();
     let mut bvh = Bvh4::from_bvh2(&Bvh2::build(&bounds, MAX_LEAF_TRIANGLES));
     let ordered = bvh.indices.iter().map(|&i| tris[i as usize]).collect();
-    bvh.indices.iter_mut().enumerate().for_each(|(k, i)| *i = k as u32);
+    bvh.indices
+        .iter_mut()
+        .enumerate()
+        .for_each(|(k, i)| *i = k as u32);
     (bvh, ordered)
 }
 
 /// Closest triangle hit: (t, triangle, b1, b2).
 #[inline]
-pub fn intersect_triangle_bvh<'a>(bvh: &Bvh4, tris: &'a [TriAccel], ray: &Ray) -> Option<(f32, &'a TriAccel, f32, f32)> {
+pub fn intersect_triangle_bvh<'a>(
+    bvh: &Bvh4,
+    tris: &'a [TriAccel],
+    ray: &Ray,
+) -> Option<(f32, &'a TriAccel, f32, f32)> {
     let mut best = None;
     bvh.traverse(ray, |i, t_max| {
         let tri = &tris[i as usize];

@@ -16,7 +16,10 @@ pub struct BoxA {
 impl BoxA {
     /// From a `Bounds3`.
     pub fn new(b: &Bounds3) -> Self {
-        Self { min: Vec3A::from(b.min), max: Vec3A::from(b.max) }
+        Self {
+            min: Vec3A::from(b.min),
+            max: Vec3A::from(b.max),
+        }
     }
 
     /// Entry distance of a ray (origin `o`, reciprocal direction `inv_d`) within (0, t_max).
@@ -60,7 +63,10 @@ const STACK: usize = 128;
 impl Bvh2 {
     /// Build over primitive boxes; leaves hold at most `max_leaf` primitives.
     pub fn build(bounds: &[Bounds3], max_leaf: usize) -> Self {
-        let mut bvh = Bvh2 { nodes: Vec::with_capacity(2 * bounds.len()), indices: (0..bounds.len() as u32).collect() };
+        let mut bvh = Bvh2 {
+            nodes: Vec::with_capacity(2 * bounds.len()),
+            indices: (0..bounds.len() as u32).collect(),
+        };
         if !bounds.is_empty() {
             let centers: Vec<Vec3> = bounds.iter().map(|b| b.center()).collect();
             bvh.build_node(bounds, &centers, 0, bounds.len(), max_leaf.max(1), 0);
@@ -80,25 +86,47 @@ impl Bvh2 {
 
     /// World box of everything.
     pub fn bounds(&self) -> Bounds3 {
-        self.nodes.first().map_or(Bounds3::EMPTY, |n| Bounds3 { min: n.bounds.min.into(), max: n.bounds.max.into() })
+        self.nodes.first().map_or(Bounds3::EMPTY, |n| Bounds3 {
+            min: n.bounds.min.into(),
+            max: n.bounds.max.into(),
+        })
     }
 
-    fn build_node(&mut self, bounds: &[Bounds3], centers: &[Vec3], start: usize, end: usize, max_leaf: usize, depth: usize) -> usize {
-        let node_box = self.indices[start..end].iter().fold(Bounds3::EMPTY, |b, &i| b.union(bounds[i as usize]));
+    fn build_node(
+        &mut self,
+        bounds: &[Bounds3],
+        centers: &[Vec3],
+        start: usize,
+        end: usize,
+        max_leaf: usize,
+        depth: usize,
+    ) -> usize {
+        let node_box = self.indices[start..end]
+            .iter()
+            .fold(Bounds3::EMPTY, |b, &i| b.union(bounds[i as usize]));
         let index = self.nodes.len();
         let n = end - start;
-        self.nodes.push(Node { bounds: BoxA::new(&node_box), offset: start as u32, count: n as u32 });
+        self.nodes.push(Node {
+            bounds: BoxA::new(&node_box),
+            offset: start as u32,
+            count: n as u32,
+        });
         if n <= 1 {
             return index;
         }
-        let cbox = Bounds3::from_points(self.indices[start..end].iter().map(|&i| centers[i as usize]));
+        let cbox = Bounds3::from_points(
+            self.indices[start..end]
+                .iter()
+                .map(|&i| centers[i as usize]),
+        );
         let axis = cbox.max_axis();
         let (lo, ext) = (cbox.min[axis], cbox.diagonal()[axis]);
         let mut mid = None;
         // Past MAX_DEPTH only median splits are made, so the traversal stack cannot overflow.
         if ext > 0.0 && depth < MAX_DEPTH {
             let scale = BINS as f32 / ext;
-            let bin_of = |i: u32| (((centers[i as usize][axis] - lo) * scale) as usize).min(BINS - 1);
+            let bin_of =
+                |i: u32| (((centers[i as usize][axis] - lo) * scale) as usize).min(BINS - 1);
             let mut bins = [(Bounds3::EMPTY, 0usize); BINS];
             for &i in &self.indices[start..end] {
                 let b = &mut bins[bin_of(i)];
@@ -166,14 +194,18 @@ impl Bvh2 {
         let mut t_max = ray.t_max;
         let mut stack = [(0u32, 0.0f32); STACK];
         let mut sp = 0usize;
-        let Some(t0) = self.nodes[0].bounds.hit(o, inv_d, t_max) else { return };
+        let Some(t0) = self.nodes[0].bounds.hit(o, inv_d, t_max) else {
+            return;
+        };
         let mut current = (0u32, t0);
         loop {
             let (ni, t_enter) = current;
             if t_enter <= t_max {
                 let node = &self.nodes[ni as usize];
                 if node.count > 0 {
-                    for &p in &self.indices[node.offset as usize..(node.offset + node.count) as usize] {
+                    for &p in
+                        &self.indices[node.offset as usize..(node.offset + node.count) as usize]
+                    {
                         match leaf(p, t_max) {
                             Some(t) => t_max = t,
                             None => return,
@@ -185,7 +217,11 @@ impl Bvh2 {
                     let tb = self.nodes[b as usize].bounds.hit(o, inv_d, t_max);
                     match (ta, tb) {
                         (Some(x), Some(y)) => {
-                            let (near, far) = if x <= y { ((a, x), (b, y)) } else { ((b, y), (a, x)) };
+                            let (near, far) = if x <= y {
+                                ((a, x), (b, y))
+                            } else {
+                                ((b, y), (a, x))
+                            };
                             stack[sp] = far;
                             sp += 1;
                             current = near;

@@ -3,8 +3,8 @@
 //! and hit children are visited nearest first.
 
 use crate::bvh2::Bvh2;
-use pathspace_math::glam::{BVec4A, Vec4};
 use arrayvec::ArrayVec;
+use pathspace_math::glam::{BVec4A, Vec4};
 use pathspace_math::{Bounds3, Ray};
 
 /// Four child boxes in structure-of-arrays layout plus their references.
@@ -39,8 +39,15 @@ const STACK: usize = 256;
 impl Bvh4 {
     /// Collapse a binary BVH.
     pub fn from_bvh2(b: &Bvh2) -> Self {
-        let mut out = Bvh4 { nodes: vec![], indices: b.indices.clone(), root_leaf: None, bounds: None };
-        let Some(root) = b.nodes.first() else { return out };
+        let mut out = Bvh4 {
+            nodes: vec![],
+            indices: b.indices.clone(),
+            root_leaf: None,
+            bounds: None,
+        };
+        let Some(root) = b.nodes.first() else {
+            return out;
+        };
         out.bounds = Some(b.bounds());
         if root.count > 0 {
             out.root_leaf = Some((root.offset, root.count));
@@ -68,10 +75,20 @@ impl Bvh4 {
         }
         let index = self.nodes.len();
         let inf = Vec4::splat(f32::INFINITY);
-        self.nodes.push(Node4 { min: [inf; 3], max: [-inf; 3], child: [0; 4], count: [0; 4], valid: 0 });
+        self.nodes.push(Node4 {
+            min: [inf; 3],
+            max: [-inf; 3],
+            child: [0; 4],
+            count: [0; 4],
+            valid: 0,
+        });
         for (lane, &k) in kids.iter().enumerate() {
             let c = &b.nodes[k];
-            let child = if c.count > 0 { c.offset } else { self.collapse(b, k) };
+            let child = if c.count > 0 {
+                c.offset
+            } else {
+                self.collapse(b, k)
+            };
             let nd = &mut self.nodes[index];
             for axis in 0..3 {
                 nd.min[axis][lane] = c.bounds.min[axis];
@@ -106,8 +123,16 @@ impl Bvh4 {
         if self.nodes.is_empty() {
             return;
         }
-        let o = [Vec4::splat(ray.o.x), Vec4::splat(ray.o.y), Vec4::splat(ray.o.z)];
-        let inv = [Vec4::splat(1.0 / ray.d.x), Vec4::splat(1.0 / ray.d.y), Vec4::splat(1.0 / ray.d.z)];
+        let o = [
+            Vec4::splat(ray.o.x),
+            Vec4::splat(ray.o.y),
+            Vec4::splat(ray.o.z),
+        ];
+        let inv = [
+            Vec4::splat(1.0 / ray.d.x),
+            Vec4::splat(1.0 / ray.d.y),
+            Vec4::splat(1.0 / ray.d.z),
+        ];
         // Stack entries: (child, count, entry distance); count 0 = interior node. ArrayVec
         // leaves the storage uninitialised, which matters: zeroing it cost more than a node test.
         let mut stack: ArrayVec<(u32, u32, f32), STACK> = ArrayVec::new();
@@ -160,4 +185,3 @@ fn area(b: &Bvh2, k: usize) -> f32 {
     let d = bx.max - bx.min;
     d.x * d.y + d.y * d.z + d.z * d.x
 }
-

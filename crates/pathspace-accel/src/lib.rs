@@ -18,9 +18,9 @@ pub use blas::Blas;
 pub use tlas::{GroupId, Representation, TopLevel};
 
 use pathspace_math::{Bounds3, Ray, Transform};
+use pathspace_scene::{ObjectId, Scene, Shape};
 use static_level::StaticLevel;
 use triangle::TriAccel;
-use pathspace_scene::{ObjectId, Scene, Shape};
 
 /// The closest intersection found along a ray.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -55,7 +55,14 @@ impl Accel {
             .shapes
             .iter()
             .enumerate()
-            .map(|(i, s)| vec![Representation { blas: i as u32, to_world: None, object: s.object, shape: i as u32 }])
+            .map(|(i, s)| {
+                vec![Representation {
+                    blas: i as u32,
+                    to_world: None,
+                    object: s.object,
+                    shape: i as u32,
+                }]
+            })
             .collect();
         let source: Vec<TriAccel> = scene
             .shapes
@@ -65,7 +72,10 @@ impl Accel {
                 Shape::Mesh(m) => Some((g, m)),
                 _ => None,
             })
-            .flat_map(|(g, m)| (0..m.triangle_count()).map(move |i| TriAccel::new(m.triangle(i), i as u32, g as u32)))
+            .flat_map(|(g, m)| {
+                (0..m.triangle_count())
+                    .map(move |i| TriAccel::new(m.triangle(i), i as u32, g as u32))
+            })
             .collect();
         let merged = StaticLevel::new(source, scene.shapes.len());
         let top = TopLevel::build(&blas, reps, &|g| merged.contains(g));
@@ -88,7 +98,8 @@ impl Accel {
             self.merged.remove(group);
         }
         let merged = &self.merged;
-        self.top.set_representations(&self.blas, group, reps, &|g| merged.contains(g));
+        self.top
+            .set_representations(&self.blas, group, reps, &|g| merged.contains(g));
     }
 
     /// The representation that a hit belongs to.
@@ -125,9 +136,16 @@ impl Accel {
     /// Closest hit, asking `choose(group, representations)` which representation to test when the
     /// ray reaches a group's joint box.
     #[inline]
-    pub fn intersect_with(&self, ray: &Ray, choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice) -> Option<Hit> {
+    pub fn intersect_with(
+        &self,
+        ray: &Ray,
+        choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice,
+    ) -> Option<Hit> {
         let near = self.merged.intersect(ray);
-        let limited = Ray { t_max: near.map_or(ray.t_max, |h| h.t), ..*ray };
+        let limited = Ray {
+            t_max: near.map_or(ray.t_max, |h| h.t),
+            ..*ray
+        };
         self.top.intersect(&self.blas, &limited, choose).or(near)
     }
 
@@ -139,7 +157,11 @@ impl Accel {
 
     /// Whether anything blocks the ray, choosing representations like [`Self::intersect_with`].
     #[inline]
-    pub fn occluded_with(&self, ray: &Ray, choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice) -> bool {
+    pub fn occluded_with(
+        &self,
+        ray: &Ray,
+        choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice,
+    ) -> bool {
         self.merged.occluded(ray) || self.top.occluded(&self.blas, ray, choose)
     }
 }

@@ -4,9 +4,9 @@
 //! group that receives proxies leaves this level and is traced through the top level instead.
 
 use crate::blas::{build_triangle_bvh, intersect_triangle_bvh, occluded_triangle_bvh};
+use crate::bvh4::Bvh4;
 use crate::triangle::TriAccel;
 use crate::{GroupId, Hit};
-use crate::bvh4::Bvh4;
 use pathspace_math::Ray;
 
 /// Merged triangles of the static groups.
@@ -25,13 +25,22 @@ impl StaticLevel {
         for t in &source {
             members[t.group as usize] = true;
         }
-        let mut s = Self { source, members, bvh: None };
+        let mut s = Self {
+            source,
+            members,
+            bvh: None,
+        };
         s.rebuild();
         s
     }
 
     fn rebuild(&mut self) {
-        let tris: Vec<TriAccel> = self.source.iter().filter(|t| self.members[t.group as usize]).copied().collect();
+        let tris: Vec<TriAccel> = self
+            .source
+            .iter()
+            .filter(|t| self.members[t.group as usize])
+            .copied()
+            .collect();
         self.bvh = (!tris.is_empty()).then(|| build_triangle_bvh(tris));
     }
 
@@ -51,12 +60,20 @@ impl StaticLevel {
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let (bvh, tris) = self.bvh.as_ref()?;
-        intersect_triangle_bvh(bvh, tris, ray).map(|(t, tri, u, v)| Hit { t, prim: tri.prim, uv: (u, v), group: GroupId(tri.group), rep: 0 })
+        intersect_triangle_bvh(bvh, tris, ray).map(|(t, tri, u, v)| Hit {
+            t,
+            prim: tri.prim,
+            uv: (u, v),
+            group: GroupId(tri.group),
+            rep: 0,
+        })
     }
 
     /// Whether a merged triangle blocks the ray.
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
-        self.bvh.as_ref().is_some_and(|(bvh, tris)| occluded_triangle_bvh(bvh, tris, ray))
+        self.bvh
+            .as_ref()
+            .is_some_and(|(bvh, tris)| occluded_triangle_bvh(bvh, tris, ray))
     }
 }

@@ -7,7 +7,13 @@ fn scene_of(shapes: Vec<Shape>) -> Scene {
     let mut s = Scene::default();
     for (i, shape) in shapes.into_iter().enumerate() {
         let object = s.push_object(None, pathspace_scene::ObjectKind::Shape(i));
-        s.shapes.push(ShapeInstance { object, type_name: "test".into(), shape, material: MaterialId(0), emission: None });
+        s.shapes.push(ShapeInstance {
+            object,
+            type_name: "test".into(),
+            shape,
+            material: MaterialId(0),
+            emission: None,
+        });
     }
     s
 }
@@ -19,7 +25,8 @@ fn sphere_mesh(center: Vec3, r: f32, n: usize) -> TriangleMesh {
         for j in 0..=2 * n {
             let th = std::f32::consts::PI * i as f32 / n as f32;
             let ph = std::f32::consts::PI * j as f32 / n as f32;
-            m.positions.push(center + r * Vec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()));
+            m.positions
+                .push(center + r * Vec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()));
         }
     }
     let w = (2 * n + 1) as u32;
@@ -79,20 +86,34 @@ fn bvh_agrees_with_brute_force() {
 #[test]
 fn analytic_sphere_and_disk_hits() {
     let scene = scene_of(vec![
-        Shape::Sphere { center: Vec3::new(0.0, 0.0, 5.0), radius: 1.0, flip_normals: false },
-        Shape::Disk { to_world: Transform::translate(Vec3::new(0.0, 3.0, 0.0)) },
+        Shape::Sphere {
+            center: Vec3::new(0.0, 0.0, 5.0),
+            radius: 1.0,
+            flip_normals: false,
+        },
+        Shape::Disk {
+            to_world: Transform::translate(Vec3::new(0.0, 3.0, 0.0)),
+        },
     ]);
     let accel = Accel::build(&scene);
     let h = accel.intersect(&Ray::new(Vec3::ZERO, Vec3::Z)).unwrap();
     assert!((h.t - 4.0).abs() < 1e-5);
     assert_eq!(accel.hit_object(&h), ObjectId(0));
     // From inside the sphere the far side is hit.
-    let h = accel.intersect(&Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::Z)).unwrap();
+    let h = accel
+        .intersect(&Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::Z))
+        .unwrap();
     assert!((h.t - 1.0).abs() < 1e-5);
-    let h = accel.intersect(&Ray::new(Vec3::new(0.5, 3.0, -2.0), Vec3::Z)).unwrap();
+    let h = accel
+        .intersect(&Ray::new(Vec3::new(0.5, 3.0, -2.0), Vec3::Z))
+        .unwrap();
     assert_eq!(h.group, GroupId(1));
     assert!((h.t - 2.0).abs() < 1e-5);
-    assert!(accel.intersect(&Ray::new(Vec3::new(1.5, 3.0, -2.0), Vec3::Z)).is_none());
+    assert!(
+        accel
+            .intersect(&Ray::new(Vec3::new(1.5, 3.0, -2.0), Vec3::Z))
+            .is_none()
+    );
 }
 
 #[test]
@@ -100,7 +121,11 @@ fn representations_are_chosen_by_the_caller() {
     let scene = scene_of(vec![Shape::Mesh(Arc::new(TriangleMesh::rectangle()))]);
     let mut accel = Accel::build(&scene);
     let original = accel.top_level().group(GroupId(0))[0].clone();
-    let proxy = Representation { to_world: Some(Transform::translate(Vec3::new(5.0, 0.0, 0.0))), object: ObjectId(7), ..original.clone() };
+    let proxy = Representation {
+        to_world: Some(Transform::translate(Vec3::new(5.0, 0.0, 0.0))),
+        object: ObjectId(7),
+        ..original.clone()
+    };
     accel.set_representations(GroupId(0), vec![original, proxy]);
     let ray = Ray::new(Vec3::new(5.0, 0.0, -1.0), Vec3::Z);
     // The joint box covers both; the original is not under this ray, the proxy is.

@@ -3,8 +3,8 @@
 //! which representation to test once the ray reaches that box (paper §5.2, appendix A).
 
 use crate::blas::Blas;
-use crate::{Hit, RepChoice};
 use crate::bvh2::Bvh2;
+use crate::{Hit, RepChoice};
 use pathspace_math::{Bounds3, Ray, Transform, Vec3};
 use pathspace_scene::ObjectId;
 
@@ -35,7 +35,6 @@ pub struct TopLevel {
     world: Bounds3,
 }
 
-
 fn rep_bounds(blas: &[Blas], rep: &Representation) -> Bounds3 {
     let b = blas[rep.blas as usize].bounds();
     match &rep.to_world {
@@ -53,8 +52,18 @@ fn rep_bounds(blas: &[Blas], rep: &Representation) -> Bounds3 {
 impl TopLevel {
     /// Build over groups of representations.
     /// Groups for which `merged` is true are traced elsewhere and left out of the tree.
-    pub fn build(blas: &[Blas], groups: Vec<Vec<Representation>>, merged: &dyn Fn(GroupId) -> bool) -> Self {
-        let mut t = Self { groups, group_bounds: vec![], bvh: Bvh2::default(), traced: vec![], world: Bounds3::EMPTY };
+    pub fn build(
+        blas: &[Blas],
+        groups: Vec<Vec<Representation>>,
+        merged: &dyn Fn(GroupId) -> bool,
+    ) -> Self {
+        let mut t = Self {
+            groups,
+            group_bounds: vec![],
+            bvh: Bvh2::default(),
+            traced: vec![],
+            world: Bounds3::EMPTY,
+        };
         t.rebuild(blas, merged);
         t
     }
@@ -80,17 +89,39 @@ impl TopLevel {
     }
 
     /// Replace a group's representations and rebuild the hierarchy.
-    pub fn set_representations(&mut self, blas: &[Blas], g: GroupId, reps: Vec<Representation>, merged: &dyn Fn(GroupId) -> bool) {
+    pub fn set_representations(
+        &mut self,
+        blas: &[Blas],
+        g: GroupId,
+        reps: Vec<Representation>,
+        merged: &dyn Fn(GroupId) -> bool,
+    ) {
         self.groups[g.0 as usize] = reps;
         self.rebuild(blas, merged);
     }
 
     /// Recompute joint boxes and rebuild the tree (cheap: one entry per object).
     pub fn rebuild(&mut self, blas: &[Blas], merged: &dyn Fn(GroupId) -> bool) {
-        self.group_bounds = self.groups.iter().map(|reps| reps.iter().fold(Bounds3::EMPTY, |b, r| b.union(rep_bounds(blas, r)))).collect();
-        self.world = self.group_bounds.iter().fold(Bounds3::EMPTY, |a, b| a.union(*b));
-        self.traced = (0..self.groups.len() as u32).filter(|&g| !self.group_bounds[g as usize].is_empty() && !merged(GroupId(g))).collect();
-        let boxes: Vec<Bounds3> = self.traced.iter().map(|&g| self.group_bounds[g as usize]).collect();
+        self.group_bounds = self
+            .groups
+            .iter()
+            .map(|reps| {
+                reps.iter()
+                    .fold(Bounds3::EMPTY, |b, r| b.union(rep_bounds(blas, r)))
+            })
+            .collect();
+        self.world = self
+            .group_bounds
+            .iter()
+            .fold(Bounds3::EMPTY, |a, b| a.union(*b));
+        self.traced = (0..self.groups.len() as u32)
+            .filter(|&g| !self.group_bounds[g as usize].is_empty() && !merged(GroupId(g)))
+            .collect();
+        let boxes: Vec<Bounds3> = self
+            .traced
+            .iter()
+            .map(|&g| self.group_bounds[g as usize])
+            .collect();
         // One group per leaf: the leaf's box is the group's joint box.
         self.bvh = Bvh2::build(&boxes, 1);
     }
@@ -99,18 +130,29 @@ impl TopLevel {
     /// reaches; `leaf` returns a new t_max (closest hit) or `None` to stop (any hit).
     #[inline]
     fn traverse(&self, ray: &Ray, mut leaf: impl FnMut(GroupId, f32) -> Option<f32>) {
-        self.bvh.traverse(ray, |k, t_max| leaf(GroupId(self.traced[k as usize]), t_max));
+        self.bvh.traverse(ray, |k, t_max| {
+            leaf(GroupId(self.traced[k as usize]), t_max)
+        });
     }
 
     fn local_ray(ray: &Ray, rep: &Representation) -> Ray {
         match &rep.to_world {
             None => *ray,
-            Some(t) => Ray::with_t_max(t.inv.transform_point3(ray.o), t.inv.transform_vector3(ray.d), ray.t_max),
+            Some(t) => Ray::with_t_max(
+                t.inv.transform_point3(ray.o),
+                t.inv.transform_vector3(ray.d),
+                ray.t_max,
+            ),
         }
     }
 
     /// Closest hit.
-    pub fn intersect(&self, blas: &[Blas], ray: &Ray, choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice) -> Option<Hit> {
+    pub fn intersect(
+        &self,
+        blas: &[Blas],
+        ray: &Ray,
+        choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice,
+    ) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         self.traverse(ray, |g, t_max| {
             let reps = &self.groups[g.0 as usize];
@@ -119,7 +161,13 @@ impl TopLevel {
                 let mut local = Self::local_ray(ray, rep);
                 local.t_max = t_max;
                 if let Some((t, prim, u, v)) = blas[rep.blas as usize].intersect(&local) {
-                    best = Some(Hit { t, prim, uv: (u, v), group: g, rep: ri });
+                    best = Some(Hit {
+                        t,
+                        prim,
+                        uv: (u, v),
+                        group: g,
+                        rep: ri,
+                    });
                     return Some(t);
                 }
             }
@@ -129,7 +177,12 @@ impl TopLevel {
     }
 
     /// Any hit before `ray.t_max`.
-    pub fn occluded(&self, blas: &[Blas], ray: &Ray, choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice) -> bool {
+    pub fn occluded(
+        &self,
+        blas: &[Blas],
+        ray: &Ray,
+        choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice,
+    ) -> bool {
         let mut hit = false;
         self.traverse(ray, |g, t_max| {
             let reps = &self.groups[g.0 as usize];

@@ -17,7 +17,13 @@ pub struct TriAccel {
 impl TriAccel {
     /// Corners → accelerated triangle.
     pub fn new(p: [Vec3; 3], prim: u32, group: u32) -> Self {
-        Self { v0: p[0], e1: p[1] - p[0], e2: p[2] - p[0], prim, group }
+        Self {
+            v0: p[0],
+            e1: p[1] - p[0],
+            e2: p[2] - p[0],
+            prim,
+            group,
+        }
     }
 
     /// Hit distance and barycentrics (b1, b2) when the ray meets the triangle in (0, t_max).

@@ -22,14 +22,26 @@ pub fn run(a: CompareArgs) -> Result<()> {
     let img = read_exr(&a.image, None)?;
     let reference = read_exr(&a.reference, None)?;
     if (img.width, img.height) != (reference.width, reference.height) {
-        bail!("image is {}x{} but the reference is {}x{}", img.width, img.height, reference.width, reference.height);
+        bail!(
+            "image is {}x{} but the reference is {}x{}",
+            img.width,
+            img.height,
+            reference.width,
+            reference.height
+        );
     }
     let rel = pathspace_render::image_io::rel_mse(&img, &reference);
     let (li, lr) = (luminance(img.mean()), luminance(reference.mean()));
     if a.json {
-        println!("{{\"rel_mse\": {rel:.6e}, \"mean_luminance\": {li:.6}, \"reference_mean_luminance\": {lr:.6}, \"luminance_ratio\": {:.6}}}", li / lr);
+        println!(
+            "{{\"rel_mse\": {rel:.6e}, \"mean_luminance\": {li:.6}, \"reference_mean_luminance\": {lr:.6}, \"luminance_ratio\": {:.6}}}",
+            li / lr
+        );
     } else {
-        println!("relMSE {rel:.4e}  mean luminance {li:.5} vs {lr:.5} (ratio {:.4})", li / lr);
+        println!(
+            "relMSE {rel:.4e}  mean luminance {li:.5} vs {lr:.5} (ratio {:.4})",
+            li / lr
+        );
     }
     Ok(())
 }

@@ -26,14 +26,29 @@ fn describe(s: &Scene) -> String {
     let f = &s.settings.film;
     out += &format!(
         "film {}x{}, {} spp, integrator {} (max_depth {}, rr_depth {})\n",
-        f.width, f.height, s.settings.spp, s.settings.integrator.kind, s.settings.integrator.max_depth, s.settings.integrator.rr_depth
+        f.width,
+        f.height,
+        s.settings.spp,
+        s.settings.integrator.kind,
+        s.settings.integrator.max_depth,
+        s.settings.integrator.rr_depth
     );
     let c = &s.camera;
     let pos = c.to_world.at(0.0).point(pathspace_math::Vec3::ZERO);
-    let dir = c.to_world.at(0.0).vector(pathspace_math::Vec3::Z).normalize();
-    out += &format!("camera perspective fov {} ({:?}) at ({:.3}, {:.3}, {:.3}) looking ({:.3}, {:.3}, {:.3})\n", c.fov, c.fov_axis, pos.x, pos.y, pos.z, dir.x, dir.y, dir.z);
+    let dir = c
+        .to_world
+        .at(0.0)
+        .vector(pathspace_math::Vec3::Z)
+        .normalize();
+    out += &format!(
+        "camera perspective fov {} ({:?}) at ({:.3}, {:.3}, {:.3}) looking ({:.3}, {:.3}, {:.3})\n",
+        c.fov, c.fov_axis, pos.x, pos.y, pos.z, dir.x, dir.y, dir.z
+    );
     out += "objects:\n";
-    out += &format!("  {:>4}  {:<24} {:<10} {:<20} {}\n", "id", "name", "shape", "material", "lobes");
+    out += &format!(
+        "  {:>4}  {:<24} {:<10} {:<20} {}\n",
+        "id", "name", "shape", "material", "lobes"
+    );
     for o in &s.objects {
         match o.kind {
             ObjectKind::Shape(i) => {
@@ -48,12 +63,22 @@ fn describe(s: &Scene) -> String {
                     o.id.0,
                     o.name,
                     sh.type_name,
-                    format!("{} ({})", s.material_names[sh.material.0 as usize], m.type_name()),
+                    format!(
+                        "{} ({})",
+                        s.material_names[sh.material.0 as usize],
+                        m.type_name()
+                    ),
                     lobes
                 );
             }
             ObjectKind::Light(l) => {
-                out += &format!("  {:>4}  {:<24} {:<10} {:<20} L\n", o.id.0, o.name, "-", s.lights[l].kind.type_name());
+                out += &format!(
+                    "  {:>4}  {:<24} {:<10} {:<20} L\n",
+                    o.id.0,
+                    o.name,
+                    "-",
+                    s.lights[l].kind.type_name()
+                );
             }
         }
     }
@@ -61,12 +86,29 @@ fn describe(s: &Scene) -> String {
     for l in &s.lights {
         let detail = match &l.kind {
             LightKind::Area { radiance, .. } => format!("radiance {radiance:?}"),
-            LightKind::Point { position, intensity } => format!("at {position:?}, intensity {intensity:?}"),
-            LightKind::Spot { intensity, cutoff_angle, beam_width, .. } => format!("intensity {intensity:?}, cutoff {cutoff_angle}°, beam {beam_width}°"),
-            LightKind::Directional { direction, irradiance } => format!("direction {direction:?}, irradiance {irradiance:?}"),
+            LightKind::Point {
+                position,
+                intensity,
+            } => format!("at {position:?}, intensity {intensity:?}"),
+            LightKind::Spot {
+                intensity,
+                cutoff_angle,
+                beam_width,
+                ..
+            } => format!("intensity {intensity:?}, cutoff {cutoff_angle}°, beam {beam_width}°"),
+            LightKind::Directional {
+                direction,
+                irradiance,
+            } => format!("direction {direction:?}, irradiance {irradiance:?}"),
             LightKind::Constant { radiance } => format!("radiance {radiance:?}"),
         };
-        out += &format!("  {:>4}  {:<24} {:<10} {}\n", l.object.0, s.object_name(l.object), l.kind.type_name(), detail);
+        out += &format!(
+            "  {:>4}  {:<24} {:<10} {}\n",
+            l.object.0,
+            s.object_name(l.object),
+            l.kind.type_name(),
+            detail
+        );
     }
     out
 }

@@ -2,7 +2,10 @@
 
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use pathspace_render::{Film, PathSettings, PathTracer, PerspectiveCamera, RenderScene, render_film, write_image};
+use pathspace_render::{
+    Film, PathSettings, PathTracer, PerspectiveCamera, RenderJob, RenderScene, render_film,
+    write_image,
+};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -44,7 +47,9 @@ pub struct RenderArgs {
 
 /// Parse `NAME=VALUE`.
 pub fn parse_param(s: &str) -> Result<(String, String), String> {
-    let (k, v) = s.split_once('=').ok_or_else(|| format!("expected NAME=VALUE, found '{s}'"))?;
+    let (k, v) = s
+        .split_once('=')
+        .ok_or_else(|| format!("expected NAME=VALUE, found '{s}'"))?;
     if k.is_empty() {
         return Err(format!("expected NAME=VALUE, found '{s}'"));
     }
@@ -53,9 +58,18 @@ pub fn parse_param(s: &str) -> Result<(String, String), String> {
 
 /// Render as the arguments say.
 pub fn run(a: RenderArgs) -> Result<()> {
-    match a.output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+    match a
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
         Some("exr" | "png") => {}
-        _ => bail!("{}: unsupported output format (expected a .exr or .png file name)", a.output.display()),
+        _ => bail!(
+            "{}: unsupported output format (expected a .exr or .png file name)",
+            a.output.display()
+        ),
     }
     if let Some(dir) = a.output.parent().filter(|d| !d.as_os_str().is_empty())
         && !dir.is_dir()
@@ -64,15 +78,23 @@ pub fn run(a: RenderArgs) -> Result<()> {
     }
     let scene = pathspace_scene::io::load_mitsuba(&a.scene, &a.define)?;
     let film_settings = scene.settings.film;
-    let (width, height) = (a.width.unwrap_or(film_settings.width), a.height.unwrap_or(film_settings.height));
+    let (width, height) = (
+        a.width.unwrap_or(film_settings.width),
+        a.height.unwrap_or(film_settings.height),
+    );
     let spp = a.spp.unwrap_or(scene.settings.spp);
     let max_depth = a.max_depth.unwrap_or(scene.settings.integrator.max_depth);
     let settings = PathSettings::from_mitsuba(max_depth, scene.settings.integrator.rr_depth);
     if let pathspace_scene::ReconstructionFilter::Gaussian { .. } = film_settings.filter {
-        tracing::warn!("the scene asks for a gaussian reconstruction filter; pathspace renders with a box filter");
+        tracing::warn!(
+            "the scene asks for a gaussian reconstruction filter; pathspace renders with a box filter"
+        );
     }
 
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(a.threads.unwrap_or(0) as usize).build().context("cannot start worker threads")?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0) as usize)
+        .build()
+        .context("cannot start worker threads")?;
     let t0 = Instant::now();
     let rscene = pool.install(|| RenderScene::new(scene));
     let build_s = t0.elapsed().as_secs_f64();
@@ -91,12 +113,26 @@ pub fn run(a: RenderArgs) -> Result<()> {
         });
     }
     let total = width as u64 * height as u64 * spp as u64;
-    let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total)
+    };
     bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent}% ({eta} left)").unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {wide_bar} {percent}% ({eta} left)",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let t1 = Instant::now();
-    let stats = pool.install(|| render_film(&rscene, &camera, &integrator, &mut film, spp, a.seed, &cancel, &|d| bar.set_position(d)));
+    let job = RenderJob {
+        scene: &rscene,
+        camera: &camera,
+        integrator: &integrator,
+        spp,
+        seed: a.seed,
+    };
+    let stats = pool.install(|| render_film(&job, &mut film, &cancel, &|d| bar.set_position(d)));
     let render_s = t1.elapsed().as_secs_f64();
     bar.finish_and_clear();
     let image = film.image();
@@ -108,14 +144,25 @@ pub fn run(a: RenderArgs) -> Result<()> {
         width,
         height,
         film.min_spp(),
-        if stats.cancelled { " (interrupted)" } else { "" },
+        if stats.cancelled {
+            " (interrupted)"
+        } else {
+            ""
+        },
         render_s,
         build_s,
         sps / 1e6,
-        if stats.invalid > 0 { format!(", {} invalid samples dropped", stats.invalid) } else { String::new() }
+        if stats.invalid > 0 {
+            format!(", {} invalid samples dropped", stats.invalid)
+        } else {
+            String::new()
+        }
     );
     if stats.cancelled {
-        bail!("interrupted; wrote the {} spp rendered so far", film.min_spp());
+        bail!(
+            "interrupted; wrote the {} spp rendered so far",
+            film.min_spp()
+        );
     }
     Ok(())
 }

@@ -30,13 +30,31 @@ fn assert_render_fails(name: &str, scene_text: &str, extra: &[&str], expect: &st
     let scene = dir.join("scene.xml");
     std::fs::write(&scene, scene_text).unwrap();
     let out = dir.join("out.exr");
-    let o = bin().arg("render").arg(&scene).args(extra).arg("-o").arg(&out).output().unwrap();
+    let o = bin()
+        .arg("render")
+        .arg(&scene)
+        .args(extra)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(!o.status.success(), "{name}: expected failure");
     let err = stderr(&o);
     let lines: Vec<&str> = err.lines().collect();
-    assert_eq!(lines.len(), 1, "{name}: expected one error line, got {err:?}");
-    assert!(lines[0].contains(expect), "{name}: {:?} does not contain {expect:?}", lines[0]);
-    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(
+        lines.len(),
+        1,
+        "{name}: expected one error line, got {err:?}"
+    );
+    assert!(
+        lines[0].contains(expect),
+        "{name}: {:?} does not contain {expect:?}",
+        lines[0]
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(left.len(), 1, "{name}: files left behind: {left:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -48,18 +66,34 @@ SHAPE
 
 #[test]
 fn malformed_xml_is_reported_with_line_and_column() {
-    assert_render_fails("xml", "<scene>\n  <shape type=\"sphere\">\n</scene>\n", &[], "scene.xml:3:");
+    assert_render_fails(
+        "xml",
+        "<scene>\n  <shape type=\"sphere\">\n</scene>\n",
+        &[],
+        "scene.xml:3:",
+    );
 }
 
 #[test]
 fn unknown_plugin_is_reported_with_its_position() {
-    let text = SMALL.replace("SHAPE", "<shape type=\"sphere\">\n  <bsdf type=\"hair\"/>\n</shape>");
-    assert_render_fails("plugin", &text, &[], "scene.xml:4:3: unsupported bsdf type 'hair'");
+    let text = SMALL.replace(
+        "SHAPE",
+        "<shape type=\"sphere\">\n  <bsdf type=\"hair\"/>\n</shape>",
+    );
+    assert_render_fails(
+        "plugin",
+        &text,
+        &[],
+        "scene.xml:4:3: unsupported bsdf type 'hair'",
+    );
 }
 
 #[test]
 fn missing_mesh_is_reported_with_the_referencing_element() {
-    let text = SMALL.replace("SHAPE", "<shape type=\"ply\">\n  <string name=\"filename\" value=\"missing.ply\"/>\n</shape>");
+    let text = SMALL.replace(
+        "SHAPE",
+        "<shape type=\"ply\">\n  <string name=\"filename\" value=\"missing.ply\"/>\n</shape>",
+    );
     assert_render_fails("mesh", &text, &[], "scene.xml:4:3: cannot load");
 }
 
@@ -67,15 +101,30 @@ fn missing_mesh_is_reported_with_the_referencing_element() {
 fn bad_sample_counts_are_rejected_before_rendering() {
     let text = SMALL.replace("SHAPE", "");
     assert_render_fails("spp0", &text, &["--spp", "0"], "--spp");
-    assert_render_fails("sppx", &text, &["--spp", "many"], "invalid value 'many' for '--spp");
+    assert_render_fails(
+        "sppx",
+        &text,
+        &["--spp", "many"],
+        "invalid value 'many' for '--spp",
+    );
 }
 
 #[test]
 fn unsupported_output_format_is_rejected_before_rendering() {
     let dir = temp_dir("format");
-    let o = bin().arg("render").arg(workspace().join("scenes/cornell-box.xml")).arg("-o").arg(dir.join("x.tiff")).output().unwrap();
+    let o = bin()
+        .arg("render")
+        .arg(workspace().join("scenes/cornell-box.xml"))
+        .arg("-o")
+        .arg(dir.join("x.tiff"))
+        .output()
+        .unwrap();
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("unsupported output format"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("unsupported output format"),
+        "{}",
+        stderr(&o)
+    );
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
 }
 
@@ -87,7 +136,20 @@ fn renders_the_bundled_cornell_box_to_png_and_exr_deterministically() {
         let o = bin()
             .arg("render")
             .arg(&scene)
-            .args(["--spp", "4", "--width", "48", "--height", "32", "--seed", "5", "--threads", threads, "-q", "-o"])
+            .args([
+                "--spp",
+                "4",
+                "--width",
+                "48",
+                "--height",
+                "32",
+                "--seed",
+                "5",
+                "--threads",
+                threads,
+                "-q",
+                "-o",
+            ])
             .arg(out)
             .output()
             .unwrap();
@@ -96,22 +158,42 @@ fn renders_the_bundled_cornell_box_to_png_and_exr_deterministically() {
     run("1", &dir.join("a.exr"));
     run("2", &dir.join("b.exr"));
     run("2", &dir.join("c.png"));
-    let (a, b) = (std::fs::read(dir.join("a.exr")).unwrap(), std::fs::read(dir.join("b.exr")).unwrap());
+    let (a, b) = (
+        std::fs::read(dir.join("a.exr")).unwrap(),
+        std::fs::read(dir.join("b.exr")).unwrap(),
+    );
     assert_eq!(a, b, "EXR bytes differ between 1 and 2 threads");
     let png = std::fs::read(dir.join("c.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     let img = pathspace_render::read_exr(&dir.join("a.exr"), None).unwrap();
     assert_eq!((img.width, img.height), (48, 32));
-    assert!(img.mean().min_element() > 0.0, "the box should not be black");
+    assert!(
+        img.mean().min_element() > 0.0,
+        "the box should not be black"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn info_lists_objects_lights_and_lobes() {
-    let o = bin().arg("info").arg(workspace().join("scenes/caustic-box.xml")).output().unwrap();
+    let o = bin()
+        .arg("info")
+        .arg(workspace().join("scenes/caustic-box.xml"))
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
-    for needle in ["glass_bunny", "obj", "S^R S^T", "glossy_floor (roughplastic)", "D^R G^R", "key_spot", "spot", "fill_light", "+ L (area)"] {
+    for needle in [
+        "glass_bunny",
+        "obj",
+        "S^R S^T",
+        "glossy_floor (roughplastic)",
+        "D^R G^R",
+        "key_spot",
+        "spot",
+        "fill_light",
+        "+ L (area)",
+    ] {
         assert!(text.contains(needle), "missing {needle:?} in\n{text}");
     }
 }
@@ -120,9 +202,21 @@ fn info_lists_objects_lights_and_lobes() {
 fn compare_reports_zero_error_for_identical_images() {
     let dir = temp_dir("compare");
     let out = dir.join("a.exr");
-    let o = bin().arg("render").arg(workspace().join("scenes/cornell-box.xml")).args(["--spp", "2", "--width", "16", "--height", "16", "-q", "-o"]).arg(&out).output().unwrap();
+    let o = bin()
+        .arg("render")
+        .arg(workspace().join("scenes/cornell-box.xml"))
+        .args(["--spp", "2", "--width", "16", "--height", "16", "-q", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = bin().arg("compare").arg(&out).arg(&out).arg("--json").output().unwrap();
+    let o = bin()
+        .arg("compare")
+        .arg(&out)
+        .arg(&out)
+        .arg("--json")
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("\"rel_mse\": 0.000000e0"), "{text}");
     std::fs::remove_dir_all(&dir).unwrap();

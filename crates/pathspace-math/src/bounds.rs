@@ -20,11 +20,17 @@ impl Default for Bounds3 {
 
 impl Bounds3 {
     /// The empty box (identity of `union`).
-    pub const EMPTY: Bounds3 = Bounds3 { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
+    pub const EMPTY: Bounds3 = Bounds3 {
+        min: Vec3::splat(f32::INFINITY),
+        max: Vec3::splat(f32::NEG_INFINITY),
+    };
 
     /// Box spanning two corners.
     pub fn new(a: Vec3, b: Vec3) -> Self {
-        Self { min: a.min(b), max: a.max(b) }
+        Self {
+            min: a.min(b),
+            max: a.max(b),
+        }
     }
 
     /// Box around a set of points.
@@ -40,13 +46,19 @@ impl Bounds3 {
     /// Smallest box holding `self` and `p`.
     #[inline]
     pub fn expand(self, p: Vec3) -> Self {
-        Self { min: self.min.min(p), max: self.max.max(p) }
+        Self {
+            min: self.min.min(p),
+            max: self.max.max(p),
+        }
     }
 
     /// Smallest box holding both boxes.
     #[inline]
     pub fn union(self, o: Bounds3) -> Self {
-        Self { min: self.min.min(o.min), max: self.max.max(o.max) }
+        Self {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
     }
 
     /// Extent along each axis.
@@ -85,7 +97,14 @@ impl Bounds3 {
     /// Bounding sphere (centre, radius).
     pub fn bounding_sphere(&self) -> (Vec3, f32) {
         let c = self.center();
-        (c, if self.is_empty() { 0.0 } else { (self.max - c).length() })
+        (
+            c,
+            if self.is_empty() {
+                0.0
+            } else {
+                (self.max - c).length()
+            },
+        )
     }
 
     /// Slab test against a ray with precomputed reciprocal direction; returns the entry
@@ -115,7 +134,8 @@ mod tests {
 
     #[test]
     fn union_and_area() {
-        let b = Bounds3::new(Vec3::ZERO, Vec3::ONE).union(Bounds3::new(Vec3::ONE, Vec3::splat(2.0)));
+        let b =
+            Bounds3::new(Vec3::ZERO, Vec3::ONE).union(Bounds3::new(Vec3::ONE, Vec3::splat(2.0)));
         assert_eq!(b.surface_area(), 24.0);
         assert!(Bounds3::EMPTY.is_empty());
         assert_eq!(Bounds3::EMPTY.surface_area(), 0.0);

@@ -16,13 +16,21 @@ pub fn luminance(c: Rgb) -> f32 {
 /// sRGB transfer function (linear → display), IEC 61966-2-1.
 #[inline]
 pub fn linear_to_srgb(x: f32) -> f32 {
-    if x <= 0.0031308 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
+    if x <= 0.0031308 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    }
 }
 
 /// Inverse sRGB transfer function (display → linear).
 #[inline]
 pub fn srgb_to_linear(x: f32) -> f32 {
-    if x <= 0.04045 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
+    if x <= 0.04045 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
 }
 
 #[cfg(test)]

@@ -14,7 +14,10 @@ pub struct Distribution1D {
 impl Distribution1D {
     /// Distribution proportional to `weights`; all-zero weights fall back to uniform.
     pub fn new(weights: &[f32]) -> Self {
-        let mut w: Vec<f32> = weights.iter().map(|&x| if x.is_finite() && x > 0.0 { x } else { 0.0 }).collect();
+        let mut w: Vec<f32> = weights
+            .iter()
+            .map(|&x| if x.is_finite() && x > 0.0 { x } else { 0.0 })
+            .collect();
         let mut total: f64 = w.iter().map(|&x| x as f64).sum();
         if total <= 0.0 {
             w.iter_mut().for_each(|x| *x = 1.0);
@@ -30,7 +33,11 @@ impl Distribution1D {
         if let Some(last) = cdf.last_mut() {
             *last = 1.0;
         }
-        Self { weights: w, cdf, total: total as f32 }
+        Self {
+            weights: w,
+            cdf,
+            total: total as f32,
+        }
     }
 
     /// Number of items.
@@ -59,12 +66,20 @@ impl Distribution1D {
     pub fn sample(&self, u: f32) -> (usize, f32, f32) {
         let n = self.weights.len();
         // Largest i with cdf[i] <= u, among items of non-zero probability.
-        let mut i = self.cdf.partition_point(|&c| c <= u).saturating_sub(1).min(n - 1);
+        let mut i = self
+            .cdf
+            .partition_point(|&c| c <= u)
+            .saturating_sub(1)
+            .min(n - 1);
         while self.weights[i] == 0.0 && i + 1 < n {
             i += 1;
         }
         let (lo, hi) = (self.cdf[i], self.cdf[i + 1]);
-        let u_rem = if hi > lo { ((u - lo) / (hi - lo)).clamp(0.0, 1.0 - f32::EPSILON) } else { 0.0 };
+        let u_rem = if hi > lo {
+            ((u - lo) / (hi - lo)).clamp(0.0, 1.0 - f32::EPSILON)
+        } else {
+            0.0
+        };
         (i, self.pmf(i), u_rem)
     }
 }
@@ -81,17 +96,28 @@ pub struct Distribution2D {
 impl Distribution2D {
     /// Distribution over a `width × height` grid of weights, row-major.
     pub fn new(weights: &[f32], width: usize, height: usize) -> Self {
-        let conditional: Vec<Distribution1D> =
-            (0..height).map(|y| Distribution1D::new(&weights[y * width..(y + 1) * width])).collect();
-        let row_sums: Vec<f32> = (0..height).map(|y| weights[y * width..(y + 1) * width].iter().sum()).collect();
-        Self { conditional, marginal: Distribution1D::new(&row_sums), width, height }
+        let conditional: Vec<Distribution1D> = (0..height)
+            .map(|y| Distribution1D::new(&weights[y * width..(y + 1) * width]))
+            .collect();
+        let row_sums: Vec<f32> = (0..height)
+            .map(|y| weights[y * width..(y + 1) * width].iter().sum())
+            .collect();
+        Self {
+            conditional,
+            marginal: Distribution1D::new(&row_sums),
+            width,
+            height,
+        }
     }
 
     /// Sample a point in [0,1]²; returns the point and its density with respect to area.
     pub fn sample(&self, u: Vec2) -> (Vec2, f32) {
         let (y, py, uy) = self.marginal.sample(u.y);
         let (x, px, ux) = self.conditional[y].sample(u.x);
-        let p = Vec2::new((x as f32 + ux) / self.width as f32, (y as f32 + uy) / self.height as f32);
+        let p = Vec2::new(
+            (x as f32 + ux) / self.width as f32,
+            (y as f32 + uy) / self.height as f32,
+        );
         (p, px * py * (self.width * self.height) as f32)
     }
 
@@ -124,7 +150,10 @@ mod tests {
         for (i, &c) in counts.iter().enumerate() {
             let p = d.pmf(i) as f64;
             let sigma = (n as f64 * p * (1.0 - p)).sqrt();
-            assert!((c as f64 - n as f64 * p).abs() <= 5.0 * sigma + 1.0, "item {i}: {c}");
+            assert!(
+                (c as f64 - n as f64 * p).abs() <= 5.0 * sigma + 1.0,
+                "item {i}: {c}"
+            );
         }
     }
 

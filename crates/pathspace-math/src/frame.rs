@@ -31,7 +31,11 @@ impl Frame {
         if s == Vec3::ZERO {
             return Self::from_normal(n);
         }
-        Self { s, t: n.cross(s), n }
+        Self {
+            s,
+            t: n.cross(s),
+            n,
+        }
     }
 
     /// World → local.
@@ -53,9 +57,16 @@ mod tests {
 
     #[test]
     fn frame_is_orthonormal_and_round_trips() {
-        for n in [Vec3::Z, -Vec3::Z, Vec3::new(1.0, 2.0, 3.0).normalize(), Vec3::new(0.3, -0.9, -0.1).normalize()] {
+        for n in [
+            Vec3::Z,
+            -Vec3::Z,
+            Vec3::new(1.0, 2.0, 3.0).normalize(),
+            Vec3::new(0.3, -0.9, -0.1).normalize(),
+        ] {
             let f = Frame::from_normal(n);
-            assert!(f.s.dot(f.t).abs() < 1e-5 && f.s.dot(f.n).abs() < 1e-5 && f.t.dot(f.n).abs() < 1e-5);
+            assert!(
+                f.s.dot(f.t).abs() < 1e-5 && f.s.dot(f.n).abs() < 1e-5 && f.t.dot(f.n).abs() < 1e-5
+            );
             assert!((f.s.cross(f.t) - f.n).length() < 1e-5);
             let v = Vec3::new(0.2, -0.5, 0.7);
             assert!((f.to_world(f.to_local(v)) - v).length() < 1e-5);

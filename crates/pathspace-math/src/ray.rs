@@ -17,7 +17,11 @@ impl Ray {
     /// A ray of unbounded extent.
     #[inline]
     pub fn new(o: Vec3, d: Vec3) -> Self {
-        Self { o, d, t_max: f32::INFINITY }
+        Self {
+            o,
+            d,
+            t_max: f32::INFINITY,
+        }
     }
 
     /// A ray limited to `t < t_max`.
@@ -40,7 +44,11 @@ impl Ray {
 pub fn offset_ray_origin(p: Vec3, ng: Vec3, w: Vec3) -> Vec3 {
     let scale = 1e-5 * (1.0 + p.abs().max_element());
     let offset = ng * scale;
-    if w.dot(ng) < 0.0 { p - offset } else { p + offset }
+    if w.dot(ng) < 0.0 {
+        p - offset
+    } else {
+        p + offset
+    }
 }
 
 /// A ray from `p` (with geometric normal `ng`) in direction `d`.

@@ -15,7 +15,10 @@ const MULT: u64 = 0x5851_f42d_4c95_7f2d;
 impl Pcg32 {
     /// Generator for `seed` on stream `stream` (distinct streams are independent sequences).
     pub fn new(seed: u64, stream: u64) -> Self {
-        let mut r = Self { state: 0, inc: (stream << 1) | 1 };
+        let mut r = Self {
+            state: 0,
+            inc: (stream << 1) | 1,
+        };
         r.next_u32();
         r.state = r.state.wrapping_add(seed);
         r.next_u32();
@@ -24,7 +27,10 @@ impl Pcg32 {
 
     /// Generator for sample `index` of the item `key` (a pixel, a photon) under `seed`.
     pub fn for_sample(seed: u64, key: u64, index: u64) -> Self {
-        Self::new(mix64(seed ^ mix64(index.wrapping_add(0x9e37_79b9_7f4a_7c15))), key)
+        Self::new(
+            mix64(seed ^ mix64(index.wrapping_add(0x9e37_79b9_7f4a_7c15))),
+            key,
+        )
     }
 
     /// Next uniformly distributed 32-bit integer.
@@ -67,7 +73,14 @@ mod tests {
     fn matches_reference_pcg32_sequence() {
         // pcg32-demo with seed 42, stream 54 (O'Neill's reference output).
         let mut r = Pcg32::new(42, 54);
-        let expected = [0xa15c02b7u32, 0x7b47f409, 0xba1d3330, 0x83d2f293, 0xbfa4784b, 0xcbed606e];
+        let expected = [
+            0xa15c02b7u32,
+            0x7b47f409,
+            0xba1d3330,
+            0x83d2f293,
+            0xbfa4784b,
+            0xcbed606e,
+        ];
         for e in expected {
             assert_eq!(r.next_u32(), e);
         }

@@ -126,7 +126,13 @@ mod tests {
         assert!((integrate_pdf(square_to_cosine_hemisphere_pdf) - 1.0).abs() < 0.01);
         assert!((integrate_pdf(square_to_uniform_hemisphere_pdf) - 1.0).abs() < 0.01);
         let cos_max = 0.8f32;
-        let cone = |v: Vec3| if v.z >= cos_max { square_to_uniform_cone_pdf(cos_max) } else { 0.0 };
+        let cone = |v: Vec3| {
+            if v.z >= cos_max {
+                square_to_uniform_cone_pdf(cos_max)
+            } else {
+                0.0
+            }
+        };
         assert!((integrate_pdf(cone) - 1.0).abs() < 0.02);
     }
 

@@ -19,7 +19,10 @@ impl Default for Transform {
 
 impl Transform {
     /// The identity.
-    pub const IDENTITY: Transform = Transform { m: Mat4::IDENTITY, inv: Mat4::IDENTITY };
+    pub const IDENTITY: Transform = Transform {
+        m: Mat4::IDENTITY,
+        inv: Mat4::IDENTITY,
+    };
 
     /// Transform from a matrix; `None` when it is singular or not finite.
     pub fn from_matrix(m: Mat4) -> Option<Self> {
@@ -27,12 +30,18 @@ impl Transform {
         if !det.is_finite() || det.abs() < 1e-30 {
             return None;
         }
-        Some(Self { m, inv: m.inverse() })
+        Some(Self {
+            m,
+            inv: m.inverse(),
+        })
     }
 
     /// Translation by `t`.
     pub fn translate(t: Vec3) -> Self {
-        Self { m: Mat4::from_translation(t), inv: Mat4::from_translation(-t) }
+        Self {
+            m: Mat4::from_translation(t),
+            inv: Mat4::from_translation(-t),
+        }
     }
 
     /// Scale by `s` per axis (`None` if any factor is zero).
@@ -44,7 +53,10 @@ impl Transform {
     pub fn rotate(axis: Vec3, angle_deg: f32) -> Option<Self> {
         let a = axis.try_normalize()?;
         let m = Mat4::from_axis_angle(a, angle_deg.to_radians());
-        Some(Self { m, inv: m.transpose() })
+        Some(Self {
+            m,
+            inv: m.transpose(),
+        })
     }
 
     /// Mitsuba's `lookat`: camera space +z looks at `target`, +y is `up`, +x is left.
@@ -52,18 +64,29 @@ impl Transform {
         let dir = (target - origin).try_normalize()?;
         let left = up.cross(dir).try_normalize()?;
         let new_up = dir.cross(left);
-        let m = Mat4::from_cols(left.extend(0.0), new_up.extend(0.0), dir.extend(0.0), origin.extend(1.0));
+        let m = Mat4::from_cols(
+            left.extend(0.0),
+            new_up.extend(0.0),
+            dir.extend(0.0),
+            origin.extend(1.0),
+        );
         Self::from_matrix(m)
     }
 
     /// `self` applied after `first` (matrix product `self · first`).
     pub fn compose(&self, first: &Transform) -> Transform {
-        Transform { m: self.m * first.m, inv: first.inv * self.inv }
+        Transform {
+            m: self.m * first.m,
+            inv: first.inv * self.inv,
+        }
     }
 
     /// The inverse transform.
     pub fn inverse(&self) -> Transform {
-        Transform { m: self.inv, inv: self.m }
+        Transform {
+            m: self.inv,
+            inv: self.m,
+        }
     }
 
     /// True when this is (numerically exactly) the identity.
@@ -101,7 +124,8 @@ mod tests {
 
     #[test]
     fn look_at_maps_forward_to_target() {
-        let t = Transform::look_at(Vec3::new(1.0, 2.0, 3.0), Vec3::new(1.0, 2.0, 10.0), Vec3::Y).unwrap();
+        let t = Transform::look_at(Vec3::new(1.0, 2.0, 3.0), Vec3::new(1.0, 2.0, 10.0), Vec3::Y)
+            .unwrap();
         assert!((t.vector(Vec3::Z) - Vec3::Z).length() < 1e-6);
         // +x is left: looking down +z with +y up, left is +x in a right-handed frame.
         assert!((t.vector(Vec3::X) - Vec3::X).length() < 1e-6);
@@ -111,7 +135,8 @@ mod tests {
     #[test]
     fn compose_and_inverse_agree() {
         let a = Transform::rotate(Vec3::new(1.0, 1.0, 0.0), 30.0).unwrap();
-        let b = Transform::translate(Vec3::new(1.0, -2.0, 0.5)).compose(&Transform::scale(Vec3::splat(2.0)).unwrap());
+        let b = Transform::translate(Vec3::new(1.0, -2.0, 0.5))
+            .compose(&Transform::scale(Vec3::splat(2.0)).unwrap());
         let c = b.compose(&a);
         let p = Vec3::new(0.3, 0.4, -0.2);
         assert!((c.point(p) - b.point(a.point(p))).length() < 1e-5);

@@ -38,7 +38,12 @@ impl PerspectiveCamera {
     pub fn generate_ray(&self, p: Vec2) -> Ray {
         let sx = p.x / self.width as f32;
         let sy = p.y / self.height as f32;
-        let d = Vec3::new((1.0 - 2.0 * sx) * self.tan_half.0, (1.0 - 2.0 * sy) * self.tan_half.1, 1.0).normalize();
+        let d = Vec3::new(
+            (1.0 - 2.0 * sx) * self.tan_half.0,
+            (1.0 - 2.0 * sy) * self.tan_half.1,
+            1.0,
+        )
+        .normalize();
         let inv_z = 1.0 / d.z;
         let (near_t, far_t) = (self.near * inv_z, self.far * inv_z);
         let dw = self.to_world.vector(d).normalize();

@@ -43,10 +43,21 @@ impl Film {
         for y0 in (0..height).step_by(TILE_SIZE as usize) {
             for x0 in (0..width).step_by(TILE_SIZE as usize) {
                 let (w, h) = (TILE_SIZE.min(width - x0), TILE_SIZE.min(height - y0));
-                tiles.push(Tile { x0, y0, w, h, sum: vec![Rgb::ZERO; (w * h) as usize], spp: 0 });
+                tiles.push(Tile {
+                    x0,
+                    y0,
+                    w,
+                    h,
+                    sum: vec![Rgb::ZERO; (w * h) as usize],
+                    spp: 0,
+                });
             }
         }
-        Self { width, height, tiles }
+        Self {
+            width,
+            height,
+            tiles,
+        }
     }
 
     /// Fewest samples any pixel has.
@@ -61,7 +72,8 @@ impl Film {
             let inv = if t.spp > 0 { 1.0 / t.spp as f32 } else { 0.0 };
             for y in 0..t.h {
                 for x in 0..t.w {
-                    img.pixels[((t.y0 + y) * self.width + t.x0 + x) as usize] = t.sum[(y * t.w + x) as usize] * inv;
+                    img.pixels[((t.y0 + y) * self.width + t.x0 + x) as usize] =
+                        t.sum[(y * t.w + x) as usize] * inv;
                 }
             }
         }

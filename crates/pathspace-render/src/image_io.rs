@@ -21,12 +21,18 @@ pub struct RgbImage {
 impl RgbImage {
     /// A black image.
     pub fn new(width: usize, height: usize) -> Self {
-        Self { width, height, pixels: vec![Rgb::ZERO; width * height] }
+        Self {
+            width,
+            height,
+            pixels: vec![Rgb::ZERO; width * height],
+        }
     }
 
     /// Mean over all pixels.
     pub fn mean(&self) -> Rgb {
-        let s = self.pixels.iter().fold([0f64; 3], |a, p| [a[0] + p.x as f64, a[1] + p.y as f64, a[2] + p.z as f64]);
+        let s = self.pixels.iter().fold([0f64; 3], |a, p| {
+            [a[0] + p.x as f64, a[1] + p.y as f64, a[2] + p.z as f64]
+        });
         let n = self.pixels.len().max(1) as f64;
         Rgb::new((s[0] / n) as f32, (s[1] / n) as f32, (s[2] / n) as f32)
     }
@@ -49,16 +55,25 @@ pub enum ImageError {
 }
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> ImageError {
-    ImageError::Io { path: path.to_path_buf(), message: e.to_string() }
+    ImageError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
 }
 
 /// A temporary file beside `path` (same file system, so the rename is atomic).
 fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
-fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> std::result::Result<(), String>) -> std::result::Result<(), ImageError> {
+fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&Path) -> std::result::Result<(), String>,
+) -> std::result::Result<(), ImageError> {
     let tmp = temp_path(path);
     match write(&tmp) {
         Ok(()) => std::fs::rename(&tmp, path).map_err(|e| {
@@ -73,12 +88,20 @@ fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> std::result::Result<()
 }
 
 /// Write an EXR with the beauty pass as `R`, `G`, `B` and each extra layer as `NAME.R` etc.
-pub fn write_exr(path: &Path, beauty: &RgbImage, layers: &[(String, RgbImage)]) -> std::result::Result<(), ImageError> {
+pub fn write_exr(
+    path: &Path,
+    beauty: &RgbImage,
+    layers: &[(String, RgbImage)],
+) -> std::result::Result<(), ImageError> {
     let mut channels: Vec<AnyChannel<FlatSamples>> = vec![];
     let mut push = |prefix: &str, img: &RgbImage| {
         for (c, name) in ["R", "G", "B"].iter().enumerate() {
             let data: Vec<f32> = img.pixels.iter().map(|p| p[c]).collect();
-            let full = if prefix.is_empty() { name.to_string() } else { format!("{prefix}.{name}") };
+            let full = if prefix.is_empty() {
+                name.to_string()
+            } else {
+                format!("{prefix}.{name}")
+            };
             channels.push(AnyChannel::new(full.as_str(), FlatSamples::F32(data)));
         }
     };
@@ -86,9 +109,18 @@ pub fn write_exr(path: &Path, beauty: &RgbImage, layers: &[(String, RgbImage)]) 
     for (name, img) in layers {
         push(name, img);
     }
-    let image = Image::from_channels((beauty.width, beauty.height), AnyChannels::sort(SmallVec::from_vec(channels)));
+    let image = Image::from_channels(
+        (beauty.width, beauty.height),
+        AnyChannels::sort(SmallVec::from_vec(channels)),
+    );
     // Sequential block order, so that the same pixels always give the same bytes.
-    write_atomic(path, |tmp| image.write().non_parallel().to_file(tmp).map_err(|e| e.to_string()))
+    write_atomic(path, |tmp| {
+        image
+            .write()
+            .non_parallel()
+            .to_file(tmp)
+            .map_err(|e| e.to_string())
+    })
 }
 
 /// Write an 8-bit sRGB PNG (values clamped to [0, 1] after the transfer function).
@@ -96,17 +128,36 @@ pub fn write_png(path: &Path, img: &RgbImage) -> std::result::Result<(), ImageEr
     let bytes: Vec<u8> = img
         .pixels
         .iter()
-        .flat_map(|p| p.to_array().map(|v| (linear_to_srgb(v.max(0.0)).clamp(0.0, 1.0) * 255.0 + 0.5) as u8))
+        .flat_map(|p| {
+            p.to_array()
+                .map(|v| (linear_to_srgb(v.max(0.0)).clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
+        })
         .collect();
     write_atomic(path, |tmp| {
-        image::save_buffer_with_format(tmp, &bytes, img.width as u32, img.height as u32, image::ColorType::Rgb8, image::ImageFormat::Png)
-            .map_err(|e| e.to_string())
+        image::save_buffer_with_format(
+            tmp,
+            &bytes,
+            img.width as u32,
+            img.height as u32,
+            image::ColorType::Rgb8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| e.to_string())
     })
 }
 
 /// Write by extension: `.exr` (with layers) or `.png` (beauty only).
-pub fn write_image(path: &Path, beauty: &RgbImage, layers: &[(String, RgbImage)]) -> std::result::Result<(), ImageError> {
-    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+pub fn write_image(
+    path: &Path,
+    beauty: &RgbImage,
+    layers: &[(String, RgbImage)],
+) -> std::result::Result<(), ImageError> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
         Some("exr") => write_exr(path, beauty, layers),
         Some("png") => write_png(path, beauty),
         _ => Err(ImageError::Format(path.to_path_buf())),
@@ -145,6 +196,18 @@ pub fn read_exr(path: &Path, layer: Option<&str>) -> std::result::Result<RgbImag
     Ok(out)
 }
 
+/// Relative MSE: mean over pixels and channels of (a − b)² / (b² + 0.01), with `b` the reference.
+pub fn rel_mse(a: &RgbImage, reference: &RgbImage) -> f64 {
+    let mut sum = 0.0f64;
+    for (p, q) in a.pixels.iter().zip(&reference.pixels) {
+        for c in 0..3 {
+            let (x, y) = (p[c] as f64, q[c] as f64);
+            sum += (x - y).powi(2) / (y * y + 1e-2);
+        }
+    }
+    sum / (3 * a.pixels.len().max(1)) as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -157,30 +220,27 @@ mod tests {
         for (i, p) in img.pixels.iter_mut().enumerate() {
             *p = Rgb::new(i as f32, 0.5 * i as f32, -1.0);
         }
-        let layer = RgbImage { pixels: img.pixels.iter().map(|p| *p * 2.0).collect(), ..img.clone() };
+        let layer = RgbImage {
+            pixels: img.pixels.iter().map(|p| *p * 2.0).collect(),
+            ..img.clone()
+        };
         let path = dir.join("t.exr");
         write_exr(&path, &img, &[("caustics".into(), layer.clone())]).unwrap();
         assert_eq!(read_exr(&path, None).unwrap(), img);
         assert_eq!(read_exr(&path, Some("caustics")).unwrap(), layer);
-        let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         assert_eq!(names.len(), 1, "{names:?}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn unsupported_extension_is_an_error() {
-        assert!(matches!(write_image(Path::new("x.tiff"), &RgbImage::new(1, 1), &[]), Err(ImageError::Format(_))));
+        assert!(matches!(
+            write_image(Path::new("x.tiff"), &RgbImage::new(1, 1), &[]),
+            Err(ImageError::Format(_))
+        ));
     }
-}
-
-/// Relative MSE: mean over pixels and channels of (a − b)² / (b² + 0.01), with `b` the reference.
-pub fn rel_mse(a: &RgbImage, reference: &RgbImage) -> f64 {
-    let mut sum = 0.0f64;
-    for (p, q) in a.pixels.iter().zip(&reference.pixels) {
-        for c in 0..3 {
-            let (x, y) = (p[c] as f64, q[c] as f64);
-            sum += (x - y).powi(2) / (y * y + 1e-2);
-        }
-    }
-    sum / (3 * a.pixels.len().max(1)) as f64
 }

@@ -16,5 +16,5 @@ pub use film::Film;
 pub use image_io::{RgbImage, read_exr, write_image};
 pub use integrator::path::PathTracer;
 pub use integrator::{PathSettings, PixelIntegrator};
-pub use render::{RenderStats, render_film};
+pub use render::{RenderJob, RenderStats, render_film};
 pub use scene::RenderScene;

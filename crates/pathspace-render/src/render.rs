@@ -25,16 +25,23 @@ pub struct RenderStats {
     pub cancelled: bool,
 }
 
-/// Render one tile's samples `[tile.spp, tile.spp + n)`.
-fn render_tile(
-    tile: &mut Tile,
-    n: u32,
-    width: u32,
-    seed: u64,
-    scene: &RenderScene,
-    camera: &PerspectiveCamera,
-    integrator: &dyn PixelIntegrator,
-) -> u64 {
+/// What to render: the scene, the view, the estimator, and the sample budget and seed.
+#[derive(Clone, Copy)]
+pub struct RenderJob<'a> {
+    /// The scene.
+    pub scene: &'a RenderScene,
+    /// The camera.
+    pub camera: &'a PerspectiveCamera,
+    /// The estimator.
+    pub integrator: &'a dyn PixelIntegrator,
+    /// Target samples per pixel.
+    pub spp: u32,
+    /// Seed of all random streams.
+    pub seed: u64,
+}
+
+/// Render one tile's samples `[tile.spp, tile.spp + n)`; returns the count of invalid samples.
+fn render_tile(job: &RenderJob, tile: &mut Tile, n: u32, width: u32) -> u64 {
     let mut invalid = 0;
     for y in 0..tile.h {
         for x in 0..tile.w {
@@ -42,9 +49,9 @@ fn render_tile(
             let key = py as u64 * width as u64 + px as u64;
             let mut sum = tile.sum[(y * tile.w + x) as usize];
             for s in tile.spp..tile.spp + n {
-                let mut rng = Pcg32::for_sample(seed, key, s as u64);
+                let mut rng = Pcg32::for_sample(job.seed, key, s as u64);
                 let p = Vec2::new(px as f32 + rng.next_f32(), py as f32 + rng.next_f32());
-                let v = integrator.sample(scene, camera, p, &mut rng);
+                let v = job.integrator.sample(job.scene, job.camera, p, &mut rng);
                 if v.is_finite() {
                     sum += v;
                 } else {
@@ -58,38 +65,44 @@ fn render_tile(
     invalid
 }
 
-/// Add samples to `film` until every pixel has `spp`, or `cancel` is set. `progress` receives
-/// the number of pixel samples finished so far (callable from any thread).
+/// Add samples to `film` until every pixel has `job.spp`, or `cancel` is set. `progress`
+/// receives the number of pixel samples finished so far (callable from any thread).
 pub fn render_film(
-    scene: &RenderScene,
-    camera: &PerspectiveCamera,
-    integrator: &dyn PixelIntegrator,
+    job: &RenderJob,
     film: &mut Film,
-    spp: u32,
-    seed: u64,
     cancel: &AtomicBool,
     progress: &(dyn Fn(u64) + Sync),
 ) -> RenderStats {
     let done = AtomicU64::new(0);
     let invalid = AtomicU64::new(0);
-    let width = film.width;
+    let (width, spp) = (film.width, job.spp);
     while film.min_spp() < spp && !cancel.load(Ordering::Relaxed) {
         film.tiles.par_iter_mut().for_each(|tile| {
             if tile.spp >= spp || cancel.load(Ordering::Relaxed) {
                 return;
             }
             let n = PASS_SPP.min(spp - tile.spp);
-            let bad = render_tile(tile, n, width, seed, scene, camera, integrator);
-            invalid.fetch_add(bad, Ordering::Relaxed);
-            let d = done.fetch_add((tile.w * tile.h * n) as u64, Ordering::Relaxed) + (tile.w * tile.h * n) as u64;
-            progress(d);
+            invalid.fetch_add(render_tile(job, tile, n, width), Ordering::Relaxed);
+            let k = (tile.w * tile.h * n) as u64;
+            progress(done.fetch_add(k, Ordering::Relaxed) + k);
         });
     }
-    RenderStats { samples: done.into_inner(), invalid: invalid.into_inner(), cancelled: film.min_spp() < spp }
+    RenderStats {
+        samples: done.into_inner(),
+        invalid: invalid.into_inner(),
+        cancelled: film.min_spp() < spp,
+    }
 }
 
 /// Mean radiance of `n` samples at one raster position (for tests and probes).
-pub fn estimate_pixel(scene: &RenderScene, camera: &PerspectiveCamera, integrator: &dyn PixelIntegrator, p: Vec2, n: u32, seed: u64) -> Rgb {
+pub fn estimate_pixel(
+    scene: &RenderScene,
+    camera: &PerspectiveCamera,
+    integrator: &dyn PixelIntegrator,
+    p: Vec2,
+    n: u32,
+    seed: u64,
+) -> Rgb {
     let mut sum = Rgb::ZERO;
     for s in 0..n {
         let mut rng = Pcg32::for_sample(seed, 0, s as u64);

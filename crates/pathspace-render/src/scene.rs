@@ -30,7 +30,13 @@ impl RenderScene {
         let materials = scene.materials.iter().map(MaterialParams::new).collect();
         let lights = LightSet::new(&scene);
         let radius = scene.bounds().bounding_sphere().1;
-        Self { scene, accel, materials, lights, radius }
+        Self {
+            scene,
+            accel,
+            materials,
+            lights,
+            radius,
+        }
     }
 
     /// Closest surface along a ray (originals only).
@@ -59,7 +65,11 @@ impl RenderScene {
                 let p = p0 * b0 + p1 * b1 + p2 * b2;
                 let ng = (p1 - p0).cross(p2 - p0).normalize();
                 let n = match &m.normals {
-                    Some(ns) => (ns[i0 as usize] * b0 + ns[i1 as usize] * b1 + ns[i2 as usize] * b2).try_normalize().unwrap_or(ng),
+                    Some(ns) => {
+                        (ns[i0 as usize] * b0 + ns[i1 as usize] * b1 + ns[i2 as usize] * b2)
+                            .try_normalize()
+                            .unwrap_or(ng)
+                    }
                     None => ng,
                 };
                 let (uv, dpdu) = match &m.uvs {
@@ -69,26 +79,40 @@ impl RenderScene {
                         // pbrt-v4 §6.5.3: dp/du from the uv parameterisation.
                         let (d02, d12) = (t0 - t2, t1 - t2);
                         let det = d02.x * d12.y - d02.y * d12.x;
-                        let dpdu = if det.abs() > 1e-12 { ((p0 - p2) * d12.y - (p1 - p2) * d02.y) / det } else { Vec3::ZERO };
+                        let dpdu = if det.abs() > 1e-12 {
+                            ((p0 - p2) * d12.y - (p1 - p2) * d02.y) / det
+                        } else {
+                            Vec3::ZERO
+                        };
                         (uv, dpdu)
                     }
                     None => (Vec2::new(b1, b2), Vec3::ZERO),
                 };
                 (p, ng, n, uv, dpdu)
             }
-            Shape::Sphere { center, radius, flip_normals } => {
+            Shape::Sphere {
+                center,
+                radius,
+                flip_normals,
+            } => {
                 let local = self.object_ray(ray, hit).at(hit.t) - *center;
                 let dir = local.normalize();
                 let p = *center + dir * *radius;
                 let n = if *flip_normals { -dir } else { dir };
-                let uv = Vec2::new((dir.y.atan2(dir.x) / (2.0 * PI)).rem_euclid(1.0), dir.z.clamp(-1.0, 1.0).acos() / PI);
+                let uv = Vec2::new(
+                    (dir.y.atan2(dir.x) / (2.0 * PI)).rem_euclid(1.0),
+                    dir.z.clamp(-1.0, 1.0).acos() / PI,
+                );
                 (p, n, n, uv, Vec3::new(-dir.y, dir.x, 0.0))
             }
             Shape::Disk { to_world } => {
                 let (x, y) = hit.uv;
                 let p = to_world.point(Vec3::new(x, y, 0.0));
                 let n = to_world.normal(Vec3::Z).normalize();
-                let uv = Vec2::new((x * x + y * y).sqrt(), (y.atan2(x) / (2.0 * PI)).rem_euclid(1.0));
+                let uv = Vec2::new(
+                    (x * x + y * y).sqrt(),
+                    (y.atan2(x) / (2.0 * PI)).rem_euclid(1.0),
+                );
                 (p, n, n, uv, to_world.vector(Vec3::X))
             }
         };
@@ -97,14 +121,31 @@ impl RenderScene {
             ng = t.normal(ng).normalize();
             n = t.normal(n).normalize();
         }
-        let frame = if dpdu != Vec3::ZERO { Frame::from_normal_tangent(n, dpdu) } else { Frame::from_normal(n) };
-        SurfaceInteraction { p, ng, frame, uv, wo: -ray.d, t: hit.t, shape: rep.shape, object: rep.object }
+        let frame = if dpdu != Vec3::ZERO {
+            Frame::from_normal_tangent(n, dpdu)
+        } else {
+            Frame::from_normal(n)
+        };
+        SurfaceInteraction {
+            p,
+            ng,
+            frame,
+            uv,
+            wo: -ray.d,
+            t: hit.t,
+            shape: rep.shape,
+            object: rep.object,
+        }
     }
 
     fn object_ray(&self, ray: &Ray, hit: &Hit) -> Ray {
         match self.accel.hit_transform(hit) {
             None => *ray,
-            Some(t) => Ray::with_t_max(t.inv.transform_point3(ray.o), t.inv.transform_vector3(ray.d), ray.t_max),
+            Some(t) => Ray::with_t_max(
+                t.inv.transform_point3(ray.o),
+                t.inv.transform_vector3(ray.d),
+                ray.t_max,
+            ),
         }
     }
 

@@ -7,14 +7,18 @@ use pathspace_render::{PathSettings, PathTracer, PerspectiveCamera, PixelIntegra
 use std::path::Path;
 
 fn scene(xml: &str) -> RenderScene {
-    RenderScene::new(pathspace_scene::io::load_mitsuba_str(xml, Path::new("analytic.xml"), &[]).unwrap())
+    RenderScene::new(
+        pathspace_scene::io::load_mitsuba_str(xml, Path::new("analytic.xml"), &[]).unwrap(),
+    )
 }
 
 /// Mean and standard error of the luminance of `n` samples at raster position `p`.
 fn estimate(s: &RenderScene, max_depth: i32, p: Vec2, n: u32) -> (f64, f64) {
     let f = s.scene.settings.film;
     let camera = PerspectiveCamera::new(&s.scene.camera, f.width, f.height, 0.0);
-    let pt = PathTracer { settings: PathSettings::from_mitsuba(max_depth, 5) };
+    let pt = PathTracer {
+        settings: PathSettings::from_mitsuba(max_depth, 5),
+    };
     let (mut sum, mut sum2) = (0.0f64, 0.0f64);
     for i in 0..n {
         let mut rng = Pcg32::for_sample(7, 0, i as u64);
@@ -29,7 +33,10 @@ fn estimate(s: &RenderScene, max_depth: i32, p: Vec2, n: u32) -> (f64, f64) {
 
 fn assert_close(what: &str, (mean, se): (f64, f64), expected: f64) {
     let tol = 5.0 * se + 1e-4 * expected.abs();
-    assert!((mean - expected).abs() <= tol, "{what}: {mean:.5} ± {se:.5}, expected {expected:.5}");
+    assert!(
+        (mean - expected).abs() <= tol,
+        "{what}: {mean:.5} ± {se:.5}, expected {expected:.5}"
+    );
 }
 
 fn camera_xml(origin: &str, target: &str, up: &str, fov: f32) -> String {
@@ -48,9 +55,21 @@ fn diffuse_sphere_in_a_furnace_reflects_its_albedo() {
            <shape type="sphere"><float name="radius" value="1"/><bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf></shape></scene>"#,
         camera_xml("0,0,-5", "0,0,0", "0,1,0", 30.0)
     ));
-    assert_close("sphere centre", estimate(&s, -1, Vec2::new(16.0, 16.0), 20_000), 0.5);
-    assert_close("sphere rim", estimate(&s, -1, Vec2::new(16.0, 8.0), 20_000), 0.5);
-    assert_close("background", estimate(&s, -1, Vec2::new(0.5, 0.5), 2_000), 1.0);
+    assert_close(
+        "sphere centre",
+        estimate(&s, -1, Vec2::new(16.0, 16.0), 20_000),
+        0.5,
+    );
+    assert_close(
+        "sphere rim",
+        estimate(&s, -1, Vec2::new(16.0, 8.0), 20_000),
+        0.5,
+    );
+    assert_close(
+        "background",
+        estimate(&s, -1, Vec2::new(0.5, 0.5), 2_000),
+        1.0,
+    );
 }
 
 #[test]
@@ -66,9 +85,16 @@ fn smooth_and_thin_dielectric_spheres_vanish_in_a_white_furnace() {
                <shape type="sphere"><float name="radius" value="1"/>{bsdf}</shape></scene>"#,
             camera_xml("0,0,-5", "0,0,0", "0,1,0", 30.0)
         ));
-        for p in [Vec2::new(16.0, 16.0), Vec2::new(16.0, 9.5), Vec2::new(20.0, 20.0)] {
+        for p in [
+            Vec2::new(16.0, 16.0),
+            Vec2::new(16.0, 9.5),
+            Vec2::new(20.0, 20.0),
+        ] {
             let (mean, se) = estimate(&s, -1, p, 20_000);
-            assert!((mean - 1.0).abs() <= 5.0 * se + 2e-3, "{bsdf} at {p:?}: {mean} ± {se}");
+            assert!(
+                (mean - 1.0).abs() <= 5.0 * se + 2e-3,
+                "{bsdf} at {p:?}: {mean} ± {se}"
+            );
         }
     }
 }
@@ -95,9 +121,17 @@ fn disk_light_over_a_plane_matches_the_form_factor() {
               <bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf>
               <emitter type="area"><rgb name="radiance" value="1"/></emitter></shape>"#,
     );
-    assert_close("disk light", estimate(&s, 2, CENTRE, 40_000), 0.5 * 1.0 / (1.0 + 4.0));
+    assert_close(
+        "disk light",
+        estimate(&s, 2, CENTRE, 40_000),
+        0.5 * 1.0 / (1.0 + 4.0),
+    );
     // With indirect light on, the black disk adds nothing: same answer from deeper paths.
-    assert_close("disk light, depth 8", estimate(&s, 8, CENTRE, 40_000), 0.2 * 0.5);
+    assert_close(
+        "disk light, depth 8",
+        estimate(&s, 8, CENTRE, 40_000),
+        0.2 * 0.5,
+    );
 }
 
 #[test]
@@ -108,29 +142,57 @@ fn sphere_light_over_a_plane_matches_the_form_factor() {
               <bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf>
               <emitter type="area"><rgb name="radiance" value="4"/></emitter></shape>"#,
     );
-    assert_close("sphere light", estimate(&s, 2, CENTRE, 40_000), 0.5 * 4.0 * 0.25 / 9.0);
+    assert_close(
+        "sphere light",
+        estimate(&s, 2, CENTRE, 40_000),
+        0.5 * 4.0 * 0.25 / 9.0,
+    );
 }
 
 #[test]
 fn point_spot_and_directional_lights_match_inverse_square_and_cosine_laws() {
     // Point: E = I / h². Spot inside its beam: the same. Directional: E = E⊥ cos θ.
     let rho_over_pi = 0.5 / std::f64::consts::PI;
-    let s = floor_scene(r#"<emitter type="point"><point name="position" x="0" y="0" z="2"/><rgb name="intensity" value="8"/></emitter>"#);
-    assert_close("point light", estimate(&s, 2, CENTRE, 2_000), rho_over_pi * 8.0 / 4.0);
+    let s = floor_scene(
+        r#"<emitter type="point"><point name="position" x="0" y="0" z="2"/><rgb name="intensity" value="8"/></emitter>"#,
+    );
+    assert_close(
+        "point light",
+        estimate(&s, 2, CENTRE, 2_000),
+        rho_over_pi * 8.0 / 4.0,
+    );
     let s = floor_scene(
         r#"<emitter type="spot"><transform name="to_world"><lookat origin="0,0,2" target="0,0,0" up="0,1,0"/></transform>
               <rgb name="intensity" value="8"/></emitter>"#,
     );
-    assert_close("spot light", estimate(&s, 2, CENTRE, 2_000), rho_over_pi * 8.0 / 4.0);
-    let s = floor_scene(r#"<emitter type="directional"><vector name="direction" x="0" y="1" z="-1"/><rgb name="irradiance" value="2"/></emitter>"#);
-    assert_close("directional light", estimate(&s, 2, CENTRE, 2_000), rho_over_pi * 2.0 * std::f64::consts::FRAC_1_SQRT_2);
+    assert_close(
+        "spot light",
+        estimate(&s, 2, CENTRE, 2_000),
+        rho_over_pi * 8.0 / 4.0,
+    );
+    let s = floor_scene(
+        r#"<emitter type="directional"><vector name="direction" x="0" y="1" z="-1"/><rgb name="irradiance" value="2"/></emitter>"#,
+    );
+    assert_close(
+        "directional light",
+        estimate(&s, 2, CENTRE, 2_000),
+        rho_over_pi * 2.0 * std::f64::consts::FRAC_1_SQRT_2,
+    );
 }
 
 #[test]
 fn spot_falloff_is_linear_in_angle_between_beam_and_cutoff() {
     use pathspace_render::light::RenderLight;
     let (cutoff, beam) = (20f32.to_radians(), 10f32.to_radians());
-    let f = |deg: f32| RenderLight::spot_falloff(deg.to_radians().cos(), cutoff.cos(), beam.cos(), cutoff, 1.0 / (cutoff - beam));
+    let f = |deg: f32| {
+        RenderLight::spot_falloff(
+            deg.to_radians().cos(),
+            cutoff.cos(),
+            beam.cos(),
+            cutoff,
+            1.0 / (cutoff - beam),
+        )
+    };
     assert_eq!(f(5.0), 1.0);
     assert!((f(15.0) - 0.5).abs() < 1e-4);
     assert_eq!(f(25.0), 0.0);

@@ -8,13 +8,20 @@
 
 use pathspace_math::luminance;
 use pathspace_render::image_io::rel_mse;
-use pathspace_render::{Film, PathSettings, PathTracer, PerspectiveCamera, RenderScene, RgbImage, read_exr, render_film};
+use pathspace_render::{
+    Film, PathSettings, PathTracer, PerspectiveCamera, RenderJob, RenderScene, RgbImage, read_exr,
+    render_film,
+};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 fn refs() -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/refs");
-    assert!(p.is_dir(), "the Mitsuba references are expected at {} (shared/ beside the checkout)", p.display());
+    assert!(
+        p.is_dir(),
+        "the Mitsuba references are expected at {} (shared/ beside the checkout)",
+        p.display()
+    );
     p
 }
 
@@ -22,9 +29,18 @@ fn render(scene: &RenderScene, spp: u32, seed: u64) -> RgbImage {
     let f = scene.scene.settings.film;
     let camera = PerspectiveCamera::new(&scene.scene.camera, f.width, f.height, 0.0);
     let i = &scene.scene.settings.integrator;
-    let pt = PathTracer { settings: PathSettings::from_mitsuba(i.max_depth, i.rr_depth) };
+    let pt = PathTracer {
+        settings: PathSettings::from_mitsuba(i.max_depth, i.rr_depth),
+    };
     let mut film = Film::new(f.width, f.height);
-    render_film(scene, &camera, &pt, &mut film, spp, seed, &AtomicBool::new(false), &|_| {});
+    let job = RenderJob {
+        scene,
+        camera: &camera,
+        integrator: &pt,
+        spp,
+        seed,
+    };
+    render_film(&job, &mut film, &AtomicBool::new(false), &|_| {});
     film.image()
 }
 
@@ -36,15 +52,29 @@ struct Agreement {
 }
 
 fn agreement(scene_file: &str, reference: &str, spp: u32, ref_noise: f64) -> Agreement {
-    let scene = RenderScene::new(pathspace_scene::io::load_mitsuba(&refs().join(scene_file), &[]).unwrap());
+    let scene =
+        RenderScene::new(pathspace_scene::io::load_mitsuba(&refs().join(scene_file), &[]).unwrap());
     let reference = read_exr(&refs().join(reference), None).unwrap();
     let a = render(&scene, spp, 1);
     let b = render(&scene, spp, 2);
     assert_eq!((a.width, a.height), (reference.width, reference.height));
     let n = a.pixels.len() as f64;
-    let var_mean: f64 = a.pixels.iter().zip(&b.pixels).map(|(x, y)| (luminance(*x) as f64 - luminance(*y) as f64).powi(2) / 2.0).sum::<f64>() / (n * n);
-    let (la, lr) = (luminance(a.mean()) as f64, luminance(reference.mean()) as f64);
-    eprintln!("{scene_file} at {spp} spp: relMSE {:.3e} (A vs B / 2: {:.3e}), luminance {la:.5} vs {lr:.5}", rel_mse(&a, &reference), rel_mse(&a, &b) / 2.0);
+    let var_mean: f64 = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(x, y)| (luminance(*x) as f64 - luminance(*y) as f64).powi(2) / 2.0)
+        .sum::<f64>()
+        / (n * n);
+    let (la, lr) = (
+        luminance(a.mean()) as f64,
+        luminance(reference.mean()) as f64,
+    );
+    eprintln!(
+        "{scene_file} at {spp} spp: relMSE {:.3e} (A vs B / 2: {:.3e}), luminance {la:.5} vs {lr:.5}",
+        rel_mse(&a, &reference),
+        rel_mse(&a, &b) / 2.0
+    );
     Agreement {
         rel_mse: rel_mse(&a, &reference),
         expected: rel_mse(&a, &b) / 2.0 + ref_noise,
@@ -57,30 +87,75 @@ fn agreement(scene_file: &str, reference: &str, spp: u32, ref_noise: f64) -> Agr
 fn cornell_box_matches_mitsuba_reference() {
     // The reference's own relMSE against truth is 2.8e-5 (refs/renders/cbox.json).
     let r = agreement("scenes/cbox/scene.xml", "renders/cbox.exr", 64, 2.8e-5);
-    assert!(r.rel_mse < 1.25 * r.expected, "relMSE {:.3e}, noise predicts {:.3e}", r.rel_mse, r.expected);
+    assert!(
+        r.rel_mse < 1.25 * r.expected,
+        "relMSE {:.3e}, noise predicts {:.3e}",
+        r.rel_mse,
+        r.expected
+    );
     // The README's figure for an unbiased renderer at 64 spp is 0.115 / 64.
     assert!(r.rel_mse < 1.5 * 0.115 / 64.0, "relMSE {:.3e}", r.rel_mse);
-    assert!(r.lum_z.abs() < 4.0 && (r.lum_ratio - 1.0).abs() < 0.005, "luminance ratio {:.4} (z = {:.2})", r.lum_ratio, r.lum_z);
+    assert!(
+        r.lum_z.abs() < 4.0 && (r.lum_ratio - 1.0).abs() < 0.005,
+        "luminance ratio {:.4} (z = {:.2})",
+        r.lum_ratio,
+        r.lum_z
+    );
 }
 
 #[test]
 fn veach_mis_scene_matches_mitsuba_reference() {
     // Reference noise 2.9e-4; Mitsuba itself scores 1.87e-2 at 64 spp (refs/README.md).
-    let r = agreement("scenes/veach_mis/scene.xml", "renders/veach_mis.exr", 64, 2.9e-4);
-    assert!(r.rel_mse < 1.25 * r.expected, "relMSE {:.3e}, noise predicts {:.3e}", r.rel_mse, r.expected);
+    let r = agreement(
+        "scenes/veach_mis/scene.xml",
+        "renders/veach_mis.exr",
+        64,
+        2.9e-4,
+    );
+    assert!(
+        r.rel_mse < 1.25 * r.expected,
+        "relMSE {:.3e}, noise predicts {:.3e}",
+        r.rel_mse,
+        r.expected
+    );
     assert!(r.rel_mse < 1.5 * 1.87e-2, "relMSE {:.3e}", r.rel_mse);
-    assert!(r.lum_z.abs() < 4.0 && (r.lum_ratio - 1.0).abs() < 0.01, "luminance ratio {:.4} (z = {:.2})", r.lum_ratio, r.lum_z);
+    assert!(
+        r.lum_z.abs() < 4.0 && (r.lum_ratio - 1.0).abs() < 0.01,
+        "luminance ratio {:.4} (z = {:.2})",
+        r.lum_ratio,
+        r.lum_z
+    );
 }
 
 #[test]
 fn same_seed_gives_bit_identical_images_for_any_thread_count() {
-    let scene = RenderScene::new(pathspace_scene::io::load_mitsuba(&refs().join("scenes/cbox/scene.xml"), &[]).unwrap());
+    let scene = RenderScene::new(
+        pathspace_scene::io::load_mitsuba(&refs().join("scenes/cbox/scene.xml"), &[]).unwrap(),
+    );
     let images: Vec<RgbImage> = [1, 2, 3]
         .iter()
-        .map(|&t| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap().install(|| render(&scene, 6, 42)))
+        .map(|&t| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .unwrap()
+                .install(|| render(&scene, 6, 42))
+        })
         .collect();
-    assert!(images[0].pixels.iter().zip(&images[1].pixels).all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)));
-    assert!(images[0].pixels.iter().zip(&images[2].pixels).all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)));
+    assert!(
+        images[0]
+            .pixels
+            .iter()
+            .zip(&images[1].pixels)
+            .all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits))
+    );
+    assert!(
+        images[0]
+            .pixels
+            .iter()
+            .zip(&images[2].pixels)
+            .all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits))
+    );
     // A different seed gives a different image.
     let other = render(&scene, 6, 43);
     assert!(images[0].pixels != other.pixels);

@@ -35,7 +35,13 @@ pub struct Camera {
 
 impl Default for Camera {
     fn default() -> Self {
-        Self { to_world: Track::Constant(Transform::IDENTITY), fov: 45.0, fov_axis: FovAxis::X, near_clip: 1e-2, far_clip: 1e4 }
+        Self {
+            to_world: Track::Constant(Transform::IDENTITY),
+            fov: 45.0,
+            fov_axis: FovAxis::X,
+            near_clip: 1e-2,
+            far_clip: 1e4,
+        }
     }
 }
 

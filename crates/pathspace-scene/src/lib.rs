@@ -49,7 +49,9 @@ pub struct Scene {
 impl Scene {
     /// World-space bounds of all geometry.
     pub fn bounds(&self) -> Bounds3 {
-        self.shapes.iter().fold(Bounds3::EMPTY, |b, s| b.union(s.shape.bounds()))
+        self.shapes
+            .iter()
+            .fold(Bounds3::EMPTY, |b, s| b.union(s.shape.bounds()))
     }
 
     /// Object id for a name or a decimal id, if it exists.
@@ -57,7 +59,10 @@ impl Scene {
         if let Some(o) = self.objects.iter().find(|o| o.name == key) {
             return Some(o.id);
         }
-        key.parse::<u32>().ok().filter(|&i| (i as usize) < self.objects.len()).map(ObjectId)
+        key.parse::<u32>()
+            .ok()
+            .filter(|&i| (i as usize) < self.objects.len())
+            .map(ObjectId)
     }
 
     /// Name of an object.

@@ -194,7 +194,9 @@ impl Material {
             Material::Diffuse { .. } => s.with(Diffuse, false),
             Material::Conductor { .. } => s.with(Specular, false),
             Material::RoughConductor { .. } => s.with(Glossy, false),
-            Material::Dielectric { .. } | Material::ThinDielectric { .. } => s.with(Specular, false).with(Specular, true),
+            Material::Dielectric { .. } | Material::ThinDielectric { .. } => {
+                s.with(Specular, false).with(Specular, true)
+            }
             Material::RoughDielectric { .. } => s.with(Glossy, false).with(Glossy, true),
             Material::Plastic { .. } => s.with(Diffuse, false).with(Specular, false),
             Material::RoughPlastic { .. } => s.with(Diffuse, false).with(Glossy, false),

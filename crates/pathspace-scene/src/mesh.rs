@@ -25,7 +25,11 @@ impl TriangleMesh {
     #[inline]
     pub fn triangle(&self, i: usize) -> [Vec3; 3] {
         let [a, b, c] = self.indices[i];
-        [self.positions[a as usize], self.positions[b as usize], self.positions[c as usize]]
+        [
+            self.positions[a as usize],
+            self.positions[b as usize],
+            self.positions[c as usize],
+        ]
     }
 
     /// Area of triangle `i`.
@@ -102,14 +106,24 @@ impl TriangleMesh {
                 Vec3::new(-1.0, 1.0, 0.0),
             ],
             normals: Some(vec![Vec3::Z; 4]),
-            uvs: Some(vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)]),
+            uvs: Some(vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(1.0, 0.0),
+                Vec2::new(1.0, 1.0),
+                Vec2::new(0.0, 1.0),
+            ]),
             indices: vec![[0, 1, 2], [2, 3, 0]],
         }
     }
 
     /// The cube [-1,1]³ with outward face normals (Mitsuba `cube`).
     pub fn cube() -> Self {
-        let mut m = Self { positions: vec![], normals: Some(vec![]), uvs: Some(vec![]), indices: vec![] };
+        let mut m = Self {
+            positions: vec![],
+            normals: Some(vec![]),
+            uvs: Some(vec![]),
+            indices: vec![],
+        };
         for axis in 0..3 {
             for sign in [-1.0f32, 1.0] {
                 let mut n = Vec3::ZERO;
@@ -122,7 +136,10 @@ impl TriangleMesh {
                 for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
                     m.positions.push(n + u * a + v * b);
                     m.normals.as_mut().unwrap().push(n);
-                    m.uvs.as_mut().unwrap().push(Vec2::new((a + 1.0) / 2.0, (b + 1.0) / 2.0));
+                    m.uvs
+                        .as_mut()
+                        .unwrap()
+                        .push(Vec2::new((a + 1.0) / 2.0, (b + 1.0) / 2.0));
                 }
                 m.indices.push([base, base + 1, base + 2]);
                 m.indices.push([base + 2, base + 3, base]);

@@ -25,7 +25,11 @@ pub struct FilmSettings {
 
 impl Default for FilmSettings {
     fn default() -> Self {
-        Self { width: 768, height: 576, filter: ReconstructionFilter::Box }
+        Self {
+            width: 768,
+            height: 576,
+            filter: ReconstructionFilter::Box,
+        }
     }
 }
 
@@ -42,7 +46,11 @@ pub struct IntegratorSettings {
 
 impl Default for IntegratorSettings {
     fn default() -> Self {
-        Self { kind: "path".into(), max_depth: -1, rr_depth: 5 }
+        Self {
+            kind: "path".into(),
+            max_depth: -1,
+            rr_depth: 5,
+        }
     }
 }
 
@@ -59,6 +67,10 @@ pub struct RenderSettings {
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        Self { film: FilmSettings::default(), spp: 4, integrator: IntegratorSettings::default() }
+        Self {
+            film: FilmSettings::default(),
+            spp: 4,
+            integrator: IntegratorSettings::default(),
+        }
     }
 }

@@ -32,10 +32,13 @@ impl Shape {
     pub fn bounds(&self) -> Bounds3 {
         match self {
             Shape::Mesh(m) => m.bounds(),
-            Shape::Sphere { center, radius, .. } => Bounds3::new(center - Vec3::splat(*radius), center + Vec3::splat(*radius)),
-            Shape::Disk { to_world } => {
-                Bounds3::from_points([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(x, y)| to_world.point(Vec3::new(x, y, 0.0))))
+            Shape::Sphere { center, radius, .. } => {
+                Bounds3::new(center - Vec3::splat(*radius), center + Vec3::splat(*radius))
             }
+            Shape::Disk { to_world } => Bounds3::from_points(
+                [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+                    .map(|(x, y)| to_world.point(Vec3::new(x, y, 0.0))),
+            ),
         }
     }
 

@@ -20,10 +20,24 @@ impl Bitmap {
     pub fn load(path: &std::path::Path, srgb: bool) -> Result<Self, String> {
         let img = image::open(path).map_err(|e| e.to_string())?.to_rgb8();
         let (w, h) = img.dimensions();
-        let lut: Vec<f32> =
-            (0..256).map(|i| if srgb { srgb_to_linear(i as f32 / 255.0) } else { i as f32 / 255.0 }).collect();
-        let texels = img.pixels().map(|p| Rgb::new(lut[p[0] as usize], lut[p[1] as usize], lut[p[2] as usize])).collect();
-        Ok(Self { width: w as usize, height: h as usize, texels })
+        let lut: Vec<f32> = (0..256)
+            .map(|i| {
+                if srgb {
+                    srgb_to_linear(i as f32 / 255.0)
+                } else {
+                    i as f32 / 255.0
+                }
+            })
+            .collect();
+        let texels = img
+            .pixels()
+            .map(|p| Rgb::new(lut[p[0] as usize], lut[p[1] as usize], lut[p[2] as usize]))
+            .collect();
+        Ok(Self {
+            width: w as usize,
+            height: h as usize,
+            texels,
+        })
     }
 
     /// Bilinearly filtered lookup; `uv` (0,0) is the bottom-left, as in Mitsuba.
@@ -89,7 +103,11 @@ mod tests {
 
     #[test]
     fn bitmap_lookup_interpolates_and_wraps() {
-        let b = Bitmap { width: 2, height: 1, texels: vec![Rgb::ZERO, Rgb::ONE] };
+        let b = Bitmap {
+            width: 2,
+            height: 1,
+            texels: vec![Rgb::ZERO, Rgb::ONE],
+        };
         // Texel centres at u = 0.25 and 0.75.
         assert!((b.eval(Vec2::new(0.25, 0.5)) - Rgb::ZERO).length() < 1e-6);
         assert!((b.eval(Vec2::new(0.75, 0.5)) - Rgb::ONE).length() < 1e-6);

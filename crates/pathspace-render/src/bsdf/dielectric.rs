@@ -18,13 +18,24 @@ use pathspace_math::{Rgb, Vec2, Vec3, sqr};
 /// Smooth interface: sample reflection with probability F, else refraction.
 /// Returns (wi, weight, pdf of the chosen lobe, eta of the sample, transmitted?).
 #[inline]
-pub fn sample_smooth(eta: f32, r: Rgb, t: Rgb, wo: Vec3, u: f32, mode: Mode) -> (Vec3, Rgb, f32, f32, bool) {
+pub fn sample_smooth(
+    eta: f32,
+    r: Rgb,
+    t: Rgb,
+    wo: Vec3,
+    u: f32,
+    mode: Mode,
+) -> (Vec3, Rgb, f32, f32, bool) {
     let (f, cos_t, eta_it, eta_ti) = fresnel_dielectric(wo.z, eta);
     if u < f {
         (reflect(wo), r, f, 1.0, false)
     } else {
         let wi = Vec3::new(-eta_ti * wo.x, -eta_ti * wo.y, cos_t);
-        let scale = if mode == Mode::Radiance { sqr(eta_ti) } else { 1.0 };
+        let scale = if mode == Mode::Radiance {
+            sqr(eta_ti)
+        } else {
+            1.0
+        };
         (wi, t * scale, 1.0 - f, eta_it, true)
     }
 }
@@ -44,7 +55,11 @@ pub fn thin_reflectance(eta: f32, cos_theta: f32) -> f32 {
 #[inline]
 pub fn sample_thin(eta: f32, r: Rgb, t: Rgb, wo: Vec3, u: f32) -> (Vec3, Rgb, f32, bool) {
     let rr = thin_reflectance(eta, wo.z);
-    if u < rr { (reflect(wo), r, rr, false) } else { (-wo, t, 1.0 - rr, true) }
+    if u < rr {
+        (reflect(wo), r, rr, false)
+    } else {
+        (-wo, t, 1.0 - rr, true)
+    }
 }
 
 struct Geometry {
@@ -66,13 +81,32 @@ fn half_vector(eta: f32, wo: Vec3, wi: Vec3) -> Option<Geometry> {
     if wo.dot(m) * wo.z <= 0.0 || wi.dot(m) * wi.z <= 0.0 {
         return None;
     }
-    Some(Geometry { m, reflect, eta_path })
+    Some(Geometry {
+        m,
+        reflect,
+        eta_path,
+    })
 }
 
 /// Rough interface f · |cos θi|, split into reflection and transmission.
 #[inline]
-pub fn eval_rough(mf: &Microfacet, eta: f32, r: Rgb, t: Rgb, wo: Vec3, wi: Vec3, mode: Mode) -> Reflected {
-    let Some(Geometry { m, reflect, eta_path }) = half_vector(eta, wo, wi) else { return Reflected::None };
+pub fn eval_rough(
+    mf: &Microfacet,
+    eta: f32,
+    r: Rgb,
+    t: Rgb,
+    wo: Vec3,
+    wi: Vec3,
+    mode: Mode,
+) -> Reflected {
+    let Some(Geometry {
+        m,
+        reflect,
+        eta_path,
+    }) = half_vector(eta, wo, wi)
+    else {
+        return Reflected::None;
+    };
     let d = mf.d(m);
     if d == 0.0 {
         return Reflected::None;
@@ -82,9 +116,14 @@ pub fn eval_rough(mf: &Microfacet, eta: f32, r: Rgb, t: Rgb, wo: Vec3, wi: Vec3,
     if reflect {
         Reflected::Reflection(r * (f * d * g / (4.0 * wo.z.abs())))
     } else {
-        let scale = if mode == Mode::Radiance { 1.0 / sqr(eta_path) } else { 1.0 };
+        let scale = if mode == Mode::Radiance {
+            1.0 / sqr(eta_path)
+        } else {
+            1.0
+        };
         let (om, im) = (wo.dot(m), wi.dot(m));
-        let v = scale * (1.0 - f) * d * g * sqr(eta_path) * om * im / (wo.z * sqr(om + eta_path * im));
+        let v =
+            scale * (1.0 - f) * d * g * sqr(eta_path) * om * im / (wo.z * sqr(om + eta_path * im));
         Reflected::Transmission(t * v.abs())
     }
 }
@@ -92,9 +131,20 @@ pub fn eval_rough(mf: &Microfacet, eta: f32, r: Rgb, t: Rgb, wo: Vec3, wi: Vec3,
 /// Rough interface pdf of `wi`.
 #[inline]
 pub fn pdf_rough(mf: &Microfacet, eta: f32, wo: Vec3, wi: Vec3) -> f32 {
-    let Some(Geometry { m, reflect, eta_path }) = half_vector(eta, wo, wi) else { return 0.0 };
+    let Some(Geometry {
+        m,
+        reflect,
+        eta_path,
+    }) = half_vector(eta, wo, wi)
+    else {
+        return 0.0;
+    };
     let (om, im) = (wo.dot(m), wi.dot(m));
-    let dm_dwi = if reflect { 1.0 / (4.0 * im) } else { sqr(eta_path) * im / sqr(om + eta_path * im) };
+    let dm_dwi = if reflect {
+        1.0 / (4.0 * im)
+    } else {
+        sqr(eta_path) * im / sqr(om + eta_path * im)
+    };
     let f = fresnel_dielectric(om, eta).0;
     let prob = mf.pdf(wo * wo.z.signum(), m) * if reflect { f } else { 1.0 - f };
     (prob * dm_dwi).abs()
@@ -102,7 +152,13 @@ pub fn pdf_rough(mf: &Microfacet, eta: f32, wo: Vec3, wi: Vec3) -> f32 {
 
 /// Rough interface sampling; returns (wi, transmitted?, eta of the sample).
 #[inline]
-pub fn sample_rough(mf: &Microfacet, eta: f32, wo: Vec3, u1: f32, u2: Vec2) -> Option<(Vec3, bool, f32)> {
+pub fn sample_rough(
+    mf: &Microfacet,
+    eta: f32,
+    wo: Vec3,
+    u1: f32,
+    u2: Vec2,
+) -> Option<(Vec3, bool, f32)> {
     if wo.z == 0.0 {
         return None;
     }

@@ -7,7 +7,11 @@ use pathspace_math::{Rgb, Vec3, safe_sqrt, sqr};
 #[inline]
 pub fn fresnel_dielectric(cos_theta_i: f32, eta: f32) -> (f32, f32, f32, f32) {
     let outside = cos_theta_i >= 0.0;
-    let (eta_it, eta_ti) = if outside { (eta, 1.0 / eta) } else { (1.0 / eta, eta) };
+    let (eta_it, eta_ti) = if outside {
+        (eta, 1.0 / eta)
+    } else {
+        (1.0 / eta, eta)
+    };
     let cos_theta_t_sqr = 1.0 - sqr(eta_ti) * (1.0 - sqr(cos_theta_i));
     let ci = cos_theta_i.abs();
     let ct = safe_sqrt(cos_theta_t_sqr);
@@ -89,7 +93,9 @@ mod tests {
         // Brewster's angle: p-polarised reflectance vanishes, R = Rs / 2.
         let tb = 1.5f32.atan();
         let r = fresnel_dielectric(tb.cos(), 1.5).0;
-        let rs = ((tb.cos() - 1.5 * (1.0 - (tb.sin() / 1.5).powi(2)).sqrt()) / (tb.cos() + 1.5 * (1.0 - (tb.sin() / 1.5).powi(2)).sqrt())).powi(2);
+        let rs = ((tb.cos() - 1.5 * (1.0 - (tb.sin() / 1.5).powi(2)).sqrt())
+            / (tb.cos() + 1.5 * (1.0 - (tb.sin() / 1.5).powi(2)).sqrt()))
+        .powi(2);
         assert!((r - 0.5 * rs).abs() < 1e-5);
     }
 

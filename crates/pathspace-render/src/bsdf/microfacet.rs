@@ -19,7 +19,11 @@ pub struct Microfacet {
 impl Microfacet {
     /// A distribution; roughness is clamped away from zero for numerical stability.
     pub fn new(kind: Distribution, alpha_u: f32, alpha_v: f32) -> Self {
-        Self { kind, alpha_u: alpha_u.max(1e-4), alpha_v: alpha_v.max(1e-4) }
+        Self {
+            kind,
+            alpha_u: alpha_u.max(1e-4),
+            alpha_v: alpha_v.max(1e-4),
+        }
     }
 
     /// Density of microfacet normal `m` (projected-area normalised: ∫ D(m) cos θm dm = 1).
@@ -52,7 +56,11 @@ impl Microfacet {
         match self.kind {
             Distribution::Beckmann => {
                 let a = 1.0 / tan_theta_alpha_2.sqrt();
-                if a >= 1.6 { 1.0 } else { (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a) }
+                if a >= 1.6 {
+                    1.0
+                } else {
+                    (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a)
+                }
             }
             Distribution::Ggx => 2.0 / (1.0 + (1.0 + tan_theta_alpha_2).sqrt()),
         }
@@ -77,7 +85,8 @@ impl Microfacet {
                 let (tan2, phi) = if self.alpha_u == self.alpha_v {
                     (-sqr(self.alpha_u) * (1.0 - u.x).ln(), 2.0 * PI * u.y)
                 } else {
-                    let mut phi = (self.alpha_v / self.alpha_u * (2.0 * PI * u.y + 0.5 * PI).tan()).atan();
+                    let mut phi =
+                        (self.alpha_v / self.alpha_u * (2.0 * PI * u.y + 0.5 * PI).tan()).atan();
                     if u.y > 0.5 {
                         phi += PI;
                     }
@@ -112,7 +121,11 @@ impl Microfacet {
     fn sample_visible_ggx(&self, wi: Vec3, u: Vec2) -> Vec3 {
         let vh = Vec3::new(self.alpha_u * wi.x, self.alpha_v * wi.y, wi.z).normalize();
         let lensq = vh.x * vh.x + vh.y * vh.y;
-        let t1 = if lensq > 0.0 { Vec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt() } else { Vec3::X };
+        let t1 = if lensq > 0.0 {
+            Vec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt()
+        } else {
+            Vec3::X
+        };
         let t2 = vh.cross(t1);
         let r = u.x.sqrt();
         let phi = 2.0 * PI * u.y;

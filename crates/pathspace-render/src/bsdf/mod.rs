@@ -80,7 +80,9 @@ pub struct LobeValues {
 
 impl LobeValues {
     fn one(lobe: Lobe, v: Rgb) -> Self {
-        Self { values: [(Some(lobe), v), (None, Rgb::ZERO)] }
+        Self {
+            values: [(Some(lobe), v), (None, Rgb::ZERO)],
+        }
     }
     /// Sum over lobes.
     pub fn total(&self) -> Rgb {
@@ -106,13 +108,23 @@ pub enum BsdfModel {
     /// Smooth conductor.
     Conductor { eta: Rgb, k: Rgb, spec: Rgb },
     /// Rough conductor.
-    RoughConductor { mf: Microfacet, eta: Rgb, k: Rgb, spec: Rgb },
+    RoughConductor {
+        mf: Microfacet,
+        eta: Rgb,
+        k: Rgb,
+        spec: Rgb,
+    },
     /// Smooth dielectric.
     Dielectric { eta: f32, r: Rgb, t: Rgb },
     /// Thin dielectric.
     ThinDielectric { eta: f32, r: Rgb, t: Rgb },
     /// Rough dielectric.
-    RoughDielectric { mf: Microfacet, eta: f32, r: Rgb, t: Rgb },
+    RoughDielectric {
+        mf: Microfacet,
+        eta: f32,
+        r: Rgb,
+        t: Rgb,
+    },
     /// Smooth or rough plastic.
     Plastic(Plastic),
 }
@@ -143,45 +155,96 @@ impl MaterialParams {
             m => (m.clone(), false),
         };
         let (fdr_int, specular_weight) = match &material {
-            Material::Plastic { diffuse_reflectance: d, specular_reflectance: s, eta, .. }
-            | Material::RoughPlastic { diffuse_reflectance: d, specular_reflectance: s, eta, .. } => {
+            Material::Plastic {
+                diffuse_reflectance: d,
+                specular_reflectance: s,
+                eta,
+                ..
+            }
+            | Material::RoughPlastic {
+                diffuse_reflectance: d,
+                specular_reflectance: s,
+                eta,
+                ..
+            } => {
                 let dm = d.mean().element_sum() / 3.0;
                 let sm = s.mean().element_sum() / 3.0;
-                (fresnel::fresnel_diffuse_reflectance(1.0 / eta), if dm + sm > 0.0 { sm / (dm + sm) } else { 0.5 })
+                (
+                    fresnel::fresnel_diffuse_reflectance(1.0 / eta),
+                    if dm + sm > 0.0 { sm / (dm + sm) } else { 0.5 },
+                )
             }
             _ => (0.0, 0.0),
         };
-        Self { material, two_sided, fdr_int, specular_weight }
+        Self {
+            material,
+            two_sided,
+            fdr_int,
+            specular_weight,
+        }
     }
 
     /// The BSDF at texture coordinates `uv`.
     pub fn bsdf(&self, uv: Vec2) -> Bsdf {
         let model = match &self.material {
             Material::Diffuse { reflectance } => BsdfModel::Diffuse(reflectance.eval(uv)),
-            Material::Conductor { eta, k, specular_reflectance } => {
-                BsdfModel::Conductor { eta: *eta, k: *k, spec: specular_reflectance.eval(uv) }
-            }
-            Material::RoughConductor { distribution, alpha, eta, k, specular_reflectance } => BsdfModel::RoughConductor {
+            Material::Conductor {
+                eta,
+                k,
+                specular_reflectance,
+            } => BsdfModel::Conductor {
+                eta: *eta,
+                k: *k,
+                spec: specular_reflectance.eval(uv),
+            },
+            Material::RoughConductor {
+                distribution,
+                alpha,
+                eta,
+                k,
+                specular_reflectance,
+            } => BsdfModel::RoughConductor {
                 mf: Microfacet::new(*distribution, alpha.0, alpha.1),
                 eta: *eta,
                 k: *k,
                 spec: specular_reflectance.eval(uv),
             },
-            Material::Dielectric { eta, specular_reflectance, specular_transmittance } => {
-                BsdfModel::Dielectric { eta: *eta, r: specular_reflectance.eval(uv), t: specular_transmittance.eval(uv) }
-            }
-            Material::ThinDielectric { eta, specular_reflectance, specular_transmittance } => {
-                BsdfModel::ThinDielectric { eta: *eta, r: specular_reflectance.eval(uv), t: specular_transmittance.eval(uv) }
-            }
-            Material::RoughDielectric { distribution, alpha, eta, specular_reflectance, specular_transmittance } => {
-                BsdfModel::RoughDielectric {
-                    mf: Microfacet::new(*distribution, *alpha, *alpha),
-                    eta: *eta,
-                    r: specular_reflectance.eval(uv),
-                    t: specular_transmittance.eval(uv),
-                }
-            }
-            Material::Plastic { diffuse_reflectance, specular_reflectance, eta, nonlinear } => BsdfModel::Plastic(Plastic {
+            Material::Dielectric {
+                eta,
+                specular_reflectance,
+                specular_transmittance,
+            } => BsdfModel::Dielectric {
+                eta: *eta,
+                r: specular_reflectance.eval(uv),
+                t: specular_transmittance.eval(uv),
+            },
+            Material::ThinDielectric {
+                eta,
+                specular_reflectance,
+                specular_transmittance,
+            } => BsdfModel::ThinDielectric {
+                eta: *eta,
+                r: specular_reflectance.eval(uv),
+                t: specular_transmittance.eval(uv),
+            },
+            Material::RoughDielectric {
+                distribution,
+                alpha,
+                eta,
+                specular_reflectance,
+                specular_transmittance,
+            } => BsdfModel::RoughDielectric {
+                mf: Microfacet::new(*distribution, *alpha, *alpha),
+                eta: *eta,
+                r: specular_reflectance.eval(uv),
+                t: specular_transmittance.eval(uv),
+            },
+            Material::Plastic {
+                diffuse_reflectance,
+                specular_reflectance,
+                eta,
+                nonlinear,
+            } => BsdfModel::Plastic(Plastic {
                 diffuse: diffuse_reflectance.eval(uv),
                 specular: specular_reflectance.eval(uv),
                 eta: *eta,
@@ -190,20 +253,28 @@ impl MaterialParams {
                 nonlinear: *nonlinear,
                 rough: None,
             }),
-            Material::RoughPlastic { distribution, alpha, diffuse_reflectance, specular_reflectance, eta, nonlinear } => {
-                BsdfModel::Plastic(Plastic {
-                    diffuse: diffuse_reflectance.eval(uv),
-                    specular: specular_reflectance.eval(uv),
-                    eta: *eta,
-                    fdr_int: self.fdr_int,
-                    specular_weight: self.specular_weight,
-                    nonlinear: *nonlinear,
-                    rough: Some(Microfacet::new(*distribution, *alpha, *alpha)),
-                })
-            }
+            Material::RoughPlastic {
+                distribution,
+                alpha,
+                diffuse_reflectance,
+                specular_reflectance,
+                eta,
+                nonlinear,
+            } => BsdfModel::Plastic(Plastic {
+                diffuse: diffuse_reflectance.eval(uv),
+                specular: specular_reflectance.eval(uv),
+                eta: *eta,
+                fdr_int: self.fdr_int,
+                specular_weight: self.specular_weight,
+                nonlinear: *nonlinear,
+                rough: Some(Microfacet::new(*distribution, *alpha, *alpha)),
+            }),
             Material::TwoSided(_) => unreachable!("MaterialParams::new unwraps twosided"),
         };
-        Bsdf { model, two_sided: self.two_sided }
+        Bsdf {
+            model,
+            two_sided: self.two_sided,
+        }
     }
 }
 
@@ -215,7 +286,12 @@ fn flip_z(v: Vec3) -> Vec3 {
 impl Bsdf {
     /// True when some lobe is not a delta (next-event estimation can help).
     pub fn has_smooth(&self) -> bool {
-        !matches!(self.model, BsdfModel::Conductor { .. } | BsdfModel::Dielectric { .. } | BsdfModel::ThinDielectric { .. })
+        !matches!(
+            self.model,
+            BsdfModel::Conductor { .. }
+                | BsdfModel::Dielectric { .. }
+                | BsdfModel::ThinDielectric { .. }
+        )
     }
 
     /// Per-lobe f · |cos θi|.
@@ -229,18 +305,30 @@ impl Bsdf {
     fn eval_front(&self, wo: Vec3, wi: Vec3, mode: Mode) -> LobeValues {
         match &self.model {
             BsdfModel::Diffuse(r) => LobeValues::one(Lobe::DR, diffuse::eval(*r, wo, wi)),
-            BsdfModel::RoughConductor { mf, eta, k, spec } => LobeValues::one(Lobe::GR, conductor::eval_rough(mf, *eta, *k, *spec, wo, wi)),
-            BsdfModel::RoughDielectric { mf, eta, r, t } => match dielectric::eval_rough(mf, *eta, *r, *t, wo, wi, mode) {
-                Reflected::None => LobeValues::default(),
-                Reflected::Reflection(v) => LobeValues::one(Lobe::GR, v),
-                Reflected::Transmission(v) => LobeValues::one(Lobe::GT, v),
-            },
+            BsdfModel::RoughConductor { mf, eta, k, spec } => {
+                LobeValues::one(Lobe::GR, conductor::eval_rough(mf, *eta, *k, *spec, wo, wi))
+            }
+            BsdfModel::RoughDielectric { mf, eta, r, t } => {
+                match dielectric::eval_rough(mf, *eta, *r, *t, wo, wi, mode) {
+                    Reflected::None => LobeValues::default(),
+                    Reflected::Reflection(v) => LobeValues::one(Lobe::GR, v),
+                    Reflected::Transmission(v) => LobeValues::one(Lobe::GT, v),
+                }
+            }
             BsdfModel::Plastic(p) => {
                 let (base, coat) = p.eval_lobes(wo, wi);
-                let coat_lobe = if p.rough.is_some() { Lobe::GR } else { Lobe::SR };
-                LobeValues { values: [(Some(Lobe::DR), base), (Some(coat_lobe), coat)] }
+                let coat_lobe = if p.rough.is_some() {
+                    Lobe::GR
+                } else {
+                    Lobe::SR
+                };
+                LobeValues {
+                    values: [(Some(Lobe::DR), base), (Some(coat_lobe), coat)],
+                }
             }
-            BsdfModel::Conductor { .. } | BsdfModel::Dielectric { .. } | BsdfModel::ThinDielectric { .. } => LobeValues::default(),
+            BsdfModel::Conductor { .. }
+            | BsdfModel::Dielectric { .. }
+            | BsdfModel::ThinDielectric { .. } => LobeValues::default(),
         }
     }
 
@@ -252,13 +340,19 @@ impl Bsdf {
 
     /// Solid-angle pdf of sampling `wi` (zero for delta lobes).
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        let (wo, wi) = if self.two_sided && wo.z < 0.0 { (flip_z(wo), flip_z(wi)) } else { (wo, wi) };
+        let (wo, wi) = if self.two_sided && wo.z < 0.0 {
+            (flip_z(wo), flip_z(wi))
+        } else {
+            (wo, wi)
+        };
         match &self.model {
             BsdfModel::Diffuse(_) => diffuse::pdf(wo, wi),
             BsdfModel::RoughConductor { mf, .. } => conductor::pdf_rough(mf, wo, wi),
             BsdfModel::RoughDielectric { mf, eta, .. } => dielectric::pdf_rough(mf, *eta, wo, wi),
             BsdfModel::Plastic(p) => p.pdf(wo, wi),
-            BsdfModel::Conductor { .. } | BsdfModel::Dielectric { .. } | BsdfModel::ThinDielectric { .. } => 0.0,
+            BsdfModel::Conductor { .. }
+            | BsdfModel::Dielectric { .. }
+            | BsdfModel::ThinDielectric { .. } => 0.0,
         }
     }
 
@@ -273,30 +367,68 @@ impl Bsdf {
     }
 
     /// Continuous lobes: weight from eval / pdf, so sampling and evaluation cannot disagree.
-    fn smooth_sample(&self, wo: Vec3, wi: Vec3, lobe: Lobe, eta: f32, mode: Mode) -> Option<BsdfSample> {
+    fn smooth_sample(
+        &self,
+        wo: Vec3,
+        wi: Vec3,
+        lobe: Lobe,
+        eta: f32,
+        mode: Mode,
+    ) -> Option<BsdfSample> {
         let pdf = self.pdf(wo, wi);
         let f = self.eval(wo, wi, mode);
-        (pdf > 0.0 && f.is_finite()).then(|| BsdfSample { wi, weight: f / pdf, pdf, lobe, eta })
+        (pdf > 0.0 && f.is_finite()).then(|| BsdfSample {
+            wi,
+            weight: f / pdf,
+            pdf,
+            lobe,
+            eta,
+        })
     }
 
     fn sample_front(&self, wo: Vec3, u1: f32, u2: Vec2, mode: Mode) -> Option<BsdfSample> {
         match &self.model {
             BsdfModel::Diffuse(r) => {
-                diffuse::sample(*r, wo, u2).map(|(wi, weight, pdf)| BsdfSample { wi, weight, pdf, lobe: Lobe::DR, eta: 1.0 })
+                diffuse::sample(*r, wo, u2).map(|(wi, weight, pdf)| BsdfSample {
+                    wi,
+                    weight,
+                    pdf,
+                    lobe: Lobe::DR,
+                    eta: 1.0,
+                })
             }
             BsdfModel::Conductor { eta, k, spec } => conductor::sample_smooth(*eta, *k, *spec, wo)
-                .map(|(wi, weight)| BsdfSample { wi, weight, pdf: 1.0, lobe: Lobe::SR, eta: 1.0 }),
+                .map(|(wi, weight)| BsdfSample {
+                    wi,
+                    weight,
+                    pdf: 1.0,
+                    lobe: Lobe::SR,
+                    eta: 1.0,
+                }),
             BsdfModel::RoughConductor { mf, .. } => {
                 let wi = conductor::sample_rough(mf, wo, u2)?;
                 self.smooth_sample(wo, wi, Lobe::GR, 1.0, mode)
             }
             BsdfModel::Dielectric { eta, r, t } => {
-                let (wi, weight, pdf, eta, tr) = dielectric::sample_smooth(*eta, *r, *t, wo, u1, mode);
-                Some(BsdfSample { wi, weight, pdf, lobe: if tr { Lobe::ST } else { Lobe::SR }, eta })
+                let (wi, weight, pdf, eta, tr) =
+                    dielectric::sample_smooth(*eta, *r, *t, wo, u1, mode);
+                Some(BsdfSample {
+                    wi,
+                    weight,
+                    pdf,
+                    lobe: if tr { Lobe::ST } else { Lobe::SR },
+                    eta,
+                })
             }
             BsdfModel::ThinDielectric { eta, r, t } => {
                 let (wi, weight, pdf, tr) = dielectric::sample_thin(*eta, *r, *t, wo, u1);
-                Some(BsdfSample { wi, weight, pdf, lobe: if tr { Lobe::ST } else { Lobe::SR }, eta: 1.0 })
+                Some(BsdfSample {
+                    wi,
+                    weight,
+                    pdf,
+                    lobe: if tr { Lobe::ST } else { Lobe::SR },
+                    eta: 1.0,
+                })
             }
             BsdfModel::RoughDielectric { mf, eta, .. } => {
                 let (wi, tr, eta_s) = dielectric::sample_rough(mf, *eta, wo, u1, u2)?;
@@ -305,7 +437,13 @@ impl Bsdf {
             BsdfModel::Plastic(p) => match p.sample(wo, u1, u2)? {
                 PlasticSample::Base(wi) => self.smooth_sample(wo, wi, Lobe::DR, 1.0, mode),
                 PlasticSample::Coat(wi) => self.smooth_sample(wo, wi, Lobe::GR, 1.0, mode),
-                PlasticSample::SmoothCoat { wi, weight, pdf } => Some(BsdfSample { wi, weight, pdf, lobe: Lobe::SR, eta: 1.0 }),
+                PlasticSample::SmoothCoat { wi, weight, pdf } => Some(BsdfSample {
+                    wi,
+                    weight,
+                    pdf,
+                    lobe: Lobe::SR,
+                    eta: 1.0,
+                }),
             },
         }
     }

@@ -41,7 +41,11 @@ pub struct Plastic {
 impl Plastic {
     fn base(&self, wo: Vec3, wi: Vec3) -> Rgb {
         let d = self.diffuse;
-        let d = if self.nonlinear { d / (Rgb::ONE - d * self.fdr_int) } else { d / (1.0 - self.fdr_int) };
+        let d = if self.nonlinear {
+            d / (Rgb::ONE - d * self.fdr_int)
+        } else {
+            d / (1.0 - self.fdr_int)
+        };
         let t_o = 1.0 - fresnel_dielectric(wo.z, self.eta).0;
         let t_i = 1.0 - fresnel_dielectric(wi.z, self.eta).0;
         d * (INV_PI * wi.z * t_o * t_i / (self.eta * self.eta))
@@ -96,7 +100,11 @@ impl Plastic {
             match &self.rough {
                 None => {
                     let f = fresnel_dielectric(wo.z, self.eta).0;
-                    Some(PlasticSample::SmoothCoat { wi: reflect(wo), weight: self.specular * (f / ps), pdf: ps })
+                    Some(PlasticSample::SmoothCoat {
+                        wi: reflect(wo),
+                        weight: self.specular * (f / ps),
+                        pdf: ps,
+                    })
                 }
                 Some(mf) => {
                     let wi = reflect_about(wo, mf.sample(wo, u2).0);

@@ -11,18 +11,103 @@ fn materials() -> Vec<(&'static str, Bsdf)> {
     let beck = Distribution::Beckmann;
     let ggx = Distribution::Ggx;
     let ms = vec![
-        ("diffuse", Material::Diffuse { reflectance: c(0.7) }),
-        ("roughconductor-ggx", Material::RoughConductor { distribution: ggx, alpha: (0.3, 0.3), eta: Rgb::splat(0.2), k: Rgb::splat(3.0), specular_reflectance: c(1.0) }),
-        ("roughconductor-ggx-aniso", Material::RoughConductor { distribution: ggx, alpha: (0.15, 0.5), eta: Rgb::ZERO, k: Rgb::ONE, specular_reflectance: c(1.0) }),
-        ("roughconductor-beckmann", Material::RoughConductor { distribution: beck, alpha: (0.4, 0.4), eta: Rgb::ZERO, k: Rgb::ONE, specular_reflectance: c(1.0) }),
-        ("roughdielectric-ggx", Material::RoughDielectric { distribution: ggx, alpha: 0.3, eta: 1.5, specular_reflectance: c(1.0), specular_transmittance: c(1.0) }),
-        ("roughdielectric-beckmann", Material::RoughDielectric { distribution: beck, alpha: 0.25, eta: 1.33, specular_reflectance: c(1.0), specular_transmittance: c(1.0) }),
-        ("plastic", Material::Plastic { diffuse_reflectance: c(0.5), specular_reflectance: c(1.0), eta: 1.49, nonlinear: false }),
-        ("roughplastic-beckmann", Material::RoughPlastic { distribution: beck, alpha: 0.2, diffuse_reflectance: c(0.4), specular_reflectance: c(1.0), eta: 1.5, nonlinear: false }),
-        ("roughplastic-ggx-nonlinear", Material::RoughPlastic { distribution: ggx, alpha: 0.35, diffuse_reflectance: c(0.6), specular_reflectance: c(1.0), eta: 2.0, nonlinear: true }),
-        ("twosided-diffuse", Material::TwoSided(Box::new(Material::Diffuse { reflectance: c(0.5) }))),
+        (
+            "diffuse",
+            Material::Diffuse {
+                reflectance: c(0.7),
+            },
+        ),
+        (
+            "roughconductor-ggx",
+            Material::RoughConductor {
+                distribution: ggx,
+                alpha: (0.3, 0.3),
+                eta: Rgb::splat(0.2),
+                k: Rgb::splat(3.0),
+                specular_reflectance: c(1.0),
+            },
+        ),
+        (
+            "roughconductor-ggx-aniso",
+            Material::RoughConductor {
+                distribution: ggx,
+                alpha: (0.15, 0.5),
+                eta: Rgb::ZERO,
+                k: Rgb::ONE,
+                specular_reflectance: c(1.0),
+            },
+        ),
+        (
+            "roughconductor-beckmann",
+            Material::RoughConductor {
+                distribution: beck,
+                alpha: (0.4, 0.4),
+                eta: Rgb::ZERO,
+                k: Rgb::ONE,
+                specular_reflectance: c(1.0),
+            },
+        ),
+        (
+            "roughdielectric-ggx",
+            Material::RoughDielectric {
+                distribution: ggx,
+                alpha: 0.3,
+                eta: 1.5,
+                specular_reflectance: c(1.0),
+                specular_transmittance: c(1.0),
+            },
+        ),
+        (
+            "roughdielectric-beckmann",
+            Material::RoughDielectric {
+                distribution: beck,
+                alpha: 0.25,
+                eta: 1.33,
+                specular_reflectance: c(1.0),
+                specular_transmittance: c(1.0),
+            },
+        ),
+        (
+            "plastic",
+            Material::Plastic {
+                diffuse_reflectance: c(0.5),
+                specular_reflectance: c(1.0),
+                eta: 1.49,
+                nonlinear: false,
+            },
+        ),
+        (
+            "roughplastic-beckmann",
+            Material::RoughPlastic {
+                distribution: beck,
+                alpha: 0.2,
+                diffuse_reflectance: c(0.4),
+                specular_reflectance: c(1.0),
+                eta: 1.5,
+                nonlinear: false,
+            },
+        ),
+        (
+            "roughplastic-ggx-nonlinear",
+            Material::RoughPlastic {
+                distribution: ggx,
+                alpha: 0.35,
+                diffuse_reflectance: c(0.6),
+                specular_reflectance: c(1.0),
+                eta: 2.0,
+                nonlinear: true,
+            },
+        ),
+        (
+            "twosided-diffuse",
+            Material::TwoSided(Box::new(Material::Diffuse {
+                reflectance: c(0.5),
+            })),
+        ),
     ];
-    ms.into_iter().map(|(n, m)| (n, MaterialParams::new(&m).bsdf(Vec2::ZERO))).collect()
+    ms.into_iter()
+        .map(|(n, m)| (n, MaterialParams::new(&m).bsdf(Vec2::ZERO)))
+        .collect()
 }
 
 fn incident_directions() -> Vec<Vec3> {
@@ -38,7 +123,17 @@ fn incident_directions() -> Vec<Vec3> {
 fn gamma_p(a: f64, x: f64) -> f64 {
     fn ln_gamma(z: f64) -> f64 {
         // Lanczos approximation, g = 7.
-        let c = [0.999_999_999_999_809_9, 676.5203681218851, -1259.1392167224028, 771.323_428_777_653_1, -176.615_029_162_140_6, 12.507343278686905, -0.13857109526572012, 9.984_369_578_019_572e-6, 1.5056327351493116e-7];
+        let c = [
+            0.999_999_999_999_809_9,
+            676.5203681218851,
+            -1259.1392167224028,
+            771.323_428_777_653_1,
+            -176.615_029_162_140_6,
+            12.507343278686905,
+            -0.13857109526572012,
+            9.984_369_578_019_572e-6,
+            1.5056327351493116e-7,
+        ];
         let z = z - 1.0;
         let mut s = c[0];
         for (i, ci) in c.iter().enumerate().skip(1) {
@@ -107,8 +202,13 @@ fn expected_fractions(bsdf: &Bsdf, wo: Vec3) -> Vec<f64> {
         let d_cos = th0.cos() - th1.cos();
         let th = 0.5 * (th0 + th1);
         for pi in 0..PHI_BINS * sub {
-            let ph = (pi as f64 + 0.5) / (PHI_BINS * sub) as f64 * 2.0 * std::f64::consts::PI - std::f64::consts::PI;
-            let w = Vec3::new((th.sin() * ph.cos()) as f32, (th.sin() * ph.sin()) as f32, th.cos() as f32);
+            let ph = (pi as f64 + 0.5) / (PHI_BINS * sub) as f64 * 2.0 * std::f64::consts::PI
+                - std::f64::consts::PI;
+            let w = Vec3::new(
+                (th.sin() * ph.cos()) as f32,
+                (th.sin() * ph.sin()) as f32,
+                th.cos() as f32,
+            );
             let d_omega = d_cos * 2.0 * std::f64::consts::PI / (PHI_BINS * sub) as f64;
             e[(ti / sub) * PHI_BINS + pi / sub] += bsdf.pdf(wo, w) as f64 * d_omega;
         }
@@ -118,9 +218,12 @@ fn expected_fractions(bsdf: &Bsdf, wo: Vec3) -> Vec<f64> {
 
 #[test]
 fn sampling_matches_pdf_chi_square() {
-    let cases: Vec<_> = materials().into_iter().flat_map(|(n, b)| incident_directions().into_iter().map(move |w| (n, b, w))).collect();
-    let alpha = 0.01;
-    let sidak = 1.0 - (1.0 - alpha as f64).powf(1.0 / cases.len() as f64);
+    let cases: Vec<_> = materials()
+        .into_iter()
+        .flat_map(|(n, b)| incident_directions().into_iter().map(move |w| (n, b, w)))
+        .collect();
+    let alpha = 0.01f64;
+    let sidak = 1.0 - (1.0 - alpha).powf(1.0 / cases.len() as f64);
     let n = 400_000usize;
     for (ci, (name, bsdf, wo)) in cases.iter().enumerate() {
         let mut rng = Pcg32::new(1234, ci as u64);
@@ -158,10 +261,16 @@ fn sampling_matches_pdf_chi_square() {
             }
         }
         let total_e: f64 = expected.iter().sum();
-        assert!(total_e <= 1.0 + 2e-3, "{name} wo={wo:?}: pdf integrates to {total_e}");
+        assert!(
+            total_e <= 1.0 + 2e-3,
+            "{name} wo={wo:?}: pdf integrates to {total_e}"
+        );
         let dof = (dof - 1).max(1) as f64;
         let p = 1.0 - gamma_p(dof / 2.0, chi2 / 2.0);
-        assert!(p > sidak, "{name} wo={wo:?}: chi2 = {chi2:.1} with {dof} dof, p = {p:.2e} < {sidak:.2e}");
+        assert!(
+            p > sidak,
+            "{name} wo={wo:?}: chi2 = {chi2:.1} with {dof} dof, p = {p:.2e} < {sidak:.2e}"
+        );
     }
 }
 
@@ -173,21 +282,41 @@ fn sample_weights_match_eval_over_pdf_and_conserve_energy() {
             let n = 100_000;
             let mut albedo = Rgb::ZERO;
             for _ in 0..n {
-                let Some(s) = bsdf.sample(wo, rng.next_f32(), rng.next_2d(), Mode::Radiance) else { continue };
-                assert!(s.weight.is_finite() && s.weight.min_element() >= 0.0, "{name}: weight {:?}", s.weight);
+                let Some(s) = bsdf.sample(wo, rng.next_f32(), rng.next_2d(), Mode::Radiance) else {
+                    continue;
+                };
+                assert!(
+                    s.weight.is_finite() && s.weight.min_element() >= 0.0,
+                    "{name}: weight {:?}",
+                    s.weight
+                );
                 if !s.is_delta() {
                     let f = bsdf.eval(wo, s.wi, Mode::Radiance);
                     let pdf = bsdf.pdf(wo, s.wi);
-                    assert!((s.pdf - pdf).abs() <= 1e-3 * pdf.max(1e-3), "{name}: pdf {} vs {pdf}", s.pdf);
+                    assert!(
+                        (s.pdf - pdf).abs() <= 1e-3 * pdf.max(1e-3),
+                        "{name}: pdf {} vs {pdf}",
+                        s.pdf
+                    );
                     let w = f / pdf;
-                    assert!((s.weight - w).abs().max_element() <= 1e-3 * w.max_element().max(1.0), "{name}");
+                    assert!(
+                        (s.weight - w).abs().max_element() <= 1e-3 * w.max_element().max(1.0),
+                        "{name}"
+                    );
                 }
                 // Radiance through a refraction is scaled by 1/η²; undo it to compare energy.
-                let scale = if s.lobe.transmission && s.eta != 1.0 { s.eta * s.eta } else { 1.0 };
+                let scale = if s.lobe.transmission && s.eta != 1.0 {
+                    s.eta * s.eta
+                } else {
+                    1.0
+                };
                 albedo += s.weight * scale;
             }
             let albedo = albedo / n as f32;
-            assert!(albedo.max_element() <= 1.01, "{name} wo={wo:?}: albedo {albedo:?} exceeds one");
+            assert!(
+                albedo.max_element() <= 1.01,
+                "{name} wo={wo:?}: albedo {albedo:?} exceeds one"
+            );
         }
     }
 }
@@ -203,17 +332,25 @@ fn bsdfs_are_reciprocal() {
             let fab = bsdf.eval(a, b, Mode::Importance) / b.z.abs();
             let fba = bsdf.eval(b, a, Mode::Radiance) / a.z.abs();
             let tol = 2e-3 * fab.max_element().max(fba.max_element()).max(1e-3);
-            assert!((fab - fba).abs().max_element() <= tol, "{name}: {fab:?} vs {fba:?} for {a:?}, {b:?}");
+            assert!(
+                (fab - fba).abs().max_element() <= tol,
+                "{name}: {fab:?} vs {fba:?} for {a:?}, {b:?}"
+            );
         }
     }
 }
 
 #[test]
 fn diffuse_white_furnace_albedo_is_exact() {
-    let b = MaterialParams::new(&Material::Diffuse { reflectance: Texture::Constant(Rgb::ONE) }).bsdf(Vec2::ZERO);
+    let b = MaterialParams::new(&Material::Diffuse {
+        reflectance: Texture::Constant(Rgb::ONE),
+    })
+    .bsdf(Vec2::ZERO);
     let mut rng = Pcg32::new(1, 0);
     for _ in 0..1000 {
-        let s = b.sample(Vec3::Z, rng.next_f32(), rng.next_2d(), Mode::Radiance).unwrap();
+        let s = b
+            .sample(Vec3::Z, rng.next_f32(), rng.next_2d(), Mode::Radiance)
+            .unwrap();
         assert!((s.weight - Rgb::ONE).abs().max_element() < 1e-6);
     }
 }
@@ -230,7 +367,9 @@ fn smooth_dielectric_conserves_energy_and_classifies_lobes() {
     let mut rng = Pcg32::new(3, 3);
     let (mut refl, n) = (0, 100_000);
     for _ in 0..n {
-        let s = b.sample(wo, rng.next_f32(), rng.next_2d(), Mode::Importance).unwrap();
+        let s = b
+            .sample(wo, rng.next_f32(), rng.next_2d(), Mode::Importance)
+            .unwrap();
         assert_eq!(s.lobe.kind, LobeKind::Specular);
         if s.lobe.transmission {
             assert!(s.wi.z < 0.0);

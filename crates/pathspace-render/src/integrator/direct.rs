@@ -11,12 +11,20 @@ use pathspace_math::{Pcg32, Rgb, Vec3};
 
 /// Unoccluded direct light reaching `si` and scattered towards `si.wo`, MIS-weighted.
 #[inline]
-pub fn sample_direct(scene: &RenderScene, si: &SurfaceInteraction, bsdf: &Bsdf, wo: Vec3, rng: &mut Pcg32) -> Rgb {
+pub fn sample_direct(
+    scene: &RenderScene,
+    si: &SurfaceInteraction,
+    bsdf: &Bsdf,
+    wo: Vec3,
+    rng: &mut Pcg32,
+) -> Rgb {
     let lights = &scene.lights;
     let (li, pmf, _) = lights.select(rng.next_f32());
     let u = rng.next_2d();
     let light = &lights.lights[li];
-    let Some(ls) = light.sample_li(si.p, u, scene.radius) else { return Rgb::ZERO };
+    let Some(ls) = light.sample_li(si.p, u, scene.radius) else {
+        return Rgb::ZERO;
+    };
     let wi = si.to_local(ls.wi);
     let f = bsdf.eval(wo, wi, Mode::Radiance);
     if f == Rgb::ZERO {
@@ -33,13 +41,24 @@ pub fn sample_direct(scene: &RenderScene, si: &SurfaceInteraction, bsdf: &Bsdf, 
         return Rgb::ZERO;
     }
     let light_pdf = pmf * ls.pdf;
-    let w = if ls.delta { 1.0 } else { power_heuristic(light_pdf, bsdf.pdf(wo, wi)) };
+    let w = if ls.delta {
+        1.0
+    } else {
+        power_heuristic(light_pdf, bsdf.pdf(wo, wi))
+    };
     f * ls.li * (w / light_pdf)
 }
 
 /// MIS weight of emission found by BSDF sampling from `prev` with density `bsdf_pdf`.
 #[inline]
-pub fn emission_weight(scene: &RenderScene, light: usize, prev: Vec3, bsdf_pdf: f32, p: Vec3, n: Vec3) -> f32 {
+pub fn emission_weight(
+    scene: &RenderScene,
+    light: usize,
+    prev: Vec3,
+    bsdf_pdf: f32,
+    p: Vec3,
+    n: Vec3,
+) -> f32 {
     let l = &scene.lights;
     let light_pdf = l.pmf(light) * l.lights[light].pdf_li(prev, p, n);
     power_heuristic(bsdf_pdf, light_pdf)

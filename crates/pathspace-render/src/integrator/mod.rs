@@ -20,12 +20,21 @@ pub struct PathSettings {
 impl PathSettings {
     /// From Mitsuba's integer convention (-1 = unlimited).
     pub fn from_mitsuba(max_depth: i32, rr_depth: u32) -> Self {
-        Self { max_depth: (max_depth >= 0).then_some(max_depth as u32), rr_depth }
+        Self {
+            max_depth: (max_depth >= 0).then_some(max_depth as u32),
+            rr_depth,
+        }
     }
 }
 
 /// An estimator of the radiance arriving at a film position.
 pub trait PixelIntegrator: Sync {
     /// One radiance sample for raster position `p` using `rng`.
-    fn sample(&self, scene: &RenderScene, camera: &PerspectiveCamera, p: Vec2, rng: &mut Pcg32) -> Rgb;
+    fn sample(
+        &self,
+        scene: &RenderScene,
+        camera: &PerspectiveCamera,
+        p: Vec2,
+        rng: &mut Pcg32,
+    ) -> Rgb;
 }

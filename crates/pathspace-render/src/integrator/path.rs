@@ -39,7 +39,14 @@ impl PathTracer {
                 for &li in &scene.lights.environment {
                     let le = scene.lights.lights[li as usize].le_environment(ray.d);
                     let w = match prev {
-                        Some(pv) if !pv.delta => emission_weight(scene, li as usize, pv.p, pv.bsdf_pdf, ray.o + ray.d, -ray.d),
+                        Some(pv) if !pv.delta => emission_weight(
+                            scene,
+                            li as usize,
+                            pv.p,
+                            pv.bsdf_pdf,
+                            ray.o + ray.d,
+                            -ray.d,
+                        ),
                         _ => 1.0,
                     };
                     result += throughput * le * w;
@@ -48,7 +55,9 @@ impl PathTracer {
             };
             if let Some((light, le)) = scene.emitted(&si) {
                 let w = match prev {
-                    Some(pv) if !pv.delta => emission_weight(scene, light, pv.p, pv.bsdf_pdf, si.p, si.frame.n),
+                    Some(pv) if !pv.delta => {
+                        emission_weight(scene, light, pv.p, pv.bsdf_pdf, si.p, si.frame.n)
+                    }
                     _ => 1.0,
                 };
                 result += throughput * le * w;
@@ -63,10 +72,16 @@ impl PathTracer {
             }
             let u1 = rng.next_f32();
             let u2 = rng.next_2d();
-            let Some(bs) = bsdf.sample(wo, u1, u2, Mode::Radiance) else { break };
+            let Some(bs) = bsdf.sample(wo, u1, u2, Mode::Radiance) else {
+                break;
+            };
             throughput *= bs.weight;
             eta *= bs.eta;
-            prev = Some(PrevVertex { p: si.p, bsdf_pdf: bs.pdf, delta: bs.is_delta() });
+            prev = Some(PrevVertex {
+                p: si.p,
+                bsdf_pdf: bs.pdf,
+                delta: bs.is_delta(),
+            });
             ray = spawn_ray(si.p, si.ng, si.to_world(bs.wi));
             depth += 1;
             let t_max = throughput.max_element();
@@ -86,7 +101,13 @@ impl PathTracer {
 }
 
 impl PixelIntegrator for PathTracer {
-    fn sample(&self, scene: &RenderScene, camera: &PerspectiveCamera, p: Vec2, rng: &mut Pcg32) -> Rgb {
+    fn sample(
+        &self,
+        scene: &RenderScene,
+        camera: &PerspectiveCamera,
+        p: Vec2,
+        rng: &mut Pcg32,
+    ) -> Rgb {
         self.li(scene, camera.generate_ray(p), rng)
     }
 }

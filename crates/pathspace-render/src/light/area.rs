@@ -2,7 +2,9 @@
 //! spheres by the cone of directions they subtend (pbrt-v4 `Sphere::Sample`), which matters
 //! for small bright spheres; disks by area.
 
-use pathspace_math::sampling::{square_to_uniform_disk_concentric, square_to_uniform_sphere, square_to_uniform_triangle};
+use pathspace_math::sampling::{
+    square_to_uniform_disk_concentric, square_to_uniform_sphere, square_to_uniform_triangle,
+};
 use pathspace_math::{Distribution1D, Frame, PI, Transform, Vec2, Vec3, safe_sqrt, sqr};
 use pathspace_scene::{Shape, TriangleMesh};
 use std::sync::Arc;
@@ -57,7 +59,11 @@ fn cone_of(center: Vec3, radius: f32, reference: Vec3) -> Option<(f32, f32)> {
     if sin2_max >= 1.0 - 1e-4 {
         return None;
     }
-    let one_minus_cos_max = if sin2_max < SMALL_CONE { sin2_max / 2.0 } else { 1.0 - safe_sqrt(1.0 - sin2_max) };
+    let one_minus_cos_max = if sin2_max < SMALL_CONE {
+        sin2_max / 2.0
+    } else {
+        1.0 - safe_sqrt(1.0 - sin2_max)
+    };
     Some((sin2_max, one_minus_cos_max))
 }
 
@@ -65,7 +71,11 @@ fn to_solid_angle(pdf_area: f32, reference: Vec3, p: Vec3, n: Vec3) -> f32 {
     let d = p - reference;
     let dist2 = d.length_squared();
     let cos = (d.dot(n) / dist2.sqrt()).abs();
-    if cos > 0.0 { pdf_area * dist2 / cos } else { 0.0 }
+    if cos > 0.0 {
+        pdf_area * dist2 / cos
+    } else {
+        0.0
+    }
 }
 
 impl ShapeSampler {
@@ -73,39 +83,72 @@ impl ShapeSampler {
     pub fn new(shape: &Shape) -> Self {
         match shape {
             Shape::Mesh(m) => {
-                let areas: Vec<f32> = (0..m.triangle_count()).map(|i| m.triangle_area(i)).collect();
+                let areas: Vec<f32> = (0..m.triangle_count())
+                    .map(|i| m.triangle_area(i))
+                    .collect();
                 let area = areas.iter().sum();
-                ShapeSampler::Mesh { mesh: m.clone(), triangles: Distribution1D::new(&areas), area }
+                ShapeSampler::Mesh {
+                    mesh: m.clone(),
+                    triangles: Distribution1D::new(&areas),
+                    area,
+                }
             }
-            Shape::Sphere { center, radius, flip_normals } => ShapeSampler::Sphere { center: *center, radius: *radius, flip: *flip_normals },
-            Shape::Disk { to_world } => ShapeSampler::Disk { to_world: *to_world, area: shape.area() },
+            Shape::Sphere {
+                center,
+                radius,
+                flip_normals,
+            } => ShapeSampler::Sphere {
+                center: *center,
+                radius: *radius,
+                flip: *flip_normals,
+            },
+            Shape::Disk { to_world } => ShapeSampler::Disk {
+                to_world: *to_world,
+                area: shape.area(),
+            },
         }
     }
 
     /// Sample a point as seen from `reference`.
     pub fn sample(&self, reference: Vec3, u: Vec2) -> Option<PointSample> {
         match self {
-            ShapeSampler::Mesh { mesh, triangles, area } => {
+            ShapeSampler::Mesh {
+                mesh,
+                triangles,
+                area,
+            } => {
                 let (i, _, ux) = triangles.sample(u.x);
                 let b = square_to_uniform_triangle(Vec2::new(ux, u.y));
                 let [a, bb, c] = mesh.indices[i];
                 let [pa, pb, pc] = mesh.triangle(i);
                 let p = pa * (1.0 - b.x - b.y) + pb * b.x + pc * b.y;
                 let n = match &mesh.normals {
-                    Some(ns) => (ns[a as usize] * (1.0 - b.x - b.y) + ns[bb as usize] * b.x + ns[c as usize] * b.y).normalize_or_zero(),
+                    Some(ns) => (ns[a as usize] * (1.0 - b.x - b.y)
+                        + ns[bb as usize] * b.x
+                        + ns[c as usize] * b.y)
+                        .normalize_or_zero(),
                     None => (pb - pa).cross(pc - pa).normalize_or_zero(),
                 };
                 let pdf = to_solid_angle(1.0 / area, reference, p, n);
                 (pdf > 0.0).then_some(PointSample { p, n, pdf })
             }
-            ShapeSampler::Sphere { center, radius, flip } => {
+            ShapeSampler::Sphere {
+                center,
+                radius,
+                flip,
+            } => {
                 let sign = if *flip { -1.0 } else { 1.0 };
-                let Some((sin2_max, one_minus_cos_max)) = cone_of(*center, *radius, reference) else {
+                let Some((sin2_max, one_minus_cos_max)) = cone_of(*center, *radius, reference)
+                else {
                     // Inside (or on) the sphere: sample by area.
                     let n = square_to_uniform_sphere(u);
                     let p = *center + n * *radius;
                     let pdf = to_solid_angle(1.0 / (4.0 * PI * radius * radius), reference, p, n);
-                    return (pdf > 0.0).then_some(PointSample { p, n: n * sign, pdf });
+                    return (pdf > 0.0).then_some(PointSample {
+                        p,
+                        n: n * sign,
+                        pdf,
+                    });
                 };
                 let (cos_t, sin2_t) = if sin2_max < SMALL_CONE {
                     let s2 = sin2_max * u.x;
@@ -122,7 +165,11 @@ impl ShapeSampler {
                 let frame = Frame::from_normal((*center - reference).normalize());
                 let n = frame.to_world(-w);
                 let p = *center + n * *radius;
-                Some(PointSample { p, n: n * sign, pdf: 1.0 / (2.0 * PI * one_minus_cos_max) })
+                Some(PointSample {
+                    p,
+                    n: n * sign,
+                    pdf: 1.0 / (2.0 * PI * one_minus_cos_max),
+                })
             }
             ShapeSampler::Disk { to_world, area } => {
                 let d = square_to_uniform_disk_concentric(u);
@@ -138,10 +185,12 @@ impl ShapeSampler {
     pub fn pdf(&self, reference: Vec3, p: Vec3, n: Vec3) -> f32 {
         match self {
             ShapeSampler::Mesh { area, .. } => to_solid_angle(1.0 / area, reference, p, n),
-            ShapeSampler::Sphere { center, radius, .. } => match cone_of(*center, *radius, reference) {
-                Some((_, one_minus_cos_max)) => 1.0 / (2.0 * PI * one_minus_cos_max),
-                None => to_solid_angle(1.0 / (4.0 * PI * radius * radius), reference, p, n),
-            },
+            ShapeSampler::Sphere { center, radius, .. } => {
+                match cone_of(*center, *radius, reference) {
+                    Some((_, one_minus_cos_max)) => 1.0 / (2.0 * PI * one_minus_cos_max),
+                    None => to_solid_angle(1.0 / (4.0 * PI * radius * radius), reference, p, n),
+                }
+            }
             ShapeSampler::Disk { area, .. } => to_solid_angle(1.0 / area, reference, p, n),
         }
     }

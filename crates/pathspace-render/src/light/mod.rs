@@ -91,8 +91,19 @@ impl RenderLight {
                 radiance: *radiance,
                 sampler: ShapeSampler::new(&scene.shapes[*shape].shape),
             },
-            LightKind::Point { position, intensity } => RenderLight::Point { position: *position, intensity: *intensity },
-            LightKind::Spot { to_world, intensity, cutoff_angle, beam_width } => {
+            LightKind::Point {
+                position,
+                intensity,
+            } => RenderLight::Point {
+                position: *position,
+                intensity: *intensity,
+            },
+            LightKind::Spot {
+                to_world,
+                intensity,
+                cutoff_angle,
+                beam_width,
+            } => {
                 let (cutoff, beam) = (cutoff_angle.to_radians(), beam_width.to_radians());
                 RenderLight::Spot {
                     to_world: *to_world,
@@ -100,17 +111,35 @@ impl RenderLight {
                     cos_cutoff: cutoff.cos(),
                     cos_beam: beam.cos(),
                     cutoff,
-                    inv_transition: if cutoff > beam { 1.0 / (cutoff - beam) } else { f32::INFINITY },
+                    inv_transition: if cutoff > beam {
+                        1.0 / (cutoff - beam)
+                    } else {
+                        f32::INFINITY
+                    },
                 }
             }
-            LightKind::Directional { direction, irradiance } => RenderLight::Directional { direction: *direction, irradiance: *irradiance },
-            LightKind::Constant { radiance } => RenderLight::Constant { radiance: *radiance },
+            LightKind::Directional {
+                direction,
+                irradiance,
+            } => RenderLight::Directional {
+                direction: *direction,
+                irradiance: *irradiance,
+            },
+            LightKind::Constant { radiance } => RenderLight::Constant {
+                radiance: *radiance,
+            },
         }
     }
 
     /// Spot falloff: 1 inside the beam, linear in angle to 0 at the cutoff (Mitsuba `spot`).
     #[inline]
-    pub fn spot_falloff(cos_theta: f32, cos_cutoff: f32, cos_beam: f32, cutoff: f32, inv_transition: f32) -> f32 {
+    pub fn spot_falloff(
+        cos_theta: f32,
+        cos_cutoff: f32,
+        cos_beam: f32,
+        cutoff: f32,
+        inv_transition: f32,
+    ) -> f32 {
         if cos_theta <= cos_cutoff {
             0.0
         } else if cos_theta >= cos_beam {
@@ -124,11 +153,16 @@ impl RenderLight {
     pub fn power(&self, scene_bounds: &Bounds3) -> f32 {
         let r = scene_bounds.bounding_sphere().1.max(1e-3);
         match self {
-            RenderLight::Area { radiance, sampler, .. } => PI * sampler.area() * luminance(*radiance),
+            RenderLight::Area {
+                radiance, sampler, ..
+            } => PI * sampler.area() * luminance(*radiance),
             RenderLight::Point { intensity, .. } => 4.0 * PI * luminance(*intensity),
-            RenderLight::Spot { intensity, cos_cutoff, cos_beam, .. } => {
-                2.0 * PI * (1.0 - 0.5 * (cos_cutoff + cos_beam)) * luminance(*intensity)
-            }
+            RenderLight::Spot {
+                intensity,
+                cos_cutoff,
+                cos_beam,
+                ..
+            } => 2.0 * PI * (1.0 - 0.5 * (cos_cutoff + cos_beam)) * luminance(*intensity),
             RenderLight::Directional { irradiance, .. } => PI * r * r * luminance(*irradiance),
             RenderLight::Constant { radiance } => 4.0 * PI * PI * r * r * luminance(*radiance),
         }
@@ -143,37 +177,81 @@ impl RenderLight {
     pub fn sample_li(&self, reference: Vec3, u: Vec2, scene_radius: f32) -> Option<LightSample> {
         let far = 2.0 * scene_radius.max(1.0);
         match self {
-            RenderLight::Area { radiance, sampler, .. } => {
+            RenderLight::Area {
+                radiance, sampler, ..
+            } => {
                 let ps = sampler.sample(reference, u)?;
                 let d = ps.p - reference;
                 let dist = d.length();
                 let wi = d / dist;
-                if ps.n.dot(-wi) <= 0.0 || !(dist > 0.0) {
+                if ps.n.dot(-wi) <= 0.0 || dist.is_nan() || dist <= 0.0 {
                     return None;
                 }
-                Some(LightSample { wi, li: *radiance, pdf: ps.pdf, p: ps.p, delta: false, infinite: false })
+                Some(LightSample {
+                    wi,
+                    li: *radiance,
+                    pdf: ps.pdf,
+                    p: ps.p,
+                    delta: false,
+                    infinite: false,
+                })
             }
-            RenderLight::Point { position, intensity } => {
+            RenderLight::Point {
+                position,
+                intensity,
+            } => {
                 let d = *position - reference;
                 let dist2 = d.length_squared();
                 let wi = d / dist2.sqrt();
-                Some(LightSample { wi, li: *intensity / dist2, pdf: 1.0, p: *position, delta: true, infinite: false })
+                Some(LightSample {
+                    wi,
+                    li: *intensity / dist2,
+                    pdf: 1.0,
+                    p: *position,
+                    delta: true,
+                    infinite: false,
+                })
             }
-            RenderLight::Spot { to_world, intensity, cos_cutoff, cos_beam, cutoff, inv_transition } => {
+            RenderLight::Spot {
+                to_world,
+                intensity,
+                cos_cutoff,
+                cos_beam,
+                cutoff,
+                inv_transition,
+            } => {
                 let pos = to_world.point(Vec3::ZERO);
                 let d = pos - reference;
                 let dist2 = d.length_squared();
                 let wi = d / dist2.sqrt();
                 let local = to_world.inv.transform_vector3(-wi).normalize();
-                let falloff = Self::spot_falloff(local.z, *cos_cutoff, *cos_beam, *cutoff, *inv_transition);
+                let falloff =
+                    Self::spot_falloff(local.z, *cos_cutoff, *cos_beam, *cutoff, *inv_transition);
                 if falloff == 0.0 {
                     return None;
                 }
-                Some(LightSample { wi, li: *intensity * (falloff / dist2), pdf: 1.0, p: pos, delta: true, infinite: false })
+                Some(LightSample {
+                    wi,
+                    li: *intensity * (falloff / dist2),
+                    pdf: 1.0,
+                    p: pos,
+                    delta: true,
+                    infinite: false,
+                })
             }
-            RenderLight::Directional { direction, irradiance } => {
+            RenderLight::Directional {
+                direction,
+                irradiance,
+            } => {
                 let wi = -*direction;
-                Some(LightSample { wi, li: *irradiance, pdf: 1.0, p: reference + wi * far, delta: true, infinite: true })
+                Some(LightSample {
+                    wi,
+                    li: *irradiance,
+                    pdf: 1.0,
+                    p: reference + wi * far,
+                    delta: true,
+                    infinite: true,
+                })
             }
             RenderLight::Constant { radiance } => {
                 let wi = square_to_uniform_sphere(u);
@@ -221,7 +299,13 @@ pub fn selection_weights(powers: &[f32]) -> Vec<f32> {
     powers
         .iter()
         .map(|&p| {
-            let by_power = if total > 0.0 && p.is_finite() && p > 0.0 { p / total } else if total > 0.0 { 0.0 } else { 1.0 / n };
+            let by_power = if total > 0.0 && p.is_finite() && p > 0.0 {
+                p / total
+            } else if total > 0.0 {
+                0.0
+            } else {
+                1.0 / n
+            };
             (1.0 - UNIFORM_SHARE) * by_power + UNIFORM_SHARE / n
         })
         .collect()
@@ -246,7 +330,11 @@ impl LightSet {
     /// Prepare all lights of `scene`.
     pub fn new(scene: &Scene) -> Self {
         let bounds = scene.bounds();
-        let lights: Vec<RenderLight> = scene.lights.iter().map(|l| RenderLight::new(scene, &l.kind)).collect();
+        let lights: Vec<RenderLight> = scene
+            .lights
+            .iter()
+            .map(|l| RenderLight::new(scene, &l.kind))
+            .collect();
         let powers: Vec<f32> = lights.iter().map(|l| l.power(&bounds)).collect();
         let mut shape_light = vec![None; scene.shapes.len()];
         for (i, l) in lights.iter().enumerate() {
@@ -254,9 +342,20 @@ impl LightSet {
                 shape_light[*shape as usize] = Some(i as u32);
             }
         }
-        let environment = lights.iter().enumerate().filter(|(_, l)| l.is_environment()).map(|(i, _)| i as u32).collect();
+        let environment = lights
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.is_environment())
+            .map(|(i, _)| i as u32)
+            .collect();
         let selection = Distribution1D::new(&selection_weights(&powers));
-        Self { lights, objects: scene.lights.iter().map(|l| l.object).collect(), selection, shape_light, environment }
+        Self {
+            lights,
+            objects: scene.lights.iter().map(|l| l.object).collect(),
+            selection,
+            shape_light,
+            environment,
+        }
     }
 
     /// True when there is nothing to sample.

@@ -8,7 +8,12 @@ use std::path::Path;
 
 /// Load an OBJ file into one mesh (all groups merged).
 pub fn load_obj(path: &Path) -> Result<TriangleMesh, String> {
-    let opts = tobj::LoadOptions { single_index: true, triangulate: true, ignore_points: true, ignore_lines: true };
+    let opts = tobj::LoadOptions {
+        single_index: true,
+        triangulate: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
     let (models, _materials) = tobj::load_obj(path, &opts).map_err(|e| e.to_string())?;
     let mut mesh = TriangleMesh::default();
     let mut normals: Vec<Vec3> = vec![];
@@ -18,9 +23,17 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh, String> {
         let m = &m.mesh;
         let base = mesh.positions.len() as u32;
         let nv = m.positions.len() / 3;
-        mesh.positions.extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+        mesh.positions.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|p| Vec3::new(p[0], p[1], p[2])),
+        );
         if m.normals.len() == nv * 3 {
-            normals.extend(m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2])));
+            normals.extend(
+                m.normals
+                    .chunks_exact(3)
+                    .map(|n| Vec3::new(n[0], n[1], n[2])),
+            );
         } else {
             all_normals = false;
         }
@@ -32,7 +45,11 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh, String> {
         for tri in m.indices.chunks_exact(3) {
             let idx = [tri[0], tri[1], tri[2]];
             if let Some(&bad) = idx.iter().find(|&&i| i as usize >= nv) {
-                return Err(format!("face refers to vertex {} but the mesh has {} vertices", bad + 1, nv));
+                return Err(format!(
+                    "face refers to vertex {} but the mesh has {} vertices",
+                    bad + 1,
+                    nv
+                ));
             }
             mesh.indices.push(idx.map(|i| i + base));
         }

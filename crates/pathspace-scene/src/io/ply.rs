@@ -9,7 +9,9 @@ use ply_rs_bw::ply::{DefaultElement, Property};
 use std::path::Path;
 
 fn scalar(e: &DefaultElement, keys: &[&str]) -> Option<f32> {
-    keys.iter().find_map(|k| e.get(*k)).and_then(|p| p.to_f32_lossy())
+    keys.iter()
+        .find_map(|k| e.get(*k))
+        .and_then(|p| p.to_f32_lossy())
 }
 
 fn index_list(p: &Property) -> Option<Vec<i64>> {
@@ -28,7 +30,9 @@ fn index_list(p: &Property) -> Option<Vec<i64>> {
 pub fn load_ply(path: &Path) -> Result<TriangleMesh, String> {
     let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
     let mut reader = std::io::BufReader::new(file);
-    let ply = Parser::<DefaultElement>::new().read_ply(&mut reader).map_err(|e| e.to_string())?;
+    let ply = Parser::<DefaultElement>::new()
+        .read_ply(&mut reader)
+        .map_err(|e| e.to_string())?;
     let verts = ply.payload.get("vertex").ok_or("no 'vertex' element")?;
     let faces = ply.payload.get("face").ok_or("no 'face' element")?;
     let mut mesh = TriangleMesh::default();
@@ -40,10 +44,15 @@ pub fn load_ply(path: &Path) -> Result<TriangleMesh, String> {
             return Err(format!("vertex {i} lacks x, y or z"));
         };
         mesh.positions.push(Vec3::new(x, y, z));
-        if let (Some(nx), Some(ny), Some(nz)) = (scalar(v, &["nx"]), scalar(v, &["ny"]), scalar(v, &["nz"])) {
+        if let (Some(nx), Some(ny), Some(nz)) =
+            (scalar(v, &["nx"]), scalar(v, &["ny"]), scalar(v, &["nz"]))
+        {
             normals.push(Vec3::new(nx, ny, nz).normalize_or_zero());
         }
-        if let (Some(u), Some(w)) = (scalar(v, &["u", "s", "texture_u"]), scalar(v, &["v", "t", "texture_v"])) {
+        if let (Some(u), Some(w)) = (
+            scalar(v, &["u", "s", "texture_u"]),
+            scalar(v, &["v", "t", "texture_v"]),
+        ) {
             uvs.push(Vec2::new(u, w));
         }
     }
@@ -55,10 +64,13 @@ pub fn load_ply(path: &Path) -> Result<TriangleMesh, String> {
             .and_then(index_list)
             .ok_or_else(|| format!("face {fi} has no vertex_indices list"))?;
         if let Some(&bad) = list.iter().find(|&&i| i < 0 || i >= n) {
-            return Err(format!("face {fi} refers to vertex {bad} but there are {n} vertices"));
+            return Err(format!(
+                "face {fi} refers to vertex {bad} but there are {n} vertices"
+            ));
         }
         for k in 1..list.len().saturating_sub(1) {
-            mesh.indices.push([list[0] as u32, list[k] as u32, list[k + 1] as u32]);
+            mesh.indices
+                .push([list[0] as u32, list[k] as u32, list[k + 1] as u32]);
         }
     }
     if mesh.indices.is_empty() {

@@ -15,20 +15,30 @@ const BSDF_TYPES: &str = "diffuse, conductor, roughconductor, dielectric, thindi
 impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
     /// A texture-valued parameter: `<rgb>`/`<float>`/`<spectrum>`, a nested `<texture>`, or a
     /// `<ref name=...>` to a named texture.
-    fn texture_param(&mut self, node: Node<'a, 'input>, props: &Props, name: &str, default: Rgb) -> Result<Texture, SceneError> {
+    fn texture_param(
+        &mut self,
+        node: Node<'a, 'input>,
+        props: &Props,
+        name: &str,
+        default: Rgb,
+    ) -> Result<Texture, SceneError> {
         if let Some(c) = props.rgb(self.ctx, name)? {
             return Ok(Texture::Constant(c));
         }
-        for child in node.children().filter(|c| c.is_element() && c.attribute("name") == Some(name)) {
+        for child in node
+            .children()
+            .filter(|c| c.is_element() && c.attribute("name") == Some(name))
+        {
             match child.tag_name().name() {
                 "texture" => return self.texture(child),
                 "ref" => {
                     let id = self.ctx.required_attr(child, "id")?;
-                    return self
-                        .textures
-                        .get(&id)
-                        .cloned()
-                        .ok_or_else(|| self.ctx.invalid(child, format!("no texture with id '{id}' was defined before this reference")));
+                    return self.textures.get(&id).cloned().ok_or_else(|| {
+                        self.ctx.invalid(
+                            child,
+                            format!("no texture with id '{id}' was defined before this reference"),
+                        )
+                    });
                 }
                 _ => {}
             }
@@ -42,13 +52,17 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
         let props = Props::parse(self.ctx, node)?;
         let tex = match ty.as_str() {
             "bitmap" => {
-                let (file, fnode) = props
-                    .string(self.ctx, "filename")?
-                    .ok_or_else(|| self.ctx.invalid(node, "bitmap texture needs a 'filename' string"))?;
+                let (file, fnode) = props.string(self.ctx, "filename")?.ok_or_else(|| {
+                    self.ctx
+                        .invalid(node, "bitmap texture needs a 'filename' string")
+                })?;
                 let raw = props.bool(self.ctx, "raw", false)?;
                 let path = self.ctx.resolve(&file);
-                let bitmap = Bitmap::load(&path, !raw)
-                    .map_err(|message| SceneError::Asset { at: self.ctx.loc(fnode), path: path.clone(), message })?;
+                let bitmap = Bitmap::load(&path, !raw).map_err(|message| SceneError::Asset {
+                    at: self.ctx.loc(fnode),
+                    path: path.clone(),
+                    message,
+                })?;
                 Texture::Bitmap(Arc::new(bitmap))
             }
             other => return Err(self.unknown(node, "texture", other, "bitmap")),
@@ -62,8 +76,12 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
         if props.is_string(name)
             && let Some((s, n)) = props.string(self.ctx, name)?
         {
-            return lookup_ior(&s)
-                .ok_or_else(|| self.ctx.invalid(n, format!("unknown IOR name '{s}' (expected a number or one of: {IOR_NAMES})")));
+            return lookup_ior(&s).ok_or_else(|| {
+                self.ctx.invalid(
+                    n,
+                    format!("unknown IOR name '{s}' (expected a number or one of: {IOR_NAMES})"),
+                )
+            });
         }
         props.float(self.ctx, name, default)
     }
@@ -72,7 +90,9 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
         let int_ior = self.ior(props, "int_ior", int_default)?;
         let ext_ior = self.ior(props, "ext_ior", 1.000277)?;
         if !(int_ior > 0.0 && ext_ior > 0.0) {
-            return Err(self.ctx.invalid(node, "int_ior and ext_ior must be positive"));
+            return Err(self
+                .ctx
+                .invalid(node, "int_ior and ext_ior must be positive"));
         }
         Ok(int_ior / ext_ior)
     }
@@ -83,7 +103,10 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
             Some((s, n)) => match s.as_str() {
                 "beckmann" => Ok(Distribution::Beckmann),
                 "ggx" => Ok(Distribution::Ggx),
-                _ => Err(self.ctx.invalid(n, format!("unknown microfacet distribution '{s}' (expected beckmann or ggx)"))),
+                _ => Err(self.ctx.invalid(
+                    n,
+                    format!("unknown microfacet distribution '{s}' (expected beckmann or ggx)"),
+                )),
             },
         }
     }
@@ -101,8 +124,14 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
     fn conductor_ior(&self, props: &Props) -> Result<(Rgb, Rgb), SceneError> {
         let (mut eta, mut k) = match props.string(self.ctx, "material")? {
             None => lookup_conductor("none").unwrap(),
-            Some((s, n)) => lookup_conductor(&s)
-                .ok_or_else(|| self.ctx.invalid(n, format!("unknown conductor '{s}' (expected one of: {CONDUCTOR_NAMES}, or eta/k)")))?,
+            Some((s, n)) => lookup_conductor(&s).ok_or_else(|| {
+                self.ctx.invalid(
+                    n,
+                    format!(
+                        "unknown conductor '{s}' (expected one of: {CONDUCTOR_NAMES}, or eta/k)"
+                    ),
+                )
+            })?,
         };
         if let Some(e) = props.rgb(self.ctx, "eta")? {
             eta = e;
@@ -119,10 +148,16 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
         let props = Props::parse(self.ctx, node)?;
         let spec_r = |s: &mut Self| s.texture_param(node, &props, "specular_reflectance", Rgb::ONE);
         let m = match ty.as_str() {
-            "diffuse" => Material::Diffuse { reflectance: self.texture_param(node, &props, "reflectance", Rgb::splat(0.5))? },
+            "diffuse" => Material::Diffuse {
+                reflectance: self.texture_param(node, &props, "reflectance", Rgb::splat(0.5))?,
+            },
             "conductor" => {
                 let (eta, k) = self.conductor_ior(&props)?;
-                Material::Conductor { eta, k, specular_reflectance: spec_r(self)? }
+                Material::Conductor {
+                    eta,
+                    k,
+                    specular_reflectance: spec_r(self)?,
+                }
             }
             "roughconductor" => {
                 let (eta, k) = self.conductor_ior(&props)?;
@@ -137,10 +172,19 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
             "dielectric" | "thindielectric" | "roughdielectric" => {
                 let eta = self.eta_ratio(node, &props, 1.5046)?;
                 let specular_reflectance = spec_r(self)?;
-                let specular_transmittance = self.texture_param(node, &props, "specular_transmittance", Rgb::ONE)?;
+                let specular_transmittance =
+                    self.texture_param(node, &props, "specular_transmittance", Rgb::ONE)?;
                 match ty.as_str() {
-                    "dielectric" => Material::Dielectric { eta, specular_reflectance, specular_transmittance },
-                    "thindielectric" => Material::ThinDielectric { eta, specular_reflectance, specular_transmittance },
+                    "dielectric" => Material::Dielectric {
+                        eta,
+                        specular_reflectance,
+                        specular_transmittance,
+                    },
+                    "thindielectric" => Material::ThinDielectric {
+                        eta,
+                        specular_reflectance,
+                        specular_transmittance,
+                    },
                     _ => Material::RoughDielectric {
                         distribution: self.distribution(&props)?,
                         alpha: self.alpha(node, &props)?.0,
@@ -152,11 +196,17 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
             }
             "plastic" | "roughplastic" => {
                 let eta = self.eta_ratio(node, &props, 1.49)?;
-                let diffuse_reflectance = self.texture_param(node, &props, "diffuse_reflectance", Rgb::splat(0.5))?;
+                let diffuse_reflectance =
+                    self.texture_param(node, &props, "diffuse_reflectance", Rgb::splat(0.5))?;
                 let specular_reflectance = spec_r(self)?;
                 let nonlinear = props.bool(self.ctx, "nonlinear", false)?;
                 if ty == "plastic" {
-                    Material::Plastic { diffuse_reflectance, specular_reflectance, eta, nonlinear }
+                    Material::Plastic {
+                        diffuse_reflectance,
+                        specular_reflectance,
+                        eta,
+                        nonlinear,
+                    }
                 } else {
                     Material::RoughPlastic {
                         distribution: self.distribution(&props)?,
@@ -169,7 +219,10 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
                 }
             }
             "twosided" => {
-                let inner: Vec<Node> = node.children().filter(|c| c.is_element() && matches!(c.tag_name().name(), "bsdf" | "ref")).collect();
+                let inner: Vec<Node> = node
+                    .children()
+                    .filter(|c| c.is_element() && matches!(c.tag_name().name(), "bsdf" | "ref"))
+                    .collect();
                 match inner.as_slice() {
                     [one] => {
                         let m = if one.tag_name().name() == "ref" { self.material_ref(*one)?.1 } else { self.bsdf(*one)? };

@@ -34,11 +34,28 @@ pub struct SceneBuilder<'c, 'a, 'input> {
 impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
     /// A builder over a parsed document.
     pub fn new(ctx: &'c Ctx<'a, 'input>) -> Self {
-        Self { ctx, scene: Scene::default(), materials_by_id: HashMap::new(), textures: HashMap::new(), default_material: None }
+        Self {
+            ctx,
+            scene: Scene::default(),
+            materials_by_id: HashMap::new(),
+            textures: HashMap::new(),
+            default_material: None,
+        }
     }
 
-    pub(super) fn unknown(&self, node: Node, tag: &str, plugin: &str, supported: &str) -> SceneError {
-        SceneError::UnknownPlugin { at: self.ctx.loc(node), tag: tag.into(), plugin: plugin.into(), supported: supported.into() }
+    pub(super) fn unknown(
+        &self,
+        node: Node,
+        tag: &str,
+        plugin: &str,
+        supported: &str,
+    ) -> SceneError {
+        SceneError::UnknownPlugin {
+            at: self.ctx.loc(node),
+            tag: tag.into(),
+            plugin: plugin.into(),
+            supported: supported.into(),
+        }
     }
 
     /// Walk the `<scene>` element.
@@ -50,7 +67,10 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
                 "integrator" => self.integrator(node)?,
                 "sensor" => {
                     if have_sensor {
-                        tracing::warn!("{}: ignoring a second <sensor>; pathspace renders the first", self.ctx.loc(node));
+                        tracing::warn!(
+                            "{}: ignoring a second <sensor>; pathspace renders the first",
+                            self.ctx.loc(node)
+                        );
                         continue;
                     }
                     have_sensor = true;
@@ -69,12 +89,20 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
                 "shape" => self.shape(node)?,
                 "emitter" => self.emitter(node, None)?,
                 other => {
-                    return Err(self.unknown(node, "scene element", other, "default, integrator, sensor, bsdf, texture, shape, emitter"));
+                    return Err(self.unknown(
+                        node,
+                        "scene element",
+                        other,
+                        "default, integrator, sensor, bsdf, texture, shape, emitter",
+                    ));
                 }
             }
         }
         if !have_sensor {
-            tracing::warn!("{}: no <sensor>; using a default camera at the origin", self.ctx.file.display());
+            tracing::warn!(
+                "{}: no <sensor>; using a default camera at the origin",
+                self.ctx.file.display()
+            );
         }
         Ok(self.scene)
     }
@@ -83,17 +111,26 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         if let Some(n) = name
             && self.scene.objects.iter().any(|o| &o.name == n)
         {
-            return Err(self.ctx.invalid(node, format!("the id '{n}' is used by an earlier object")));
+            return Err(self
+                .ctx
+                .invalid(node, format!("the id '{n}' is used by an earlier object")));
         }
         Ok(())
     }
 
-    fn add_material(&mut self, node: Node, id: Option<String>, m: Material) -> Result<MaterialId, SceneError> {
+    fn add_material(
+        &mut self,
+        node: Node,
+        id: Option<String>,
+        m: Material,
+    ) -> Result<MaterialId, SceneError> {
         let mid = MaterialId(self.scene.materials.len() as u32);
         let name = id.clone().unwrap_or_else(|| format!("bsdf_{}", mid.0));
         if let Some(id) = id {
             if self.materials_by_id.contains_key(&id) {
-                return Err(self.ctx.invalid(node, format!("a bsdf with id '{id}' was already defined")));
+                return Err(self
+                    .ctx
+                    .invalid(node, format!("a bsdf with id '{id}' was already defined")));
             }
             self.materials_by_id.insert(id, mid);
         }
@@ -105,17 +142,24 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
     /// Resolve `<ref id=...>` to a defined material.
     pub(super) fn material_ref(&self, node: Node) -> Result<(MaterialId, Material), SceneError> {
         let id = self.ctx.required_attr(node, "id")?;
-        let mid = *self
-            .materials_by_id
-            .get(&id)
-            .ok_or_else(|| self.ctx.invalid(node, format!("no bsdf with id '{id}' was defined before this reference")))?;
+        let mid = *self.materials_by_id.get(&id).ok_or_else(|| {
+            self.ctx.invalid(
+                node,
+                format!("no bsdf with id '{id}' was defined before this reference"),
+            )
+        })?;
         Ok((mid, self.scene.materials[mid.0 as usize].clone()))
     }
 
     fn integrator(&mut self, node: Node) -> Result<(), SceneError> {
         let ty = self.ctx.required_attr(node, "type")?;
         if ty != "path" {
-            return Err(self.unknown(node, "integrator", &ty, "path (choose others with the CLI's --integrator)"));
+            return Err(self.unknown(
+                node,
+                "integrator",
+                &ty,
+                "path (choose others with the CLI's --integrator)",
+            ));
         }
         let props = Props::parse(self.ctx, node)?;
         let s = &mut self.scene.settings.integrator;
@@ -123,7 +167,10 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         s.max_depth = props.int(self.ctx, "max_depth", -1)? as i32;
         let rr = props.int(self.ctx, "rr_depth", 5)?;
         if s.max_depth < -1 || s.max_depth == 0 || rr < 1 {
-            return Err(self.ctx.invalid(node, "max_depth must be -1 (unlimited) or positive, rr_depth positive"));
+            return Err(self.ctx.invalid(
+                node,
+                "max_depth must be -1 (unlimited) or positive, rr_depth positive",
+            ));
         }
         s.rr_depth = rr as u32;
         props.int(self.ctx, "samples_per_pass", 0)?;
@@ -146,48 +193,83 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
                 "diagonal" => FovAxis::Diagonal,
                 "smaller" => FovAxis::Smaller,
                 "larger" => FovAxis::Larger,
-                _ => return Err(self.ctx.invalid(n, format!("unknown fov_axis '{s}' (expected x, y, diagonal, smaller, larger)"))),
+                _ => {
+                    return Err(self.ctx.invalid(
+                        n,
+                        format!(
+                            "unknown fov_axis '{s}' (expected x, y, diagonal, smaller, larger)"
+                        ),
+                    ));
+                }
             },
         };
         let fov = if props.has("fov") {
             props.float(self.ctx, "fov", 45.0)?
         } else if let Some((fl, n)) = props.string(self.ctx, "focal_length")? {
-            let mm: f32 = fl
-                .trim_end_matches("mm")
-                .parse()
-                .map_err(|_| self.ctx.invalid(n, format!("expected a focal length like '50mm', found '{fl}'")))?;
+            let mm: f32 = fl.trim_end_matches("mm").parse().map_err(|_| {
+                self.ctx.invalid(
+                    n,
+                    format!("expected a focal length like '50mm', found '{fl}'"),
+                )
+            })?;
             // Mitsuba: focal length on a 36 x 24 mm film, measured along the diagonal.
-            return self.finish_sensor(node, props, 2.0 * (36f32.hypot(24.0) / (2.0 * mm)).atan().to_degrees(), FovAxis::Diagonal);
+            return self.finish_sensor(
+                node,
+                props,
+                2.0 * (36f32.hypot(24.0) / (2.0 * mm)).atan().to_degrees(),
+                FovAxis::Diagonal,
+            );
         } else {
             45.0
         };
         if !(fov > 0.0 && fov < 180.0) {
-            return Err(self.ctx.invalid(node, format!("fov must be in (0, 180) degrees, found {fov}")));
+            return Err(self.ctx.invalid(
+                node,
+                format!("fov must be in (0, 180) degrees, found {fov}"),
+            ));
         }
         self.finish_sensor(node, props, fov, fov_axis)
     }
 
-    fn finish_sensor(&mut self, node: Node, props: Props, fov: f32, fov_axis: FovAxis) -> Result<(), SceneError> {
+    fn finish_sensor(
+        &mut self,
+        node: Node,
+        props: Props,
+        fov: f32,
+        fov_axis: FovAxis,
+    ) -> Result<(), SceneError> {
         let to_world = props.transform(self.ctx, "to_world")?;
         let near_clip = props.float(self.ctx, "near_clip", 1e-2)?;
         let far_clip = props.float(self.ctx, "far_clip", 1e4)?;
         props.float(self.ctx, "focus_distance", 0.0)?;
         props.warn_unused(self.ctx);
-        self.scene.camera = Camera { to_world: Track::Constant(to_world), fov, fov_axis, near_clip, far_clip };
+        self.scene.camera = Camera {
+            to_world: Track::Constant(to_world),
+            fov,
+            fov_axis,
+            near_clip,
+            far_clip,
+        };
         for child in node.children().filter(|c| c.is_element()) {
             match child.tag_name().name() {
                 "sampler" => {
                     let p = Props::parse(self.ctx, child)?;
                     let spp = p.int(self.ctx, "sample_count", 4)?;
                     if spp < 1 {
-                        return Err(self.ctx.invalid(child, format!("sample_count must be positive, found {spp}")));
+                        return Err(self.ctx.invalid(
+                            child,
+                            format!("sample_count must be positive, found {spp}"),
+                        ));
                     }
                     self.scene.settings.spp = spp as u32;
                     p.int(self.ctx, "seed", 0)?;
                     p.warn_unused(self.ctx);
                     let ty = self.ctx.attr(child, "type")?.unwrap_or_default();
                     if ty != "independent" {
-                        tracing::info!("{}: sampler '{ty}' is rendered with pathspace's independent sampler", self.ctx.loc(child));
+                        tracing::info!(
+                            "{}: sampler '{ty}' is rendered with pathspace's independent sampler",
+                            self.ctx.loc(child)
+                        );
                     }
                 }
                 "film" => self.film(child)?,
@@ -206,7 +288,10 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         let w = props.int(self.ctx, "width", 768)?;
         let h = props.int(self.ctx, "height", 576)?;
         if !(1..=65536).contains(&w) || !(1..=65536).contains(&h) {
-            return Err(self.ctx.invalid(node, format!("film size {w}x{h} is out of range (1 to 65536)")));
+            return Err(self.ctx.invalid(
+                node,
+                format!("film size {w}x{h} is out of range (1 to 65536)"),
+            ));
         }
         props.string(self.ctx, "pixel_format")?;
         props.string(self.ctx, "component_format")?;
@@ -215,12 +300,17 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         let film = &mut self.scene.settings.film;
         film.width = w as u32;
         film.height = h as u32;
-        for rf in node.children().filter(|c| c.is_element() && c.tag_name().name() == "rfilter") {
+        for rf in node
+            .children()
+            .filter(|c| c.is_element() && c.tag_name().name() == "rfilter")
+        {
             let ty = self.ctx.required_attr(rf, "type")?;
             let p = Props::parse(self.ctx, rf)?;
             film.filter = match ty.as_str() {
                 "box" => ReconstructionFilter::Box,
-                "gaussian" => ReconstructionFilter::Gaussian { stddev: p.float(self.ctx, "stddev", 0.5)? },
+                "gaussian" => ReconstructionFilter::Gaussian {
+                    stddev: p.float(self.ctx, "stddev", 0.5)?,
+                },
                 other => return Err(self.unknown(rf, "rfilter", other, "box, gaussian")),
             };
             p.warn_unused(self.ctx);
@@ -229,20 +319,38 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
     }
 
     fn load_mesh(&self, props: &Props, node: Node, ty: &str) -> Result<TriangleMesh, SceneError> {
-        let (file, fnode) =
-            props.string(self.ctx, "filename")?.ok_or_else(|| self.ctx.invalid(node, format!("{ty} shape needs a 'filename' string")))?;
+        let (file, fnode) = props.string(self.ctx, "filename")?.ok_or_else(|| {
+            self.ctx
+                .invalid(node, format!("{ty} shape needs a 'filename' string"))
+        })?;
         let path = self.ctx.resolve(&file);
         if !path.is_file() {
-            return Err(SceneError::Asset { at: self.ctx.loc(fnode), path, message: "no such file".into() });
+            return Err(SceneError::Asset {
+                at: self.ctx.loc(fnode),
+                path,
+                message: "no such file".into(),
+            });
         }
-        let loaded = if ty == "obj" { io::obj::load_obj(&path) } else { io::ply::load_ply(&path) };
-        let mut mesh = loaded.map_err(|message| SceneError::Asset { at: self.ctx.loc(fnode), path: path.clone(), message })?;
+        let loaded = if ty == "obj" {
+            io::obj::load_obj(&path)
+        } else {
+            io::ply::load_ply(&path)
+        };
+        let mut mesh = loaded.map_err(|message| SceneError::Asset {
+            at: self.ctx.loc(fnode),
+            path: path.clone(),
+            message,
+        })?;
         let removed = mesh.remove_degenerate();
         if removed > 0 {
             tracing::debug!("{}: dropped {removed} degenerate triangles", path.display());
         }
         if mesh.indices.is_empty() {
-            return Err(SceneError::Asset { at: self.ctx.loc(fnode), path, message: "every triangle is degenerate".into() });
+            return Err(SceneError::Asset {
+                at: self.ctx.loc(fnode),
+                path,
+                message: "every triangle is degenerate".into(),
+            });
         }
         Ok(mesh)
     }
@@ -280,16 +388,31 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
                 let c = props.vec3(self.ctx, "center")?.unwrap_or(Vec3::ZERO);
                 let r = props.float(self.ctx, "radius", 1.0)?;
                 let axes = [Vec3::X, Vec3::Y, Vec3::Z].map(|a| to_world.vector(a).length());
-                if (axes[0] - axes[1]).abs() > 1e-4 * axes[0] || (axes[0] - axes[2]).abs() > 1e-4 * axes[0] {
-                    return Err(self.ctx.invalid(node, "a sphere's to_world must scale uniformly (use a mesh for ellipsoids)"));
+                if (axes[0] - axes[1]).abs() > 1e-4 * axes[0]
+                    || (axes[0] - axes[2]).abs() > 1e-4 * axes[0]
+                {
+                    return Err(self.ctx.invalid(
+                        node,
+                        "a sphere's to_world must scale uniformly (use a mesh for ellipsoids)",
+                    ));
                 }
-                if !(r > 0.0) {
-                    return Err(self.ctx.invalid(node, format!("sphere radius must be positive, found {r}")));
+                if r.is_nan() || r <= 0.0 {
+                    return Err(self
+                        .ctx
+                        .invalid(node, format!("sphere radius must be positive, found {r}")));
                 }
-                Shape::Sphere { center: to_world.point(c), radius: r * axes[0], flip_normals }
+                Shape::Sphere {
+                    center: to_world.point(c),
+                    radius: r * axes[0],
+                    flip_normals,
+                }
             }
             "disk" => {
-                let t = if flip_normals { to_world.compose(&Transform::scale(Vec3::new(1.0, 1.0, -1.0)).unwrap()) } else { to_world };
+                let t = if flip_normals {
+                    to_world.compose(&Transform::scale(Vec3::new(1.0, 1.0, -1.0)).unwrap())
+                } else {
+                    to_world
+                };
                 Shape::Disk { to_world: t }
             }
             other => return Err(self.unknown(node, "shape", other, SHAPE_TYPES)),
@@ -307,8 +430,11 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
                 }
                 "ref" => material = Some(self.material_ref(child)?.0),
                 "emitter" => emitter_node = Some(child),
-                "texture" | "transform" | "float" | "integer" | "boolean" | "string" | "rgb" | "spectrum" | "point" | "vector" => {}
-                other => return Err(self.unknown(child, "shape child", other, "bsdf, ref, emitter")),
+                "texture" | "transform" | "float" | "integer" | "boolean" | "string" | "rgb"
+                | "spectrum" | "point" | "vector" => {}
+                other => {
+                    return Err(self.unknown(child, "shape child", other, "bsdf, ref, emitter"));
+                }
             }
         }
         let material = match material {
@@ -321,9 +447,21 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         if let Some(e) = emitter_node {
             let radiance = self.area_emitter(e)?;
             emission = Some(radiance);
-            self.scene.lights.push(Light { object, kind: LightKind::Area { shape: shape_index, radiance } });
+            self.scene.lights.push(Light {
+                object,
+                kind: LightKind::Area {
+                    shape: shape_index,
+                    radiance,
+                },
+            });
         }
-        self.scene.shapes.push(ShapeInstance { object, type_name: ty, shape, material, emission });
+        self.scene.shapes.push(ShapeInstance {
+            object,
+            type_name: ty,
+            shape,
+            material,
+            emission,
+        });
         Ok(())
     }
 
@@ -331,7 +469,13 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         if let Some(m) = self.default_material {
             return Ok(m);
         }
-        let m = self.add_material(node, None, Material::Diffuse { reflectance: Texture::Constant(Rgb::splat(0.5)) })?;
+        let m = self.add_material(
+            node,
+            None,
+            Material::Diffuse {
+                reflectance: Texture::Constant(Rgb::splat(0.5)),
+            },
+        )?;
         self.default_material = Some(m);
         Ok(m)
     }
@@ -355,24 +499,54 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         let to_world = props.transform(self.ctx, "to_world")?;
         let kind = match ty.as_str() {
             "point" => {
-                let position = props.vec3(self.ctx, "position")?.unwrap_or_else(|| to_world.point(Vec3::ZERO));
-                LightKind::Point { position, intensity: props.rgb(self.ctx, "intensity")?.unwrap_or(Rgb::ONE) }
+                let position = props
+                    .vec3(self.ctx, "position")?
+                    .unwrap_or_else(|| to_world.point(Vec3::ZERO));
+                LightKind::Point {
+                    position,
+                    intensity: props.rgb(self.ctx, "intensity")?.unwrap_or(Rgb::ONE),
+                }
             }
             "spot" => {
                 let cutoff_angle = props.float(self.ctx, "cutoff_angle", 20.0)?;
                 let beam_width = props.float(self.ctx, "beam_width", cutoff_angle * 0.75)?;
-                if !(cutoff_angle > 0.0 && cutoff_angle <= 90.0) || !(0.0..=cutoff_angle).contains(&beam_width) {
-                    return Err(self.ctx.invalid(node, "spot needs 0 < cutoff_angle <= 90 and 0 <= beam_width <= cutoff_angle"));
+                if !((0.0..=90.0).contains(&cutoff_angle)
+                    && cutoff_angle > 0.0
+                    && (0.0..=cutoff_angle).contains(&beam_width))
+                {
+                    return Err(self.ctx.invalid(
+                        node,
+                        "spot needs 0 < cutoff_angle <= 90 and 0 <= beam_width <= cutoff_angle",
+                    ));
                 }
-                LightKind::Spot { to_world, intensity: props.rgb(self.ctx, "intensity")?.unwrap_or(Rgb::ONE), cutoff_angle, beam_width }
+                LightKind::Spot {
+                    to_world,
+                    intensity: props.rgb(self.ctx, "intensity")?.unwrap_or(Rgb::ONE),
+                    cutoff_angle,
+                    beam_width,
+                }
             }
             "directional" => {
-                let d = props.vec3(self.ctx, "direction")?.unwrap_or_else(|| to_world.vector(Vec3::Z));
-                let direction = d.try_normalize().ok_or_else(|| self.ctx.invalid(node, "directional light needs a non-zero direction"))?;
-                LightKind::Directional { direction, irradiance: props.rgb(self.ctx, "irradiance")?.unwrap_or(Rgb::ONE) }
+                let d = props
+                    .vec3(self.ctx, "direction")?
+                    .unwrap_or_else(|| to_world.vector(Vec3::Z));
+                let direction = d.try_normalize().ok_or_else(|| {
+                    self.ctx
+                        .invalid(node, "directional light needs a non-zero direction")
+                })?;
+                LightKind::Directional {
+                    direction,
+                    irradiance: props.rgb(self.ctx, "irradiance")?.unwrap_or(Rgb::ONE),
+                }
             }
-            "constant" => LightKind::Constant { radiance: props.rgb(self.ctx, "radiance")?.unwrap_or(Rgb::ONE) },
-            "area" => return Err(self.ctx.invalid(node, "an area emitter must be nested inside a <shape>")),
+            "constant" => LightKind::Constant {
+                radiance: props.rgb(self.ctx, "radiance")?.unwrap_or(Rgb::ONE),
+            },
+            "area" => {
+                return Err(self
+                    .ctx
+                    .invalid(node, "an area emitter must be nested inside a <shape>"));
+            }
             other => return Err(self.unknown(node, "emitter", other, EMITTER_TYPES)),
         };
         props.warn_unused(self.ctx);

@@ -37,24 +37,35 @@ impl<'a, 'input> Ctx<'a, 'input> {
     /// Location of a node in the file.
     pub fn loc(&self, node: Node) -> SourceLocation {
         let p = self.doc.text_pos_at(node.range().start);
-        SourceLocation { file: self.file.clone(), pos: Some((p.row, p.col)) }
+        SourceLocation {
+            file: self.file.clone(),
+            pos: Some((p.row, p.col)),
+        }
     }
 
     /// An error at a node.
     pub fn invalid(&self, node: Node, message: impl Into<String>) -> SceneError {
-        SceneError::Invalid { at: self.loc(node), message: message.into() }
+        SceneError::Invalid {
+            at: self.loc(node),
+            message: message.into(),
+        }
     }
 
     /// An attribute with `$name` parameters substituted.
     pub fn attr(&self, node: Node, name: &str) -> Result<Option<String>, SceneError> {
-        let Some(raw) = node.attribute(name) else { return Ok(None) };
+        let Some(raw) = node.attribute(name) else {
+            return Ok(None);
+        };
         self.substitute(node, raw).map(Some)
     }
 
     /// A mandatory attribute.
     pub fn required_attr(&self, node: Node, name: &str) -> Result<String, SceneError> {
         self.attr(node, name)?.ok_or_else(|| {
-            self.invalid(node, format!("<{}> needs a '{name}' attribute", node.tag_name().name()))
+            self.invalid(
+                node,
+                format!("<{}> needs a '{name}' attribute", node.tag_name().name()),
+            )
         })
     }
 
@@ -67,10 +78,17 @@ impl<'a, 'input> Ctx<'a, 'input> {
         while let Some(i) = rest.find('$') {
             out.push_str(&rest[..i]);
             let after = &rest[i + 1..];
-            let len = after.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).unwrap_or(after.len());
+            let len = after
+                .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                .unwrap_or(after.len());
             let key = &after[..len];
             let value = self.params.get(key).ok_or_else(|| {
-                self.invalid(node, format!("parameter '${key}' has no <default> and was not given on the command line"))
+                self.invalid(
+                    node,
+                    format!(
+                        "parameter '${key}' has no <default> and was not given on the command line"
+                    ),
+                )
             })?;
             out.push_str(value);
             rest = &after[len..];
@@ -82,31 +100,65 @@ impl<'a, 'input> Ctx<'a, 'input> {
     /// Resolve a file name relative to the scene file's folder.
     pub fn resolve(&self, name: &str) -> PathBuf {
         let p = Path::new(name);
-        if p.is_absolute() { p.to_path_buf() } else { self.base_dir.join(p) }
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.base_dir.join(p)
+        }
     }
 }
 
 /// Load a Mitsuba 3 XML scene; `params` override `<default>` values (like `mitsuba -D`).
 pub fn load_mitsuba(path: &Path, params: &[(String, String)]) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { file: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        file: path.to_path_buf(),
+        source,
+    })?;
     load_mitsuba_str(&text, path, params)
 }
 
 /// Load a scene from XML text; `path` names the file for messages and resolves relative paths.
-pub fn load_mitsuba_str(text: &str, path: &Path, params: &[(String, String)]) -> Result<Scene, SceneError> {
-    let opts = roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() };
+pub fn load_mitsuba_str(
+    text: &str,
+    path: &Path,
+    params: &[(String, String)],
+) -> Result<Scene, SceneError> {
+    let opts = roxmltree::ParsingOptions {
+        allow_dtd: true,
+        ..Default::default()
+    };
     let doc = Document::parse_with_options(text, opts).map_err(|e| {
         let p = e.pos();
-        SceneError::Xml { at: SourceLocation { file: path.to_path_buf(), pos: Some((p.row, p.col)) }, message: e.to_string() }
+        SceneError::Xml {
+            at: SourceLocation {
+                file: path.to_path_buf(),
+                pos: Some((p.row, p.col)),
+            },
+            message: e.to_string(),
+        }
     })?;
     let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let mut ctx = Ctx { file: path.to_path_buf(), base_dir, doc: &doc, params: HashMap::new() };
+    let mut ctx = Ctx {
+        file: path.to_path_buf(),
+        base_dir,
+        doc: &doc,
+        params: HashMap::new(),
+    };
     let root = doc.root_element();
     if root.tag_name().name() != "scene" {
-        return Err(ctx.invalid(root, format!("expected <scene> as the root element, found <{}>", root.tag_name().name())));
+        return Err(ctx.invalid(
+            root,
+            format!(
+                "expected <scene> as the root element, found <{}>",
+                root.tag_name().name()
+            ),
+        ));
     }
     // Defaults first (they may appear anywhere at the top level), then command-line overrides.
-    for d in root.children().filter(|c| c.is_element() && c.tag_name().name() == "default") {
+    for d in root
+        .children()
+        .filter(|c| c.is_element() && c.tag_name().name() == "default")
+    {
         let name = ctx.required_attr(d, "name")?;
         let value = ctx.required_attr(d, "value")?;
         ctx.params.insert(name, value);

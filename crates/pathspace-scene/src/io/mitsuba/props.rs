@@ -39,11 +39,24 @@ pub struct Props<'a, 'input> {
     owner: Node<'a, 'input>,
 }
 
-const VALUE_TAGS: &[&str] = &["float", "integer", "boolean", "string", "rgb", "spectrum", "point", "vector", "transform"];
+const VALUE_TAGS: &[&str] = &[
+    "float",
+    "integer",
+    "boolean",
+    "string",
+    "rgb",
+    "spectrum",
+    "point",
+    "vector",
+    "transform",
+];
 
 /// Split a list of numbers separated by commas and/or whitespace.
 pub fn parse_numbers(s: &str) -> Option<Vec<f32>> {
-    s.split(|c: char| c == ',' || c.is_whitespace()).filter(|t| !t.is_empty()).map(|t| t.parse::<f32>().ok()).collect()
+    s.split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|t| !t.is_empty())
+        .map(|t| t.parse::<f32>().ok())
+        .collect()
 }
 
 impl<'a, 'input> Props<'a, 'input> {
@@ -62,7 +75,10 @@ impl<'a, 'input> Props<'a, 'input> {
             }
             entries.push((name, child, value, Cell::new(false)));
         }
-        Ok(Self { entries, owner: node })
+        Ok(Self {
+            entries,
+            owner: node,
+        })
     }
 
     fn get(&self, name: &str) -> Option<(&Node<'a, 'input>, &Value)> {
@@ -73,12 +89,20 @@ impl<'a, 'input> Props<'a, 'input> {
     }
 
     fn wrong_type(ctx: &Ctx, node: &Node, name: &str, v: &Value, expected: &str) -> SceneError {
-        ctx.invalid(*node, format!("property '{name}' is a {}, expected {expected}", v.type_name()))
+        ctx.invalid(
+            *node,
+            format!(
+                "property '{name}' is a {}, expected {expected}",
+                v.type_name()
+            ),
+        )
     }
 
     /// Whether the property is present and holds a string.
     pub fn is_string(&self, name: &str) -> bool {
-        self.entries.iter().any(|e| e.0 == name && matches!(e.2, Value::Str(_)))
+        self.entries
+            .iter()
+            .any(|e| e.0 == name && matches!(e.2, Value::Str(_)))
     }
 
     /// Whether the property is present.
@@ -115,7 +139,11 @@ impl<'a, 'input> Props<'a, 'input> {
     }
 
     /// A string, with the node it came from.
-    pub fn string(&self, ctx: &Ctx, name: &str) -> Result<Option<(String, Node<'a, 'input>)>, SceneError> {
+    pub fn string(
+        &self,
+        ctx: &Ctx,
+        name: &str,
+    ) -> Result<Option<(String, Node<'a, 'input>)>, SceneError> {
         match self.get(name) {
             None => Ok(None),
             Some((n, Value::Str(s))) => Ok(Some((s.clone(), *n))),
@@ -169,15 +197,25 @@ impl<'a, 'input> Props<'a, 'input> {
 
 fn parse_value(ctx: &Ctx, node: Node, tag: &str) -> Result<Value, SceneError> {
     let value = || ctx.required_attr(node, "value");
-    let nums = |s: &str, what: &str| parse_numbers(s).ok_or_else(|| ctx.invalid(node, format!("expected {what}, found '{s}'")));
+    let nums = |s: &str, what: &str| {
+        parse_numbers(s).ok_or_else(|| ctx.invalid(node, format!("expected {what}, found '{s}'")))
+    };
     Ok(match tag {
         "float" => {
             let s = value()?;
-            Value::Float(s.trim().parse().map_err(|_| ctx.invalid(node, format!("expected a number, found '{s}'")))?)
+            Value::Float(
+                s.trim()
+                    .parse()
+                    .map_err(|_| ctx.invalid(node, format!("expected a number, found '{s}'")))?,
+            )
         }
         "integer" => {
             let s = value()?;
-            Value::Int(s.trim().parse().map_err(|_| ctx.invalid(node, format!("expected an integer, found '{s}'")))?)
+            Value::Int(
+                s.trim()
+                    .parse()
+                    .map_err(|_| ctx.invalid(node, format!("expected an integer, found '{s}'")))?,
+            )
         }
         "boolean" => match value()?.trim() {
             "true" => Value::Bool(true),
@@ -190,7 +228,11 @@ fn parse_value(ctx: &Ctx, node: Node, tag: &str) -> Result<Value, SceneError> {
             match nums(&s, "one or three numbers")?.as_slice() {
                 [g] => Value::Rgb(Rgb::splat(*g)),
                 [r, g, b] => Value::Rgb(Rgb::new(*r, *g, *b)),
-                _ => return Err(ctx.invalid(node, format!("expected one or three numbers, found '{s}'"))),
+                _ => {
+                    return Err(
+                        ctx.invalid(node, format!("expected one or three numbers, found '{s}'"))
+                    );
+                }
             }
         }
         "spectrum" => {
@@ -217,23 +259,33 @@ fn vec3_attrs(ctx: &Ctx, node: Node, default: f32) -> Result<Vec3, SceneError> {
         return match parse_numbers(&s).as_deref() {
             Some([x, y, z]) => Ok(Vec3::new(*x, *y, *z)),
             Some([s]) => Ok(Vec3::splat(*s)),
-            _ => Err(ctx.invalid(node, format!("expected three numbers 'x, y, z', found '{s}'"))),
+            _ => Err(ctx.invalid(
+                node,
+                format!("expected three numbers 'x, y, z', found '{s}'"),
+            )),
         };
     }
     let mut v = Vec3::splat(default);
     for (i, axis) in ["x", "y", "z"].iter().enumerate() {
         if let Some(s) = ctx.attr(node, axis)? {
-            v[i] = s.trim().parse().map_err(|_| ctx.invalid(node, format!("expected a number for '{axis}', found '{s}'")))?;
+            v[i] = s.trim().parse().map_err(|_| {
+                ctx.invalid(node, format!("expected a number for '{axis}', found '{s}'"))
+            })?;
         }
     }
     Ok(v)
 }
 
 fn vec3_attr(ctx: &Ctx, node: Node, name: &str) -> Result<Option<Vec3>, SceneError> {
-    let Some(s) = ctx.attr(node, name)? else { return Ok(None) };
+    let Some(s) = ctx.attr(node, name)? else {
+        return Ok(None);
+    };
     match parse_numbers(&s).as_deref() {
         Some([x, y, z]) => Ok(Some(Vec3::new(*x, *y, *z))),
-        _ => Err(ctx.invalid(node, format!("expected three numbers for '{name}', found '{s}'"))),
+        _ => Err(ctx.invalid(
+            node,
+            format!("expected three numbers for '{name}', found '{s}'"),
+        )),
     }
 }
 
@@ -241,21 +293,32 @@ fn vec3_attr(ctx: &Ctx, node: Node, name: &str) -> Result<Option<Vec3>, SceneErr
 pub fn parse_transform(ctx: &Ctx, node: Node) -> Result<Transform, SceneError> {
     let mut t = Transform::IDENTITY;
     for op in node.children().filter(|c| c.is_element()) {
-        let singular = || ctx.invalid(op, "this transform is singular (zero scale, zero axis or degenerate look-at)");
+        let singular = || {
+            ctx.invalid(
+                op,
+                "this transform is singular (zero scale, zero axis or degenerate look-at)",
+            )
+        };
         let next = match op.tag_name().name() {
             "translate" => Transform::translate(vec3_attrs(ctx, op, 0.0)?),
             "scale" => Transform::scale(vec3_attrs(ctx, op, 1.0)?).ok_or_else(singular)?,
             "rotate" => {
                 let axis = vec3_attrs(ctx, op, 0.0)?;
                 let angle = ctx.required_attr(op, "angle")?;
-                let angle: f32 =
-                    angle.trim().parse().map_err(|_| ctx.invalid(op, format!("expected a number for 'angle', found '{angle}'")))?;
+                let angle: f32 = angle.trim().parse().map_err(|_| {
+                    ctx.invalid(
+                        op,
+                        format!("expected a number for 'angle', found '{angle}'"),
+                    )
+                })?;
                 Transform::rotate(axis, angle).ok_or_else(singular)?
             }
             "matrix" => {
                 let s = ctx.required_attr(op, "value")?;
                 let m = match parse_numbers(&s) {
-                    Some(v) if v.len() == 16 => Mat4::from_cols_array(&v.try_into().unwrap()).transpose(),
+                    Some(v) if v.len() == 16 => {
+                        Mat4::from_cols_array(&v.try_into().unwrap()).transpose()
+                    }
                     Some(v) if v.len() == 9 => {
                         let mut a = [0.0; 16];
                         for r in 0..3 {
@@ -266,13 +329,20 @@ pub fn parse_transform(ctx: &Ctx, node: Node) -> Result<Transform, SceneError> {
                         a[15] = 1.0;
                         Mat4::from_cols_array(&a).transpose()
                     }
-                    _ => return Err(ctx.invalid(op, format!("expected 16 (or 9) numbers in row-major order, found '{s}'"))),
+                    _ => {
+                        return Err(ctx.invalid(
+                            op,
+                            format!("expected 16 (or 9) numbers in row-major order, found '{s}'"),
+                        ));
+                    }
                 };
                 Transform::from_matrix(m).ok_or_else(singular)?
             }
             "lookat" => {
-                let origin = vec3_attr(ctx, op, "origin")?.ok_or_else(|| ctx.invalid(op, "<lookat> needs 'origin'"))?;
-                let target = vec3_attr(ctx, op, "target")?.ok_or_else(|| ctx.invalid(op, "<lookat> needs 'target'"))?;
+                let origin = vec3_attr(ctx, op, "origin")?
+                    .ok_or_else(|| ctx.invalid(op, "<lookat> needs 'origin'"))?;
+                let target = vec3_attr(ctx, op, "target")?
+                    .ok_or_else(|| ctx.invalid(op, "<lookat> needs 'target'"))?;
                 let up = match vec3_attr(ctx, op, "up")? {
                     Some(u) => u,
                     None => {

@@ -32,7 +32,13 @@ fn parses_defaults_refs_transforms_and_names() {
     assert_eq!(s.settings.spp, 16);
     assert_eq!(s.settings.integrator.max_depth, 6);
     assert_eq!((s.settings.film.width, s.settings.film.height), (64, 32));
-    assert_eq!(s.objects.iter().map(|o| o.name.as_str()).collect::<Vec<_>>(), ["ball", "lamp", "key"]);
+    assert_eq!(
+        s.objects
+            .iter()
+            .map(|o| o.name.as_str())
+            .collect::<Vec<_>>(),
+        ["ball", "lamp", "key"]
+    );
     assert_eq!(s.find_object("lamp"), Some(crate::ObjectId(1)));
     assert_eq!(s.find_object("2"), Some(crate::ObjectId(2)));
     match &s.shapes[0].shape {
@@ -42,14 +48,24 @@ fn parses_defaults_refs_transforms_and_names() {
         }
         other => panic!("expected a sphere, got {other:?}"),
     }
-    assert!(matches!(s.materials[s.shapes[0].material.0 as usize], Material::Diffuse { .. }));
+    assert!(matches!(
+        s.materials[s.shapes[0].material.0 as usize],
+        Material::Diffuse { .. }
+    ));
     // Scale first, then translate: the rectangle spans [-2,2] at y = 3.
     let b = s.shapes[1].shape.bounds();
-    assert!((b.min - Vec3::new(-2.0, 1.0, 0.0)).length() < 1e-5 && (b.max - Vec3::new(2.0, 5.0, 0.0)).length() < 1e-5);
+    assert!(
+        (b.min - Vec3::new(-2.0, 1.0, 0.0)).length() < 1e-5
+            && (b.max - Vec3::new(2.0, 5.0, 0.0)).length() < 1e-5
+    );
     assert_eq!(s.lights.len(), 2);
     assert!(matches!(s.lights[0].kind, LightKind::Area { shape: 1, .. }));
     match s.lights[1].kind {
-        LightKind::Spot { cutoff_angle, beam_width, .. } => assert_eq!((cutoff_angle, beam_width), (20.0, 15.0)),
+        LightKind::Spot {
+            cutoff_angle,
+            beam_width,
+            ..
+        } => assert_eq!((cutoff_angle, beam_width), (20.0, 15.0)),
         _ => panic!("expected a spot light"),
     }
 }
@@ -70,22 +86,38 @@ fn malformed_xml_names_line_and_column() {
 #[test]
 fn unknown_plugin_is_an_error_with_position() {
     let e = error_of("<scene>\n  <bsdf type=\"principled\"/>\n</scene>");
-    assert!(e.starts_with("/nonexistent/test.xml:2:3: unsupported bsdf type 'principled'"), "{e}");
+    assert!(
+        e.starts_with("/nonexistent/test.xml:2:3: unsupported bsdf type 'principled'"),
+        "{e}"
+    );
     assert!(e.contains("roughplastic"), "{e}");
 }
 
 #[test]
 fn missing_mesh_is_an_error_naming_the_file() {
-    let e = error_of("<scene>\n<shape type=\"obj\">\n  <string name=\"filename\" value=\"nope.obj\"/>\n</shape></scene>");
-    assert!(e.starts_with("/nonexistent/test.xml:3:3: cannot load '/nonexistent/nope.obj'"), "{e}");
+    let e = error_of(
+        "<scene>\n<shape type=\"obj\">\n  <string name=\"filename\" value=\"nope.obj\"/>\n</shape></scene>",
+    );
+    assert!(
+        e.starts_with("/nonexistent/test.xml:3:3: cannot load '/nonexistent/nope.obj'"),
+        "{e}"
+    );
 }
 
 #[test]
 fn undefined_parameter_and_bad_numbers_are_errors() {
     assert!(error_of(r#"<scene><integrator type="path"><integer name="max_depth" value="$md"/></integrator></scene>"#).contains("'$md'"));
-    assert!(error_of(r#"<scene><bsdf type="diffuse"><rgb name="reflectance" value="0.1, x"/></bsdf></scene>"#).contains("expected one or three numbers"));
+    assert!(
+        error_of(
+            r#"<scene><bsdf type="diffuse"><rgb name="reflectance" value="0.1, x"/></bsdf></scene>"#
+        )
+        .contains("expected one or three numbers")
+    );
     assert!(error_of(r#"<scene><bsdf type="dielectric"><string name="int_ior" value="unobtainium"/></bsdf></scene>"#).contains("unknown IOR"));
-    assert!(error_of(r#"<scene><shape type="sphere"><ref id="nothing"/></shape></scene>"#).contains("no bsdf with id 'nothing'"));
+    assert!(
+        error_of(r#"<scene><shape type="sphere"><ref id="nothing"/></shape></scene>"#)
+            .contains("no bsdf with id 'nothing'")
+    );
 }
 
 #[test]
