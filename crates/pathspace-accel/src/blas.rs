@@ -3,7 +3,7 @@
 
 use crate::bvh2::Bvh2;
 use crate::bvh4::Bvh4;
-use crate::triangle::TriAccel;
+use crate::triangle::{TriAccel, TriPacket};
 use pathspace_math::{Bounds3, Ray, Transform, Vec3};
 use pathspace_scene::Shape;
 
@@ -15,7 +15,7 @@ pub enum Blas {
     /// Triangles in a BVH; `tris` is in the BVH's leaf order.
     Bvh {
         /// The hierarchy.
-        bvh: Bvh4,
+        bvh: TriangleBvh,
         /// Triangles in leaf order.
         tris: Vec<TriAccel>,
         /// Object-space bounds.
@@ -133,7 +133,7 @@ impl Blas {
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         match self {
-            Blas::Bvh { bvh, tris, .. } => occluded_triangle_bvh(bvh, tris, ray),
+            Blas::Bvh { bvh, .. } => occluded_triangle_bvh(bvh, ray),
             Blas::List { tris, .. } => tris.iter().any(|t| t.intersect_ray(ray).is_some()),
             _ => self.intersect(ray).is_some(),
         }
@@ -143,34 +143,35 @@ impl Blas {
 /// Largest number of triangles in a BVH leaf.
 const MAX_LEAF_TRIANGLES: usize = 4;
 
-/// Build a BVH over triangles; returns it with the triangles in leaf order, so that leaf
-/// ranges index the triangle array directly.
-pub fn build_triangle_bvh(tris: Vec<TriAccel>) -> (Bvh4, Vec<TriAccel>) {
-    let bounds: Vec<Bounds3> = tris
-        .iter()
-        .map(|t| Bounds3::from_points([t.v0, t.v0 + t.e1, t.v0 + t.e2]))
-        .collect();
+/// A 4-wide BVH whose leaves are SIMD packets of up to four triangles.
+#[derive(Clone, Debug)]
+pub struct TriangleBvh {
+    bvh: Bvh4,
+    packets: Vec<TriPacket>,
+}
+
+/// Build a BVH over triangles; returns it with the triangles in leaf order, so that a packet's
+/// lanes are consecutive entries of the triangle array.
+pub fn build_triangle_bvh(tris: Vec<TriAccel>) -> (TriangleBvh, Vec<TriAccel>) {
+    let bounds: Vec<Bounds3> = tris.iter().map(|t| Bounds3::from_points([t.v0, t.v0 + t.e1, t.v0 + t.e2])).collect();
     let mut bvh = Bvh4::from_bvh2(&Bvh2::build(&bounds, MAX_LEAF_TRIANGLES));
-    let ordered = bvh.indices.iter().map(|&i| tris[i as usize]).collect();
-    bvh.indices
-        .iter_mut()
-        .enumerate()
-        .for_each(|(k, i)| *i = k as u32);
-    (bvh, ordered)
+    let ordered: Vec<TriAccel> = bvh.indices.iter().map(|&i| tris[i as usize]).collect();
+    let mut packets = vec![];
+    bvh.remap_leaves(|first, count| {
+        packets.push(TriPacket::new(&ordered[first as usize..(first + count) as usize], first));
+        (packets.len() - 1) as u32
+    });
+    (TriangleBvh { bvh, packets }, ordered)
 }
 
 /// Closest triangle hit: (t, triangle, b1, b2).
 #[inline]
-pub fn intersect_triangle_bvh<'a>(
-    bvh: &Bvh4,
-    tris: &'a [TriAccel],
-    ray: &Ray,
-) -> Option<(f32, &'a TriAccel, f32, f32)> {
+pub fn intersect_triangle_bvh<'a>(bvh: &TriangleBvh, tris: &'a [TriAccel], ray: &Ray) -> Option<(f32, &'a TriAccel, f32, f32)> {
     let mut best = None;
-    bvh.traverse(ray, |i, t_max| {
-        let tri = &tris[i as usize];
-        if let Some((t, u, v)) = tri.intersect(ray.o, ray.d, t_max) {
-            best = Some((t, tri, u, v));
+    bvh.bvh.traverse_leaves(ray, |packet, _, t_max| {
+        let p = &bvh.packets[packet as usize];
+        if let Some((lane, t, u, v)) = p.intersect(ray.o, ray.d, t_max) {
+            best = Some((t, &tris[p.first as usize + lane], u, v));
             return Some(t);
         }
         Some(t_max)
@@ -180,10 +181,10 @@ pub fn intersect_triangle_bvh<'a>(
 
 /// Whether any triangle lies in (0, ray.t_max).
 #[inline]
-pub fn occluded_triangle_bvh(bvh: &Bvh4, tris: &[TriAccel], ray: &Ray) -> bool {
+pub fn occluded_triangle_bvh(bvh: &TriangleBvh, ray: &Ray) -> bool {
     let mut hit = false;
-    bvh.traverse(ray, |i, t_max| {
-        if tris[i as usize].intersect(ray.o, ray.d, t_max).is_some() {
+    bvh.bvh.traverse_leaves(ray, |packet, _, t_max| {
+        if bvh.packets[packet as usize].intersect(ray.o, ray.d, t_max).is_some() {
             hit = true;
             return None;
         }

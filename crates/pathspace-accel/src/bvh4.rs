@@ -110,29 +110,45 @@ impl Bvh4 {
     /// `None` to stop (any-hit queries), as in [`Bvh2::traverse`].
     #[inline(always)]
     pub fn traverse(&self, ray: &Ray, mut leaf: impl FnMut(u32, f32) -> Option<f32>) {
-        let mut t_max = ray.t_max;
+        let indices = &self.indices;
+        self.traverse_leaves(ray, |first, count, mut t_max| {
+            for &p in &indices[first as usize..(first + count) as usize] {
+                t_max = leaf(p, t_max)?;
+            }
+            Some(t_max)
+        });
+    }
+
+    /// Replace every leaf reference (first, count) by `f(first, count)`, e.g. the index of a
+    /// SIMD packet holding that leaf's primitives; [`Self::traverse_leaves`] then passes it on.
+    pub fn remap_leaves(&mut self, mut f: impl FnMut(u32, u32) -> u32) {
         if let Some((first, count)) = self.root_leaf {
-            for &p in &self.indices[first as usize..(first + count) as usize] {
-                match leaf(p, t_max) {
-                    Some(t) => t_max = t,
-                    None => return,
+            self.root_leaf = Some((f(first, count), count));
+        }
+        for n in &mut self.nodes {
+            for lane in 0..4 {
+                if n.valid & (1 << lane) != 0 && n.count[lane] > 0 {
+                    n.child[lane] = f(n.child[lane], n.count[lane]);
                 }
             }
+        }
+    }
+
+    /// Visit leaves front to back: `leaf(first, count, t_max)` gets the leaf's reference (its
+    /// first index into `indices`, or what [`Self::remap_leaves`] made of it) and returns the
+    /// new t_max, or `None` to stop.
+    #[inline(always)]
+    pub fn traverse_leaves(&self, ray: &Ray, mut leaf: impl FnMut(u32, u32, f32) -> Option<f32>) {
+        let mut t_max = ray.t_max;
+        if let Some((first, count)) = self.root_leaf {
+            leaf(first, count, t_max);
             return;
         }
         if self.nodes.is_empty() {
             return;
         }
-        let o = [
-            Vec4::splat(ray.o.x),
-            Vec4::splat(ray.o.y),
-            Vec4::splat(ray.o.z),
-        ];
-        let inv = [
-            Vec4::splat(1.0 / ray.d.x),
-            Vec4::splat(1.0 / ray.d.y),
-            Vec4::splat(1.0 / ray.d.z),
-        ];
+        let o = [Vec4::splat(ray.o.x), Vec4::splat(ray.o.y), Vec4::splat(ray.o.z)];
+        let inv = [Vec4::splat(1.0 / ray.d.x), Vec4::splat(1.0 / ray.d.y), Vec4::splat(1.0 / ray.d.z)];
         // Stack entries: (child, count, entry distance); count 0 = interior node. ArrayVec
         // leaves the storage uninitialised, which matters: zeroing it cost more than a node test.
         let mut stack: ArrayVec<(u32, u32, f32), STACK> = ArrayVec::new();
@@ -142,11 +158,9 @@ impl Bvh4 {
                 continue;
             }
             if count > 0 {
-                for &p in &self.indices[child as usize..(child + count) as usize] {
-                    match leaf(p, t_max) {
-                        Some(t) => t_max = t,
-                        None => return,
-                    }
+                match leaf(child, count, t_max) {
+                    Some(t) => t_max = t,
+                    None => return,
                 }
                 continue;
             }
@@ -161,20 +175,20 @@ impl Bvh4 {
             }
             let hit: BVec4A = tmin.cmple(tmax);
             let mut mask = hit.bitmask() & node.valid;
-            if mask == 0 {
-                continue;
-            }
             // Push hit children far to near so the nearest is popped first.
             let base = stack.len();
             while mask != 0 {
                 let lane = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
+                // Insertion sort by hand: `ArrayVec::insert` calls memmove for these 1–3 moves.
                 let entry = (node.child[lane], node.count[lane], tmin[lane]);
                 let mut j = stack.len();
+                stack.push(entry);
                 while j > base && stack[j - 1].2 < entry.2 {
+                    stack[j] = stack[j - 1];
                     j -= 1;
                 }
-                stack.insert(j, entry);
+                stack[j] = entry;
             }
         }
     }

@@ -4,7 +4,7 @@
 //! group that receives proxies leaves this level and is traced through the top level instead.
 
 use crate::blas::{build_triangle_bvh, intersect_triangle_bvh, occluded_triangle_bvh};
-use crate::bvh4::Bvh4;
+use crate::blas::TriangleBvh;
 use crate::triangle::TriAccel;
 use crate::{GroupId, Hit};
 use pathspace_math::Ray;
@@ -15,7 +15,7 @@ pub struct StaticLevel {
     source: Vec<TriAccel>,
     /// Which groups are currently merged.
     members: Vec<bool>,
-    bvh: Option<(Bvh4, Vec<TriAccel>)>,
+    bvh: Option<(TriangleBvh, Vec<TriAccel>)>,
 }
 
 impl StaticLevel {
@@ -74,6 +74,6 @@ impl StaticLevel {
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.bvh
             .as_ref()
-            .is_some_and(|(bvh, tris)| occluded_triangle_bvh(bvh, tris, ray))
+            .is_some_and(|(bvh, _)| occluded_triangle_bvh(bvh, ray))
     }
 }

@@ -1,5 +1,6 @@
 //! Ray–triangle intersection (Möller & Trumbore 1997) on precomputed edges.
 
+use pathspace_math::glam::Vec4;
 use pathspace_math::{Ray, Vec3};
 
 /// A triangle stored as a corner and two edges, ready for intersection.
@@ -53,5 +54,68 @@ impl TriAccel {
     #[inline(always)]
     pub fn intersect_ray(&self, ray: &Ray) -> Option<(f32, f32, f32)> {
         self.intersect(ray.o, ray.d, ray.t_max)
+    }
+}
+
+/// Up to four triangles in structure-of-arrays layout, intersected with one set of SIMD
+/// operations (Möller–Trumbore on four lanes; Wald et al. 2008).
+#[derive(Clone, Copy, Debug)]
+pub struct TriPacket {
+    v0: [Vec4; 3],
+    e1: [Vec4; 3],
+    e2: [Vec4; 3],
+    /// Index of lane 0's triangle in the triangle array.
+    pub first: u32,
+    /// Lanes in use.
+    valid: u32,
+}
+
+impl TriPacket {
+    /// Pack `tris` (1 to 4 of them), the first of which has index `first`.
+    pub fn new(tris: &[TriAccel], first: u32) -> Self {
+        let mut p = TriPacket { v0: [Vec4::ZERO; 3], e1: [Vec4::ZERO; 3], e2: [Vec4::ZERO; 3], first, valid: 0 };
+        for (lane, t) in tris.iter().take(4).enumerate() {
+            for axis in 0..3 {
+                p.v0[axis][lane] = t.v0[axis];
+                p.e1[axis][lane] = t.e1[axis];
+                p.e2[axis][lane] = t.e2[axis];
+            }
+            p.valid |= 1 << lane;
+        }
+        p
+    }
+
+    /// Nearest hit in (0, t_max): (lane, t, b1, b2).
+    #[inline(always)]
+    pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(usize, f32, f32, f32)> {
+        let (dx, dy, dz) = (Vec4::splat(d.x), Vec4::splat(d.y), Vec4::splat(d.z));
+        let [e1x, e1y, e1z] = self.e1;
+        let [e2x, e2y, e2z] = self.e2;
+        let px = dy * e2z - dz * e2y;
+        let py = dz * e2x - dx * e2z;
+        let pz = dx * e2y - dy * e2x;
+        let det = e1x * px + e1y * py + e1z * pz;
+        let inv = det.recip();
+        let tx = Vec4::splat(o.x) - self.v0[0];
+        let ty = Vec4::splat(o.y) - self.v0[1];
+        let tz = Vec4::splat(o.z) - self.v0[2];
+        let u = (tx * px + ty * py + tz * pz) * inv;
+        let qx = ty * e1z - tz * e1y;
+        let qy = tz * e1x - tx * e1z;
+        let qz = tx * e1y - ty * e1x;
+        let v = (dx * qx + dy * qy + dz * qz) * inv;
+        let t = (e2x * qx + e2y * qy + e2z * qz) * inv;
+        // Degenerate lanes have det = 0, so u, v are ±∞ or NaN and every test below fails.
+        let ok = u.cmpge(Vec4::ZERO) & v.cmpge(Vec4::ZERO) & (u + v).cmple(Vec4::ONE) & t.cmpgt(Vec4::ZERO) & t.cmplt(Vec4::splat(t_max));
+        let mut mask = ok.bitmask() & self.valid;
+        let mut best: Option<(usize, f32, f32, f32)> = None;
+        while mask != 0 {
+            let lane = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            if best.is_none_or(|b| t[lane] < b.1) {
+                best = Some((lane, t[lane], u[lane], v[lane]));
+            }
+        }
+        best
     }
 }
