@@ -153,12 +153,18 @@ pub struct TriangleBvh {
 /// Build a BVH over triangles; returns it with the triangles in leaf order, so that a packet's
 /// lanes are consecutive entries of the triangle array.
 pub fn build_triangle_bvh(tris: Vec<TriAccel>) -> (TriangleBvh, Vec<TriAccel>) {
-    let bounds: Vec<Bounds3> = tris.iter().map(|t| Bounds3::from_points([t.v0, t.v0 + t.e1, t.v0 + t.e2])).collect();
+    let bounds: Vec<Bounds3> = tris
+        .iter()
+        .map(|t| Bounds3::from_points([t.v0, t.v0 + t.e1, t.v0 + t.e2]))
+        .collect();
     let mut bvh = Bvh4::from_bvh2(&Bvh2::build(&bounds, MAX_LEAF_TRIANGLES));
     let ordered: Vec<TriAccel> = bvh.indices.iter().map(|&i| tris[i as usize]).collect();
     let mut packets = vec![];
     bvh.remap_leaves(|first, count| {
-        packets.push(TriPacket::new(&ordered[first as usize..(first + count) as usize], first));
+        packets.push(TriPacket::new(
+            &ordered[first as usize..(first + count) as usize],
+            first,
+        ));
         (packets.len() - 1) as u32
     });
     (TriangleBvh { bvh, packets }, ordered)
@@ -166,7 +172,11 @@ pub fn build_triangle_bvh(tris: Vec<TriAccel>) -> (TriangleBvh, Vec<TriAccel>) {
 
 /// Closest triangle hit: (t, triangle, b1, b2).
 #[inline]
-pub fn intersect_triangle_bvh<'a>(bvh: &TriangleBvh, tris: &'a [TriAccel], ray: &Ray) -> Option<(f32, &'a TriAccel, f32, f32)> {
+pub fn intersect_triangle_bvh<'a>(
+    bvh: &TriangleBvh,
+    tris: &'a [TriAccel],
+    ray: &Ray,
+) -> Option<(f32, &'a TriAccel, f32, f32)> {
     let mut best = None;
     bvh.bvh.traverse_leaves(ray, |packet, _, t_max| {
         let p = &bvh.packets[packet as usize];
@@ -184,7 +194,10 @@ pub fn intersect_triangle_bvh<'a>(bvh: &TriangleBvh, tris: &'a [TriAccel], ray: 
 pub fn occluded_triangle_bvh(bvh: &TriangleBvh, ray: &Ray) -> bool {
     let mut hit = false;
     bvh.bvh.traverse_leaves(ray, |packet, _, t_max| {
-        if bvh.packets[packet as usize].intersect(ray.o, ray.d, t_max).is_some() {
+        if bvh.packets[packet as usize]
+            .intersect(ray.o, ray.d, t_max)
+            .is_some()
+        {
             hit = true;
             return None;
         }

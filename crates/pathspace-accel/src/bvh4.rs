@@ -147,8 +147,16 @@ impl Bvh4 {
         if self.nodes.is_empty() {
             return;
         }
-        let o = [Vec4::splat(ray.o.x), Vec4::splat(ray.o.y), Vec4::splat(ray.o.z)];
-        let inv = [Vec4::splat(1.0 / ray.d.x), Vec4::splat(1.0 / ray.d.y), Vec4::splat(1.0 / ray.d.z)];
+        let o = [
+            Vec4::splat(ray.o.x),
+            Vec4::splat(ray.o.y),
+            Vec4::splat(ray.o.z),
+        ];
+        let inv = [
+            Vec4::splat(1.0 / ray.d.x),
+            Vec4::splat(1.0 / ray.d.y),
+            Vec4::splat(1.0 / ray.d.z),
+        ];
         // Stack entries: (child, count, entry distance); count 0 = interior node. ArrayVec
         // leaves the storage uninitialised, which matters: zeroing it cost more than a node test.
         let mut stack: ArrayVec<(u32, u32, f32), STACK> = ArrayVec::new();

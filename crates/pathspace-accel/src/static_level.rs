@@ -3,8 +3,8 @@
 //! avoids testing many overlapping object boxes per ray (a room's walls overlap every ray). A
 //! group that receives proxies leaves this level and is traced through the top level instead.
 
-use crate::blas::{build_triangle_bvh, intersect_triangle_bvh, occluded_triangle_bvh};
 use crate::blas::TriangleBvh;
+use crate::blas::{build_triangle_bvh, intersect_triangle_bvh, occluded_triangle_bvh};
 use crate::triangle::TriAccel;
 use crate::{GroupId, Hit};
 use pathspace_math::Ray;

@@ -73,7 +73,13 @@ pub struct TriPacket {
 impl TriPacket {
     /// Pack `tris` (1 to 4 of them), the first of which has index `first`.
     pub fn new(tris: &[TriAccel], first: u32) -> Self {
-        let mut p = TriPacket { v0: [Vec4::ZERO; 3], e1: [Vec4::ZERO; 3], e2: [Vec4::ZERO; 3], first, valid: 0 };
+        let mut p = TriPacket {
+            v0: [Vec4::ZERO; 3],
+            e1: [Vec4::ZERO; 3],
+            e2: [Vec4::ZERO; 3],
+            first,
+            valid: 0,
+        };
         for (lane, t) in tris.iter().take(4).enumerate() {
             for axis in 0..3 {
                 p.v0[axis][lane] = t.v0[axis];
@@ -106,7 +112,11 @@ impl TriPacket {
         let v = (dx * qx + dy * qy + dz * qz) * inv;
         let t = (e2x * qx + e2y * qy + e2z * qz) * inv;
         // Degenerate lanes have det = 0, so u, v are ±∞ or NaN and every test below fails.
-        let ok = u.cmpge(Vec4::ZERO) & v.cmpge(Vec4::ZERO) & (u + v).cmple(Vec4::ONE) & t.cmpgt(Vec4::ZERO) & t.cmplt(Vec4::splat(t_max));
+        let ok = u.cmpge(Vec4::ZERO)
+            & v.cmpge(Vec4::ZERO)
+            & (u + v).cmple(Vec4::ONE)
+            & t.cmpgt(Vec4::ZERO)
+            & t.cmplt(Vec4::splat(t_max));
         let mut mask = ok.bitmask() & self.valid;
         let mut best: Option<(usize, f32, f32, f32)> = None;
         while mask != 0 {

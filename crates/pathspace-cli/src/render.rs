@@ -85,11 +85,6 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let spp = a.spp.unwrap_or(scene.settings.spp);
     let max_depth = a.max_depth.unwrap_or(scene.settings.integrator.max_depth);
     let settings = PathSettings::from_mitsuba(max_depth, scene.settings.integrator.rr_depth);
-    if let pathspace_scene::ReconstructionFilter::Gaussian { .. } = film_settings.filter {
-        tracing::warn!(
-            "the scene asks for a gaussian reconstruction filter; pathspace renders with a box filter"
-        );
-    }
 
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0) as usize)
@@ -131,6 +126,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
         integrator: &integrator,
         spp,
         seed: a.seed,
+        filter: film_settings.filter.into(),
     };
     let stats = pool.install(|| render_film(&job, &mut film, &cancel, &|d| bar.set_position(d)));
     let render_s = t1.elapsed().as_secs_f64();

@@ -221,3 +221,35 @@ fn compare_reports_zero_error_for_identical_images() {
     assert!(text.contains("\"rel_mse\": 0.000000e0"), "{text}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn interrupt_writes_the_image_rendered_so_far() {
+    let dir = temp_dir("interrupt");
+    let out = dir.join("partial.exr");
+    let mut child = bin()
+        .arg("render")
+        .arg(workspace().join("scenes/cornell-box.xml"))
+        .args([
+            "--spp", "100000", "--width", "64", "--height", "64", "-q", "-o",
+        ])
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    assert!(!o.status.success(), "an interrupted render reports failure");
+    let err = stderr(&o);
+    assert!(err.contains("interrupted"), "{err}");
+    let img = pathspace_render::read_exr(&out, None).unwrap();
+    assert!(
+        img.mean().min_element() > 0.0,
+        "the partial image has the samples rendered so far"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -3,7 +3,8 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use pathspace_render::{
-    Film, PathSettings, PathTracer, PerspectiveCamera, RenderJob, RenderScene, render_film,
+    Film, PathSettings, PathTracer, PerspectiveCamera, PixelFilter, RenderJob, RenderScene,
+    render_film,
 };
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -41,6 +42,7 @@ fn pathtracer(c: &mut Criterion) {
                     integrator: &pt,
                     spp,
                     seed,
+                    filter: PixelFilter::Box,
                 };
                 render_film(&job, &mut film, &AtomicBool::new(false), &|_| {})
             }

@@ -3,7 +3,49 @@
 //! image is the plain per-pixel mean (Mitsuba `hdrfilm` + `box`).
 
 use crate::image_io::RgbImage;
-use pathspace_math::Rgb;
+use pathspace_math::{PI, Rgb, Vec2};
+use pathspace_scene::ReconstructionFilter;
+
+/// Where in (or around) its pixel a sample lands. Filters are applied by importance sampling
+/// (Ernst et al. 2006, as pbrt-v4): the offset is drawn from the filter itself, so every sample
+/// has weight one and still belongs to exactly one pixel — no splatting across tiles.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PixelFilter {
+    /// Uniform over the pixel.
+    Box,
+    /// Gaussian of standard deviation `stddev` pixels around the pixel centre, truncated at
+    /// 4 σ (Mitsuba's radius).
+    Gaussian {
+        /// Standard deviation in pixels.
+        stddev: f32,
+    },
+}
+
+impl From<ReconstructionFilter> for PixelFilter {
+    fn from(f: ReconstructionFilter) -> Self {
+        match f {
+            ReconstructionFilter::Box => PixelFilter::Box,
+            ReconstructionFilter::Gaussian { stddev } => PixelFilter::Gaussian { stddev },
+        }
+    }
+}
+
+impl PixelFilter {
+    /// Sample position relative to the pixel's top-left corner.
+    #[inline]
+    pub fn offset(&self, u: Vec2) -> Vec2 {
+        match self {
+            PixelFilter::Box => u,
+            PixelFilter::Gaussian { stddev } => {
+                // Radial inverse CDF of a 2D Gaussian truncated at radius 4σ.
+                let tail = (-8.0f32).exp();
+                let r = stddev * (-2.0 * (1.0 - u.x * (1.0 - tail)).ln()).sqrt();
+                let phi = 2.0 * PI * u.y;
+                Vec2::new(0.5 + r * phi.cos(), 0.5 + r * phi.sin())
+            }
+        }
+    }
+}
 
 /// A rectangle of pixels with its own sample sums.
 #[derive(Clone, Debug)]
@@ -84,6 +126,28 @@ impl Film {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pathspace_math::Pcg32;
+
+    #[test]
+    fn gaussian_filter_offsets_have_the_filter_variance() {
+        let f = PixelFilter::Gaussian { stddev: 0.5 };
+        let mut rng = Pcg32::new(3, 4);
+        let n = 200_000;
+        let (mut sx, mut sxx, mut max_r) = (0.0f64, 0.0f64, 0.0f32);
+        for _ in 0..n {
+            let o = f.offset(rng.next_2d()) - Vec2::splat(0.5);
+            sx += o.x as f64;
+            sxx += (o.x * o.x) as f64;
+            max_r = max_r.max(o.length());
+        }
+        let (mean, var) = (sx / n as f64, sxx / n as f64);
+        assert!(mean.abs() < 5e-3, "mean {mean}");
+        // Truncation at 4σ removes a 3e-4 tail; the variance is σ² = 0.25 to within 1%.
+        assert!((var - 0.25).abs() < 0.0025, "variance {var}");
+        assert!(max_r <= 2.0 + 1e-4, "radius {max_r}");
+        let b = PixelFilter::Box.offset(Vec2::new(0.25, 0.75));
+        assert_eq!(b, Vec2::new(0.25, 0.75));
+    }
 
     #[test]
     fn tiles_cover_every_pixel_once() {

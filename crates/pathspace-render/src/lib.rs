@@ -12,7 +12,7 @@ pub mod render;
 pub mod scene;
 
 pub use camera::PerspectiveCamera;
-pub use film::Film;
+pub use film::{Film, PixelFilter};
 pub use image_io::{RgbImage, read_exr, write_image};
 pub use integrator::path::PathTracer;
 pub use integrator::{PathSettings, PixelIntegrator};

@@ -4,7 +4,7 @@
 //! threads or on how the samples were split into passes.
 
 use crate::camera::PerspectiveCamera;
-use crate::film::{Film, Tile};
+use crate::film::{Film, PixelFilter, Tile};
 use crate::integrator::PixelIntegrator;
 use crate::scene::RenderScene;
 use pathspace_math::{Pcg32, Rgb, Vec2};
@@ -38,6 +38,8 @@ pub struct RenderJob<'a> {
     pub spp: u32,
     /// Seed of all random streams.
     pub seed: u64,
+    /// Pixel reconstruction filter.
+    pub filter: PixelFilter,
 }
 
 /// Render one tile's samples `[tile.spp, tile.spp + n)`; returns the count of invalid samples.
@@ -50,7 +52,7 @@ fn render_tile(job: &RenderJob, tile: &mut Tile, n: u32, width: u32) -> u64 {
             let mut sum = tile.sum[(y * tile.w + x) as usize];
             for s in tile.spp..tile.spp + n {
                 let mut rng = Pcg32::for_sample(job.seed, key, s as u64);
-                let p = Vec2::new(px as f32 + rng.next_f32(), py as f32 + rng.next_f32());
+                let p = Vec2::new(px as f32, py as f32) + job.filter.offset(rng.next_2d());
                 let v = job.integrator.sample(job.scene, job.camera, p, &mut rng);
                 if v.is_finite() {
                     sum += v;

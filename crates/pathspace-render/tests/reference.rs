@@ -39,6 +39,7 @@ fn render(scene: &RenderScene, spp: u32, seed: u64) -> RgbImage {
         integrator: &pt,
         spp,
         seed,
+        filter: f.filter.into(),
     };
     render_film(&job, &mut film, &AtomicBool::new(false), &|_| {});
     film.image()

@@ -126,3 +126,42 @@ fn command_line_parameters_override_defaults() {
     let s = load_mitsuba_str(xml, Path::new("x.xml"), &[("spp".into(), "9".into())]).unwrap();
     assert_eq!(s.settings.spp, 9);
 }
+
+#[test]
+fn bitmap_textures_load_relative_to_the_scene_and_decode_srgb() {
+    let dir = std::env::temp_dir().join(format!("pathspace-bitmap-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("tex")).unwrap();
+    // 2x1: sRGB 188 (≈ linear 0.5) on the left, black on the right.
+    image::save_buffer(
+        dir.join("tex/a.png"),
+        &[188, 188, 188, 0, 0, 0],
+        2,
+        1,
+        image::ColorType::Rgb8,
+    )
+    .unwrap();
+    let xml = r#"<scene version="3.0.0"><bsdf type="diffuse" id="d">
+        <texture type="bitmap" name="reflectance"><string name="filename" value="tex/a.png"/></texture></bsdf>
+        <bsdf type="diffuse" id="raw"><texture type="bitmap" name="reflectance"><string name="filename" value="tex/a.png"/>
+        <boolean name="raw" value="true"/></texture></bsdf></scene>"#;
+    let s = load_mitsuba_str(xml, &dir.join("scene.xml"), &[]).unwrap();
+    let eval = |m: usize, u: f32| match &s.materials[m] {
+        Material::Diffuse { reflectance } => reflectance.eval(pathspace_math::Vec2::new(u, 0.5)),
+        other => panic!("{other:?}"),
+    };
+    assert!(
+        (eval(0, 0.25).x - 0.5029).abs() < 1e-3,
+        "{:?}",
+        eval(0, 0.25)
+    );
+    assert_eq!(eval(0, 0.75).x, 0.0);
+    assert!((eval(1, 0.25).x - 188.0 / 255.0).abs() < 1e-6);
+    let missing = load_mitsuba_str(
+        &xml.replace("tex/a.png", "tex/none.png"),
+        &dir.join("scene.xml"),
+        &[],
+    )
+    .unwrap_err();
+    assert!(missing.to_string().contains("none.png"), "{missing}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
