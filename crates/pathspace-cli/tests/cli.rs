@@ -226,7 +226,7 @@ fn compare_reports_zero_error_for_identical_images() {
 fn interrupt_writes_the_image_rendered_so_far() {
     let dir = temp_dir("interrupt");
     let out = dir.join("partial.exr");
-    let mut child = bin()
+    let child = bin()
         .arg("render")
         .arg(workspace().join("scenes/cornell-box.xml"))
         .args([
