@@ -1,0 +1,405 @@
+//! OSL light path expressions (eye → light, as OSL, RenderMan, Arnold and Karma write them),
+//! parsed into the same tree as the Heckbert notation and reversed to light → eye.
+//!
+//! | LPE                      | meaning                                   | Heckbert            |
+//! |--------------------------|-------------------------------------------|---------------------|
+//! | `C`                      | the camera                                | `E`                 |
+//! | `L`                      | any light                                 | `L`                 |
+//! | `O`, `B`                 | emissive surface, background light        | `L_obj` (the set)   |
+//! | `D`, `G`, `S`            | `<.D>` etc.: that scattering, any event   | `D`, `G`, `S`       |
+//! | `R`, `T`                 | `<R.>`, `<T.>`                            | `X^R`, `X^T`        |
+//! | `<R D 'floor'>`          | event type, scattering, label             | `D^R_floor`         |
+//! | `'name'`                 | any event on object `name`                | `(L|E|X)_name`      |
+//! | `.`                      | any one event                             | `(L|E|X)`           |
+//! | `[DG]`, `[^S]`           | sets of single events                     | `[DG]`, `[DG]`      |
+//! | `\| ( ) * + ? {n,m}`     | as in regular expressions                 | the same            |
+//!
+//! `s` (straight, i.e. null scattering) is accepted and matches nothing: pathspace creates no
+//! vertices at index-matched boundaries.
+
+use crate::ast::{KindSet, Node, ObjectSet, Pattern, VertexPred};
+use crate::error::PatternError;
+use crate::names::Names;
+use crate::parse::MAX_REPEAT;
+use crate::token::{Event, Kind};
+
+/// Parse an OSL light path expression into a light → eye pattern.
+pub fn parse_lpe(input: &str, names: &Names) -> Result<Pattern, PatternError> {
+    let mut p = Lpe {
+        s: input,
+        pos: 0,
+        names,
+        depth: 0,
+    };
+    p.skip_ws();
+    let root = p.alt()?;
+    p.skip_ws();
+    if p.pos < input.len() {
+        return Err(PatternError::syntax(
+            input,
+            p.pos,
+            "an event, '|', ')' or a repetition",
+        ));
+    }
+    Ok(Pattern {
+        root: root.reversed(),
+    })
+}
+
+struct Lpe<'a> {
+    s: &'a str,
+    pos: usize,
+    names: &'a Names,
+    depth: usize,
+}
+
+const NOTHING: KindSet = KindSet(0);
+
+impl Lpe<'_> {
+    fn peek(&self) -> Option<u8> {
+        self.s.as_bytes().get(self.pos).copied()
+    }
+    fn skip_ws(&mut self) {
+        while self.peek().is_some_and(|c| c.is_ascii_whitespace()) {
+            self.pos += 1;
+        }
+    }
+    fn err(&self, expected: &str) -> PatternError {
+        PatternError::syntax(self.s, self.pos, expected)
+    }
+
+    fn alt(&mut self) -> Result<Node, PatternError> {
+        let mut alts = vec![self.seq()?];
+        while self.peek() == Some(b'|') {
+            self.pos += 1;
+            self.skip_ws();
+            alts.push(self.seq()?);
+        }
+        Ok(if alts.len() == 1 {
+            alts.pop().unwrap()
+        } else {
+            Node::Alt(alts)
+        })
+    }
+
+    fn seq(&mut self) -> Result<Node, PatternError> {
+        let mut items = vec![];
+        while !matches!(self.peek(), None | Some(b'|') | Some(b')')) {
+            items.push(self.rep()?);
+            self.skip_ws();
+        }
+        match items.len() {
+            0 => {
+                Err(self
+                    .err("an event (C, L, O, B, D, G, S, R, T, '.', '<', '[', a 'label' or '(')"))
+            }
+            1 => Ok(items.pop().unwrap()),
+            _ => Ok(Node::Seq(items)),
+        }
+    }
+
+    fn number(&mut self) -> Result<u32, PatternError> {
+        let start = self.pos;
+        while self.peek().is_some_and(|c| c.is_ascii_digit()) {
+            self.pos += 1;
+        }
+        match self.s[start..self.pos].parse::<u32>() {
+            Ok(n) if n <= MAX_REPEAT => Ok(n),
+            _ => {
+                self.pos = start;
+                Err(self.err(&format!("a repetition count of at most {MAX_REPEAT}")))
+            }
+        }
+    }
+
+    fn rep(&mut self) -> Result<Node, PatternError> {
+        let mut node = self.atom()?;
+        loop {
+            self.skip_ws();
+            let (min, max) = match self.peek() {
+                Some(b'*') => (0, None),
+                Some(b'+') => (1, None),
+                Some(b'?') => (0, Some(1)),
+                Some(b'{') => {
+                    self.pos += 1;
+                    let n = self.number()?;
+                    let max = if self.peek() == Some(b',') {
+                        self.pos += 1;
+                        if self.peek() == Some(b'}') {
+                            None
+                        } else {
+                            Some(self.number()?)
+                        }
+                    } else {
+                        Some(n)
+                    };
+                    if self.peek() != Some(b'}') {
+                        return Err(self.err("'}' closing the repetition"));
+                    }
+                    if max.is_some_and(|m| m < n) {
+                        return Err(self.err("a maximum not below the minimum"));
+                    }
+                    (n, max)
+                }
+                _ => return Ok(node),
+            };
+            self.pos += 1;
+            node = Node::Repeat {
+                node: Box::new(node),
+                min,
+                max,
+            };
+        }
+    }
+
+    fn atom(&mut self) -> Result<Node, PatternError> {
+        match self.peek() {
+            Some(b'(') => {
+                if self.depth >= 64 {
+                    return Err(self.err("at most 64 nested parentheses"));
+                }
+                self.depth += 1;
+                self.pos += 1;
+                self.skip_ws();
+                let inner = self.alt()?;
+                self.skip_ws();
+                if self.peek() != Some(b')') {
+                    return Err(self.err("')'"));
+                }
+                self.pos += 1;
+                self.depth -= 1;
+                Ok(inner)
+            }
+            Some(b'<') => {
+                self.pos += 1;
+                let v = self.event_body()?;
+                if self.peek() != Some(b'>') {
+                    return Err(self.err("'>' closing the event, or another 'label'"));
+                }
+                self.pos += 1;
+                Ok(Node::Vertex(v))
+            }
+            Some(b'[') => {
+                self.pos += 1;
+                let negated = self.peek() == Some(b'^');
+                if negated {
+                    self.pos += 1;
+                }
+                let mut alts: Vec<VertexPred> = vec![];
+                while self.peek() != Some(b']') {
+                    alts.push(self.single_event()?);
+                }
+                if alts.is_empty() {
+                    return Err(self.err("an event inside '[]'"));
+                }
+                self.pos += 1;
+                if negated {
+                    // Only kind classes can be complemented: [^S] = the other scattering kinds.
+                    let mut set = 0;
+                    for a in &alts {
+                        if a.event.is_some() || a.object.is_some() || a.kinds.0 & !KindSet::X.0 != 0
+                        {
+                            return Err(self.err("only D, G and S inside '[^...]'"));
+                        }
+                        set |= a.kinds.0;
+                    }
+                    return Ok(Node::Vertex(VertexPred::kinds(KindSet(
+                        KindSet::X.0 & !set,
+                    ))));
+                }
+                if alts
+                    .iter()
+                    .all(|a| a.event.is_none() && a.object.is_none() && a.region.is_none())
+                {
+                    let set = alts.iter().fold(0, |s, a| s | a.kinds.0);
+                    return Ok(Node::Vertex(VertexPred::kinds(KindSet(set))));
+                }
+                Ok(Node::Alt(alts.into_iter().map(Node::Vertex).collect()))
+            }
+            _ => self.single_event().map(Node::Vertex),
+        }
+    }
+
+    fn label(&mut self) -> Result<ObjectSet, PatternError> {
+        // At an opening quote.
+        self.pos += 1;
+        let start = self.pos;
+        while self.peek().is_some_and(|c| c != b'\'') {
+            self.pos += 1;
+        }
+        if self.peek() != Some(b'\'') {
+            return Err(self.err("a closing quote"));
+        }
+        let name = self.s[start..self.pos].to_string();
+        self.pos += 1;
+        let id = self
+            .names
+            .object(&name)
+            .ok_or_else(|| PatternError::UnknownName {
+                column: start + 1,
+                what: "object",
+                suggestions: self.names.suggest(&name),
+                name,
+            })?;
+        Ok(ObjectSet {
+            ids: vec![id],
+            negated: false,
+        })
+    }
+
+    fn light_set(&self, ids: &[u32]) -> ObjectSet {
+        let mut ids = ids.to_vec();
+        ids.sort_unstable();
+        ids.dedup();
+        ObjectSet {
+            ids,
+            negated: false,
+        }
+    }
+
+    /// One event written without `<>`.
+    fn single_event(&mut self) -> Result<VertexPred, PatternError> {
+        let c = self.peek().ok_or_else(|| self.err("an event"))?;
+        let v = match c {
+            b'C' => VertexPred::kinds(KindSet::of(Kind::E)),
+            b'L' => VertexPred::kinds(KindSet::of(Kind::L)),
+            b'O' => VertexPred {
+                object: Some(self.light_set(self.names.emissive())),
+                ..VertexPred::kinds(KindSet::of(Kind::L))
+            },
+            b'B' => VertexPred {
+                object: Some(self.light_set(self.names.background())),
+                ..VertexPred::kinds(KindSet::of(Kind::L))
+            },
+            b'D' => VertexPred::kinds(KindSet::of(Kind::D)),
+            b'G' => VertexPred::kinds(KindSet::of(Kind::G)),
+            b'S' => VertexPred::kinds(KindSet::of(Kind::S)),
+            b's' => VertexPred::kinds(NOTHING),
+            b'R' => VertexPred {
+                event: Some(Event::R),
+                ..VertexPred::kinds(KindSet::X)
+            },
+            b'T' => VertexPred {
+                event: Some(Event::T),
+                ..VertexPred::kinds(KindSet::X)
+            },
+            b'.' => VertexPred::kinds(KindSet::ANY),
+            b'\'' => {
+                let o = self.label()?;
+                return Ok(VertexPred {
+                    object: Some(o),
+                    ..VertexPred::kinds(KindSet::ANY)
+                });
+            }
+            _ => {
+                return Err(self.err(
+                    "an event (C, L, O, B, D, G, S, s, R, T, '.', '<', '[', a 'label' or '(')",
+                ));
+            }
+        };
+        self.pos += 1;
+        Ok(v)
+    }
+
+    /// `[...]` or `[^...]` of letters from `allowed`, at the '['; returns them and the negation.
+    fn letter_set(&mut self, allowed: &[u8]) -> Result<(Vec<u8>, bool), PatternError> {
+        self.pos += 1;
+        let negated = self.peek() == Some(b'^');
+        if negated {
+            self.pos += 1;
+        }
+        let mut letters = vec![];
+        while let Some(c) = self.peek().filter(|c| allowed.contains(c)) {
+            letters.push(c);
+            self.pos += 1;
+        }
+        if self.peek() != Some(b']') || letters.is_empty() {
+            let what: Vec<String> = allowed.iter().map(|c| (*c as char).to_string()).collect();
+            return Err(self.err(&format!("{} or ']'", what.join(", "))));
+        }
+        self.pos += 1;
+        Ok((letters, negated))
+    }
+
+    /// Inside `<...>`: event type, then scattering, then labels.
+    fn event_body(&mut self) -> Result<VertexPred, PatternError> {
+        self.skip_ws();
+        let type_consumed = matches!(self.peek(), Some(b'[' | b'L' | b'C' | b'O' | b'B'));
+        let mut v = match self.peek() {
+            Some(b'[') => {
+                // A set of event types: [RT] (any), [^R] = T, ...
+                let (letters, negated) = self.letter_set(b"RT")?;
+                let has = |c: u8| letters.contains(&c) != negated;
+                let event = match (has(b'R'), has(b'T')) {
+                    (true, true) => None,
+                    (true, false) => Some(Event::R),
+                    (false, true) => Some(Event::T),
+                    (false, false) => return Err(self.err("a type set that leaves R or T")),
+                };
+                VertexPred {
+                    event,
+                    ..VertexPred::kinds(KindSet::X)
+                }
+            }
+            Some(b'R') => VertexPred {
+                event: Some(Event::R),
+                ..VertexPred::kinds(KindSet::X)
+            },
+            Some(b'T') => VertexPred {
+                event: Some(Event::T),
+                ..VertexPred::kinds(KindSet::X)
+            },
+            Some(b'L' | b'C' | b'O' | b'B') => self.single_event()?,
+            Some(b'.') => VertexPred::kinds(KindSet::ANY),
+            _ => return Err(self.err("an event type (R, T, L, C, O, B or '.')")),
+        };
+        // R, T and '.' were only peeked at; sets and C/L/O/B consumed themselves.
+        if !type_consumed {
+            self.pos += 1;
+        }
+        self.skip_ws();
+        let scattering = match self.peek() {
+            Some(b'[') => {
+                let (letters, negated) = self.letter_set(b"DGS")?;
+                let mut set = 0;
+                for (c, k) in [(b'D', Kind::D), (b'G', Kind::G), (b'S', Kind::S)] {
+                    if letters.contains(&c) != negated {
+                        set |= KindSet::of(k).0;
+                    }
+                }
+                // letter_set consumed the ']'; step back so the common advance below lands after it.
+                self.pos -= 1;
+                Some(KindSet(set))
+            }
+            Some(b'D') => Some(KindSet::of(Kind::D)),
+            Some(b'G') => Some(KindSet::of(Kind::G)),
+            Some(b'S') => Some(KindSet::of(Kind::S)),
+            Some(b's') => Some(NOTHING),
+            Some(b'.') => Some(KindSet::ANY),
+            _ => None,
+        };
+        if let Some(k) = scattering {
+            self.pos += 1;
+            v.kinds = KindSet(v.kinds.0 & k.0);
+        }
+        loop {
+            self.skip_ws();
+            match self.peek() {
+                Some(b'\'') => {
+                    let o = self.label()?;
+                    v.object = Some(match v.object.take() {
+                        None => o,
+                        // Several labels must all hold: one object can only be one of them.
+                        Some(prev) if prev.ids == o.ids => prev,
+                        Some(_) => ObjectSet {
+                            ids: vec![],
+                            negated: false,
+                        },
+                    });
+                }
+                Some(b'.') => self.pos += 1,
+                _ => return Ok(v),
+            }
+        }
+    }
+}

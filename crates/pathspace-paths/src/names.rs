@@ -1,0 +1,137 @@
+//! Resolving object and region names. Patterns refer to objects by name or id and to regions by
+//! name; the caller supplies the tables (a scene's objects, an edit document's regions).
+
+use std::cell::RefCell;
+use std::collections::HashMap;
+
+/// Object and region names known to the caller.
+#[derive(Clone, Debug, Default)]
+pub struct Names {
+    objects: RefCell<Vec<String>>,
+    by_name: RefCell<HashMap<String, u32>>,
+    regions: Vec<String>,
+    emissive: Vec<u32>,
+    background: Vec<u32>,
+    /// Unknown object names get new ids instead of being errors (syntax checks without a scene).
+    permissive: bool,
+}
+
+impl Names {
+    /// Tables of object names (index = id) and region names (index = region id).
+    pub fn new(objects: Vec<String>, regions: Vec<String>) -> Self {
+        let by_name = objects
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.clone(), i as u32))
+            .collect();
+        Self {
+            objects: RefCell::new(objects),
+            by_name: RefCell::new(by_name),
+            regions,
+            ..Default::default()
+        }
+    }
+
+    /// A table that invents an id for every unknown object or region name.
+    pub fn permissive() -> Self {
+        Self {
+            permissive: true,
+            ..Default::default()
+        }
+    }
+
+    /// Declare which objects are emissive surfaces (OSL `O`) and environment lights (OSL `B`).
+    pub fn with_light_classes(mut self, emissive: Vec<u32>, background: Vec<u32>) -> Self {
+        self.emissive = emissive;
+        self.background = background;
+        self
+    }
+
+    /// Emissive surface objects.
+    pub fn emissive(&self) -> &[u32] {
+        &self.emissive
+    }
+
+    /// Environment light objects.
+    pub fn background(&self) -> &[u32] {
+        &self.background
+    }
+
+    /// Id of an object name, or of a decimal id.
+    pub fn object(&self, name: &str) -> Option<u32> {
+        if let Some(&id) = self.by_name.borrow().get(name) {
+            return Some(id);
+        }
+        if let Ok(id) = name.parse::<u32>() {
+            return Some(id);
+        }
+        if self.permissive {
+            let mut objects = self.objects.borrow_mut();
+            let id = objects.len() as u32;
+            objects.push(name.to_string());
+            self.by_name.borrow_mut().insert(name.to_string(), id);
+            return Some(id);
+        }
+        None
+    }
+
+    /// Name of an object id, if it has one.
+    pub fn object_name(&self, id: u32) -> Option<String> {
+        self.objects.borrow().get(id as usize).cloned()
+    }
+
+    /// Id of a region name.
+    pub fn region(&self, name: &str) -> Option<u32> {
+        self.regions
+            .iter()
+            .position(|r| r == name)
+            .map(|i| i as u32)
+            .or_else(|| {
+                // Permissive tables number unknown regions after the known ones, by first use.
+                self.permissive.then(|| {
+                    self.regions.len() as u32
+                        + name
+                            .bytes()
+                            .fold(0u32, |h, b| h.wrapping_mul(31).wrapping_add(b as u32))
+                            % 1024
+                })
+            })
+    }
+
+    /// Name of a region id.
+    pub fn region_name(&self, id: u32) -> Option<String> {
+        self.regions.get(id as usize).cloned()
+    }
+
+    /// Up to three known object names closest to `name` (Levenshtein distance).
+    pub fn suggest(&self, name: &str) -> Vec<String> {
+        let objects = self.objects.borrow();
+        let mut scored: Vec<(usize, &String)> = objects
+            .iter()
+            .map(|n| (edit_distance(name, n), n))
+            .collect();
+        scored.sort();
+        scored
+            .into_iter()
+            .filter(|(d, n)| *d <= (n.len().max(name.len()) / 2).max(2))
+            .take(3)
+            .map(|(_, n)| n.clone())
+            .collect()
+    }
+}
+
+/// Levenshtein distance over chars.
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, cb) in b.iter().enumerate() {
+            cur[j + 1] = (prev[j] + (ca != *cb) as usize)
+                .min(prev[j + 1] + 1)
+                .min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
