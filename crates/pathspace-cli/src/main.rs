@@ -1,6 +1,7 @@
 //! The `pathspace` command line: a thin layer over the library crates.
 
 mod compare;
+mod expr;
 mod info;
 mod render;
 
@@ -23,6 +24,8 @@ enum Command {
     Info(info::InfoArgs),
     /// Compare an EXR against a reference (relMSE, mean luminance).
     Compare(compare::CompareArgs),
+    /// Parse a path expression: canonical form, description, automaton size, path test.
+    Expr(expr::ExprArgs),
 }
 
 fn main() -> ExitCode {
@@ -57,6 +60,7 @@ fn main() -> ExitCode {
         Command::Render(a) => render::run(a),
         Command::Info(a) => info::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Expr(a) => expr::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

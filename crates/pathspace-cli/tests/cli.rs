@@ -253,3 +253,70 @@ fn interrupt_writes_the_image_rendered_so_far() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn expr_prints_canonical_form_description_states_and_matches() {
+    let o = bin()
+        .args([
+            "expr",
+            "L_key_spot  S^T_glass_bunny S^T_glass_bunny D_floor  E",
+            "--json",
+            "--path",
+            "L_key_spot S^T_glass_bunny S^T_glass_bunny D^R_floor E",
+            "--scene",
+        ])
+        .arg(workspace().join("scenes/caustic-box.xml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        v["canonical"],
+        "L_key_spot S^T_glass_bunny S^T_glass_bunny D_floor E"
+    );
+    assert_eq!(
+        v["description"],
+        "caustic through Glass Bunny from Key Spot onto Floor"
+    );
+    assert!(v["states"].as_u64().unwrap() > 2);
+    assert_eq!(v["matches"], true);
+    // The same class in OSL syntax; a path through the sphere instead does not match.
+    let o = bin()
+        .args([
+            "expr",
+            "C <R D 'floor'> <T S 'glass_bunny'>{2} 'key_spot'",
+            "--syntax",
+            "lpe",
+            "--json",
+            "--path",
+            "L_key_spot S^T_glass_sphere S^T_glass_sphere D_floor E",
+            "--scene",
+        ])
+        .arg(workspace().join("scenes/caustic-box.xml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["matches"], false);
+}
+
+#[test]
+fn expr_errors_name_the_column_and_exit_nonzero() {
+    let o = bin().args(["expr", "L S+ D%"]).output().unwrap();
+    assert!(!o.status.success());
+    assert_eq!(
+        stderr(&o).trim(),
+        "error: expected a vertex kind (L, E, D, G, S, X) at column 7, found '%'"
+    );
+    let o = bin()
+        .args(["expr", "L D_flor E", "--scene"])
+        .arg(workspace().join("scenes/caustic-box.xml"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("unknown object 'flor' at column 5 (did you mean 'floor'?)"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -193,8 +193,9 @@ fn describe_seq(n: &Node, names: &Names) -> Option<String> {
     }
     if !chain.is_empty() && receiver.is_some() {
         let n = chain.iter().map(|i| i.min).sum::<u32>();
+        let bounces = if n == 1 { "bounce" } else { "bounces" };
         return Some(format!(
-            "indirect light{from} after {}{n} bounces{onto}{region}",
+            "indirect light{from} after {}{n} {bounces}{onto}{region}",
             if chain.iter().any(|i| i.max != Some(i.min)) {
                 "at least "
             } else {

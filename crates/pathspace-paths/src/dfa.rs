@@ -15,6 +15,8 @@ pub const MAX_DFA_STATES: usize = 1 << 16;
 pub const MAX_TABLE: usize = 1 << 24;
 /// Most distinct named regions in one pattern set.
 pub const MAX_REGIONS: usize = 8;
+/// Referenced object ids below this use a dense slot table.
+const DENSE_OBJECTS: u32 = 1 << 16;
 /// Most patterns in one set (status masks are `u64`).
 pub const MAX_FILTERS: usize = 64;
 
@@ -35,6 +37,8 @@ pub struct Dfa {
     n_classes: usize,
     class_table: Vec<u16>,
     objects: Vec<u32>,
+    /// Object id → slot (0 = not referenced), dense while the referenced ids are small.
+    slot_of: Vec<u16>,
     regions: Vec<u32>,
     alive: Vec<u64>,
     accept: Vec<u64>,
@@ -186,11 +190,19 @@ impl Dfa {
         });
         let accept = mask_of(&|s, f| has(s, nfa.accepts[f]));
         let completed = mask_of(&|s, f| nfa.markers[f].iter().any(|&m| has(s, m)));
+        let mut slot_of = vec![];
+        if let Some(&max) = objects.last().filter(|&&m| m < DENSE_OBJECTS) {
+            slot_of = vec![0u16; max as usize + 1];
+            for (i, &o) in objects.iter().enumerate() {
+                slot_of[o as usize] = (i + 1) as u16;
+            }
+        }
         Ok(Self {
             next,
             n_classes,
             class_table,
             objects,
+            slot_of,
             regions,
             alive,
             accept,
@@ -223,9 +235,11 @@ impl Dfa {
     /// Consume one token; `in_region(id)` says whether the vertex lies in region `id`.
     #[inline]
     pub fn step(&self, state: u32, t: Token, in_region: &mut impl FnMut(u32) -> bool) -> u32 {
-        let slot = match self.objects.binary_search(&t.object()) {
-            Ok(i) => i + 1,
-            Err(_) => 0,
+        let o = t.object() as usize;
+        let slot = if self.slot_of.len() == self.objects.last().map_or(0, |&m| m as usize + 1) {
+            self.slot_of.get(o).copied().unwrap_or(0) as usize
+        } else {
+            self.objects.binary_search(&t.object()).map_or(0, |i| i + 1)
         };
         let mut idx = (t.kind_event() * (self.objects.len() + 1) + slot) << self.regions.len();
         for (r, &id) in self.regions.iter().enumerate() {

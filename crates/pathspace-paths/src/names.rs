@@ -9,11 +9,13 @@ use std::collections::HashMap;
 pub struct Names {
     objects: RefCell<Vec<String>>,
     by_name: RefCell<HashMap<String, u32>>,
-    regions: Vec<String>,
+    regions: RefCell<Vec<String>>,
     emissive: Vec<u32>,
     background: Vec<u32>,
     /// Unknown object names get new ids instead of being errors (syntax checks without a scene).
     permissive: bool,
+    /// Unknown region names get ids (regions are defined later, by an edit document).
+    any_region: bool,
 }
 
 impl Names {
@@ -27,7 +29,7 @@ impl Names {
         Self {
             objects: RefCell::new(objects),
             by_name: RefCell::new(by_name),
-            regions,
+            regions: RefCell::new(regions),
             ..Default::default()
         }
     }
@@ -38,6 +40,12 @@ impl Names {
             permissive: true,
             ..Default::default()
         }
+    }
+
+    /// Accept any region name, numbering new ones as they appear.
+    pub fn with_any_regions(mut self) -> Self {
+        self.any_region = true;
+        self
     }
 
     /// Declare which objects are emissive surfaces (OSL `O`) and environment lights (OSL `B`).
@@ -80,27 +88,25 @@ impl Names {
         self.objects.borrow().get(id as usize).cloned()
     }
 
-    /// Id of a region name.
+    /// Id of a region name (or of a decimal region id).
     pub fn region(&self, name: &str) -> Option<u32> {
-        self.regions
-            .iter()
-            .position(|r| r == name)
-            .map(|i| i as u32)
-            .or_else(|| {
-                // Permissive tables number unknown regions after the known ones, by first use.
-                self.permissive.then(|| {
-                    self.regions.len() as u32
-                        + name
-                            .bytes()
-                            .fold(0u32, |h, b| h.wrapping_mul(31).wrapping_add(b as u32))
-                            % 1024
-                })
-            })
+        if let Some(i) = self.regions.borrow().iter().position(|r| r == name) {
+            return Some(i as u32);
+        }
+        if let Ok(id) = name.parse::<u32>() {
+            return Some(id);
+        }
+        if self.permissive || self.any_region {
+            let mut regions = self.regions.borrow_mut();
+            regions.push(name.to_string());
+            return Some((regions.len() - 1) as u32);
+        }
+        None
     }
 
     /// Name of a region id.
     pub fn region_name(&self, id: u32) -> Option<String> {
-        self.regions.get(id as usize).cloned()
+        self.regions.borrow().get(id as usize).cloned()
     }
 
     /// Up to three known object names closest to `name` (Levenshtein distance).

@@ -53,7 +53,8 @@ fn node(n: &Node, names: &Names, out: &mut String, nested: bool) {
         } => {
             let wrap = match inner.as_ref() {
                 Node::Seq(_) | Node::Alt(_) => true,
-                Node::Vertex(v) => !representable(v),
+                // Unrepresentable vertices print as their own parenthesised alternation.
+                Node::Vertex(_) => false,
                 Node::Repeat { .. } => false,
             };
             if wrap {

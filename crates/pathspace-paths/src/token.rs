@@ -63,7 +63,7 @@ impl Token {
     /// The kind.
     #[inline]
     pub fn kind(self) -> Kind {
-        Kind::ALL[(self.0 & 7) as usize % 5]
+        Kind::ALL[(self.0 & 7).min(4) as usize]
     }
 
     /// The event.
@@ -85,7 +85,7 @@ impl Token {
     /// Kind and event as one index in 0..15.
     #[inline]
     pub(crate) fn kind_event(self) -> usize {
-        (self.0 & 7) as usize % 5 * 3 + ((self.0 >> 3) & 3).min(2) as usize
+        (self.0 & 7).min(4) as usize * 3 + ((self.0 >> 3) & 3).min(2) as usize
     }
 }
 
