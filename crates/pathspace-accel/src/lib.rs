@@ -166,10 +166,5 @@ impl Accel {
     }
 }
 
-/// Bounds of a shape's geometry in its own (object) space.
-pub fn shape_bounds(shape: &Shape) -> Bounds3 {
-    shape.bounds()
-}
-
 #[cfg(test)]
 mod tests;

@@ -69,7 +69,9 @@ fn matcher(c: &mut Criterion) {
             let mut s = set.start(Direction::FromLight);
             let mut hits = 0u64;
             for &t in &tokens {
-                s = set.step_with(Direction::FromLight, s, t, |r| (t.object() + r).is_multiple_of(3));
+                s = set.step_with(Direction::FromLight, s, t, |r| {
+                    (t.object() + r).is_multiple_of(3)
+                });
                 hits += set.completed(Direction::FromLight, s).count_ones() as u64;
                 if t.kind() == Kind::E {
                     s = set.start(Direction::FromLight);

@@ -7,7 +7,7 @@ use crate::camera::PerspectiveCamera;
 use crate::film::{Film, PixelFilter, Tile};
 use crate::integrator::PixelIntegrator;
 use crate::scene::RenderScene;
-use pathspace_math::{Pcg32, Rgb, Vec2};
+use pathspace_math::{Pcg32, Vec2};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
@@ -94,21 +94,4 @@ pub fn render_film(
         invalid: invalid.into_inner(),
         cancelled: film.min_spp() < spp,
     }
-}
-
-/// Mean radiance of `n` samples at one raster position (for tests and probes).
-pub fn estimate_pixel(
-    scene: &RenderScene,
-    camera: &PerspectiveCamera,
-    integrator: &dyn PixelIntegrator,
-    p: Vec2,
-    n: u32,
-    seed: u64,
-) -> Rgb {
-    let mut sum = Rgb::ZERO;
-    for s in 0..n {
-        let mut rng = Pcg32::for_sample(seed, 0, s as u64);
-        sum += integrator.sample(scene, camera, p, &mut rng);
-    }
-    sum / n as f32
 }

@@ -203,3 +203,75 @@ impl ShapeSampler {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pathspace_math::{Pcg32, Transform};
+
+    /// Every sampled point must report the density that `pdf` gives it, and the estimate of
+    /// the subtended solid angle, E[1/pdf], must match the geometry.
+    fn check(sampler: &ShapeSampler, reference: Vec3, solid_angle: f64) {
+        let mut rng = Pcg32::new(17, 3);
+        let n = 200_000;
+        let mut sum = 0.0f64;
+        for _ in 0..n {
+            let s = sampler.sample(reference, rng.next_2d()).expect("a sample");
+            let pdf = sampler.pdf(reference, s.p, s.n);
+            assert!((s.pdf - pdf).abs() <= 1e-3 * pdf, "{} vs {pdf}", s.pdf);
+            sum += 1.0 / s.pdf as f64;
+        }
+        let est = sum / n as f64;
+        assert!(
+            (est - solid_angle).abs() < 0.01 * solid_angle,
+            "solid angle {est} vs {solid_angle}"
+        );
+    }
+
+    #[test]
+    fn sphere_cone_sampling_covers_the_subtended_solid_angle() {
+        let s = ShapeSampler::Sphere {
+            center: Vec3::new(0.0, 0.0, 4.0),
+            radius: 1.0,
+            flip: false,
+        };
+        // Solid angle of a sphere seen from distance d: 2π (1 − sqrt(1 − r²/d²)).
+        check(
+            &s,
+            Vec3::ZERO,
+            2.0 * std::f64::consts::PI * (1.0 - (1.0f64 - 1.0 / 16.0).sqrt()),
+        );
+        // A tiny, far sphere takes the small-angle branch.
+        let s = ShapeSampler::Sphere {
+            center: Vec3::new(0.0, 0.0, 100.0),
+            radius: 0.5,
+            flip: false,
+        };
+        let sin2: f64 = 0.25 / 10000.0;
+        check(
+            &s,
+            Vec3::ZERO,
+            2.0 * std::f64::consts::PI * (1.0 - (1.0 - sin2).sqrt()),
+        );
+    }
+
+    #[test]
+    fn mesh_and_disk_area_sampling_densities_are_consistent() {
+        let mut quad = TriangleMesh::rectangle();
+        quad.transform(&Transform::translate(Vec3::new(0.0, 0.0, 2.0)));
+        let s = ShapeSampler::new(&Shape::Mesh(Arc::new(quad)));
+        // Solid angle of a 2x2 square at distance 2 seen from below its centre:
+        // 4 asin(a b / sqrt((a² + d²)(b² + d²))) with half sides a = b = 1.
+        let omega = 4.0 * (1.0f64 / (5.0f64 * 5.0).sqrt()).asin();
+        check(&s, Vec3::ZERO, omega);
+        let d = ShapeSampler::new(&Shape::Disk {
+            to_world: Transform::translate(Vec3::new(0.0, 0.0, 1.0)),
+        });
+        // Disk of radius 1 at distance 1: 2π (1 − 1/√2).
+        check(
+            &d,
+            Vec3::ZERO,
+            2.0 * std::f64::consts::PI * (1.0 - std::f64::consts::FRAC_1_SQRT_2),
+        );
+    }
+}

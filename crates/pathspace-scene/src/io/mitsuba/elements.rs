@@ -8,7 +8,7 @@ use crate::error::SceneError;
 use crate::light::{Light, LightKind};
 use crate::material::{Material, MaterialId};
 use crate::mesh::TriangleMesh;
-use crate::object::{ObjectId, ObjectKind};
+use crate::object::ObjectKind;
 use crate::settings::ReconstructionFilter;
 use crate::shape::{Shape, ShapeInstance};
 use crate::texture::Texture;
@@ -87,7 +87,7 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
                     self.textures.insert(id, t);
                 }
                 "shape" => self.shape(node)?,
-                "emitter" => self.emitter(node, None)?,
+                "emitter" => self.emitter(node)?,
                 other => {
                     return Err(self.unknown(
                         node,
@@ -491,7 +491,7 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         Ok(radiance)
     }
 
-    fn emitter(&mut self, node: Node, _parent: Option<ObjectId>) -> Result<(), SceneError> {
+    fn emitter(&mut self, node: Node) -> Result<(), SceneError> {
         let ty = self.ctx.required_attr(node, "type")?;
         let name = self.ctx.attr(node, "id")?;
         self.check_unique_name(node, &name)?;
