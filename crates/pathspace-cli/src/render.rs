@@ -3,8 +3,8 @@
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use pathspace_render::{
-    Film, PathSettings, PathTracer, PerspectiveCamera, RenderJob, RenderScene, render_film,
-    write_image,
+    Film, LightJob, LightTracer, PathSettings, PathTracer, PerspectiveCamera, RenderJob,
+    RenderScene, render_film, render_light_paths, write_image,
 };
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -37,12 +37,24 @@ pub struct RenderArgs {
     /// Set a scene parameter, like Mitsuba's -D (repeatable): NAME=VALUE.
     #[arg(short = 'D', value_parser = parse_param)]
     pub define: Vec<(String, String)>,
+    /// Estimator: `pt` path tracing, `lt` light tracing (then --spp counts light paths per pixel).
+    #[arg(long, value_enum, default_value_t = Integrator::Pt)]
+    pub integrator: Integrator,
     /// Output image: .exr (linear float RGB) or .png (sRGB).
     #[arg(short, long)]
     pub output: PathBuf,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// Which estimator renders the image.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// Path tracing with next-event estimation and MIS.
+    Pt,
+    /// Light tracing: paths from the lights, splatted to the camera.
+    Lt,
 }
 
 /// Parse `NAME=VALUE`.
@@ -120,45 +132,73 @@ pub fn run(a: RenderArgs) -> Result<()> {
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let t1 = Instant::now();
-    let job = RenderJob {
-        scene: &rscene,
-        camera: &camera,
-        integrator: &integrator,
-        spp,
-        seed: a.seed,
-        filter: film_settings.filter.into(),
+    // (image, samples or photons done, target reached, invalid samples, spp reached)
+    let (image, done, cancelled, invalid, spp_done) = match a.integrator {
+        Integrator::Pt => {
+            let job = RenderJob {
+                scene: &rscene,
+                camera: &camera,
+                integrator: &integrator,
+                spp,
+                seed: a.seed,
+                filter: film_settings.filter.into(),
+            };
+            let stats =
+                pool.install(|| render_film(&job, &mut film, &cancel, &|d| bar.set_position(d)));
+            (
+                film.image(),
+                stats.samples,
+                stats.cancelled,
+                stats.invalid,
+                film.min_spp() as f64,
+            )
+        }
+        Integrator::Lt => {
+            let tracer = LightTracer { settings };
+            let job = LightJob {
+                scene: &rscene,
+                camera: &camera,
+                tracer: &tracer,
+                photons: total,
+                seed: a.seed,
+            };
+            let (image, traced) =
+                pool.install(|| render_light_paths(&job, &cancel, &|d| bar.set_position(d)));
+            let npix = (width as u64 * height as u64) as f64;
+            (image, traced, traced < total, 0, traced as f64 / npix)
+        }
     };
-    let stats = pool.install(|| render_film(&job, &mut film, &cancel, &|d| bar.set_position(d)));
     let render_s = t1.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    let image = film.image();
     write_image(&a.output, &image, &[]).with_context(|| "cannot write the image".to_string())?;
-    let sps = stats.samples as f64 / render_s.max(1e-9);
+    let unit = if a.integrator == Integrator::Pt {
+        "samples"
+    } else {
+        "light paths"
+    };
     eprintln!(
-        "{}: {}x{} at {} spp{} in {:.2} s (scene setup {:.2} s), {:.3} M samples/s{}",
+        "{}: {}x{} at {:.1} {} per pixel{} in {:.2} s (scene setup {:.2} s), {:.3} M {unit}/s{}",
         a.output.display(),
         width,
         height,
-        film.min_spp(),
-        if stats.cancelled {
-            " (interrupted)"
+        spp_done,
+        if a.integrator == Integrator::Pt {
+            "samples"
         } else {
-            ""
+            "light paths"
         },
+        if cancelled { " (interrupted)" } else { "" },
         render_s,
         build_s,
-        sps / 1e6,
-        if stats.invalid > 0 {
-            format!(", {} invalid samples dropped", stats.invalid)
+        done as f64 / render_s.max(1e-9) / 1e6,
+        if invalid > 0 {
+            format!(", {invalid} invalid samples dropped")
         } else {
             String::new()
         }
     );
-    if stats.cancelled {
-        bail!(
-            "interrupted; wrote the {} spp rendered so far",
-            film.min_spp()
-        );
+    if cancelled {
+        bail!("interrupted; wrote the {spp_done:.1} per pixel rendered so far");
     }
     Ok(())
 }

@@ -4,6 +4,21 @@
 use pathspace_math::{Ray, Transform, Vec2, Vec3};
 use pathspace_scene::Camera;
 
+/// A point's connection to the camera (light tracing, pbrt-v4 `PerspectiveCamera::SampleWi`).
+#[derive(Clone, Copy, Debug)]
+pub struct CameraConnection {
+    /// Raster position the point projects to.
+    pub raster: Vec2,
+    /// Camera position (end of the shadow ray).
+    pub position: Vec3,
+    /// Unit direction from the point towards the camera.
+    pub wi: Vec3,
+    /// Importance over its solid-angle pdf, We / pdf = 1 / (A cos³θ d²), for a film of area A
+    /// in the z = 1 plane; a splat of β f · this, times the pixel count over the photon count,
+    /// estimates the box-filtered pixel value.
+    pub importance: f32,
+}
+
 /// A camera prepared for one image resolution and time.
 #[derive(Clone, Debug)]
 pub struct PerspectiveCamera {
@@ -31,6 +46,53 @@ impl PerspectiveCamera {
     /// Camera position in world space.
     pub fn position(&self) -> Vec3 {
         self.to_world.point(Vec3::ZERO)
+    }
+
+    /// Image width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Image height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Pixel count of the image.
+    pub fn pixel_count(&self) -> usize {
+        (self.width * self.height) as usize
+    }
+
+    /// Connect a world point to the camera, if it projects inside the image and clip range.
+    #[inline]
+    pub fn connect(&self, p: Vec3) -> Option<CameraConnection> {
+        let position = self.position();
+        let d = position - p;
+        let dist2 = d.length_squared();
+        let dist = dist2.sqrt();
+        let wi = d / dist;
+        let v = self.to_world.inv.transform_vector3(-wi).normalize();
+        if v.z <= 0.0 {
+            return None;
+        }
+        let depth = dist * v.z;
+        if depth < self.near || depth > self.far {
+            return None;
+        }
+        let (x, y) = (v.x / v.z, v.y / v.z);
+        let sx = 0.5 * (1.0 - x / self.tan_half.0);
+        let sy = 0.5 * (1.0 - y / self.tan_half.1);
+        if !(0.0..1.0).contains(&sx) || !(0.0..1.0).contains(&sy) {
+            return None;
+        }
+        let area = 4.0 * self.tan_half.0 * self.tan_half.1;
+        let importance = 1.0 / (area * v.z * v.z * v.z * dist2);
+        Some(CameraConnection {
+            raster: Vec2::new(sx * self.width as f32, sy * self.height as f32),
+            position,
+            wi,
+            importance,
+        })
     }
 
     /// Ray through continuous raster position `p` (pixels, origin at the top-left corner).

@@ -95,3 +95,79 @@ pub fn render_film(
         cancelled: film.min_spp() < spp,
     }
 }
+
+/// What a light-tracing render needs.
+#[derive(Clone, Copy)]
+pub struct LightJob<'a> {
+    /// The scene.
+    pub scene: &'a RenderScene,
+    /// The camera.
+    pub camera: &'a PerspectiveCamera,
+    /// The estimator.
+    pub tracer: &'a crate::integrator::light::LightTracer,
+    /// Light paths to trace.
+    pub photons: u64,
+    /// Seed of all random streams.
+    pub seed: u64,
+}
+
+/// Fixed number of splat buffers: photon ranges map to buffers independently of the thread
+/// count, and buffers are summed in order, so the image is the same for any thread count.
+const SPLAT_CHUNKS: u64 = 16;
+/// Photons traced between cancellation checks.
+const PHOTON_BATCH: u64 = 4096;
+
+/// Trace `job.photons` light paths (stopping early if `cancel` is set); returns the image
+/// and the number of photons traced. `progress` receives photons finished so far.
+pub fn render_light_paths(
+    job: &LightJob,
+    cancel: &AtomicBool,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (crate::image_io::RgbImage, u64) {
+    let (w, h) = (job.camera.width(), job.camera.height());
+    let npix = (w * h) as usize;
+    let done = AtomicU64::new(0);
+    let chunks: Vec<(Vec<pathspace_math::Rgb>, u64)> = (0..SPLAT_CHUNKS)
+        .into_par_iter()
+        .map(|c| {
+            let (begin, end) = (
+                job.photons * c / SPLAT_CHUNKS,
+                job.photons * (c + 1) / SPLAT_CHUNKS,
+            );
+            let mut buf = vec![pathspace_math::Rgb::ZERO; npix];
+            let mut traced = 0;
+            let mut i = begin;
+            while i < end && !cancel.load(Ordering::Relaxed) {
+                let batch_end = (i + PHOTON_BATCH).min(end);
+                for k in i..batch_end {
+                    let mut rng = Pcg32::for_sample(job.seed, k, 0);
+                    job.tracer
+                        .trace(job.scene, job.camera, &mut rng, &mut |p, v| {
+                            if v.is_finite() {
+                                let (x, y) = ((p.x as u32).min(w - 1), (p.y as u32).min(h - 1));
+                                buf[(y * w + x) as usize] += v;
+                            }
+                        });
+                }
+                traced += batch_end - i;
+                progress(done.fetch_add(batch_end - i, Ordering::Relaxed) + batch_end - i);
+                i = batch_end;
+            }
+            (buf, traced)
+        })
+        .collect();
+    let traced: u64 = chunks.iter().map(|c| c.1).sum();
+    let mut img = crate::image_io::RgbImage::new(w as usize, h as usize);
+    for (buf, _) in &chunks {
+        for (p, v) in img.pixels.iter_mut().zip(buf) {
+            *p += *v;
+        }
+    }
+    let scale = if traced > 0 {
+        npix as f32 / traced as f32
+    } else {
+        0.0
+    };
+    img.pixels.iter_mut().for_each(|p| *p *= scale);
+    (img, traced)
+}

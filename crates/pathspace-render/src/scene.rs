@@ -21,6 +21,8 @@ pub struct RenderScene {
     pub lights: LightSet,
     /// Radius of the scene's bounding sphere.
     pub radius: f32,
+    /// Centre of the scene's bounding sphere.
+    pub center: Vec3,
 }
 
 impl RenderScene {
@@ -29,13 +31,14 @@ impl RenderScene {
         let accel = Accel::build(&scene);
         let materials = scene.materials.iter().map(MaterialParams::new).collect();
         let lights = LightSet::new(&scene);
-        let radius = scene.bounds().bounding_sphere().1;
+        let (center, radius) = scene.bounds().bounding_sphere();
         Self {
             scene,
             accel,
             materials,
             lights,
             radius,
+            center,
         }
     }
 

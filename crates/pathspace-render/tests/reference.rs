@@ -9,8 +9,8 @@
 use pathspace_math::luminance;
 use pathspace_render::image_io::rel_mse;
 use pathspace_render::{
-    Film, PathSettings, PathTracer, PerspectiveCamera, RenderJob, RenderScene, RgbImage, read_exr,
-    render_film,
+    Film, LightJob, LightTracer, PathSettings, PathTracer, PerspectiveCamera, RenderJob,
+    RenderScene, RgbImage, read_exr, render_film, render_light_paths,
 };
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -126,6 +126,72 @@ fn veach_mis_scene_matches_mitsuba_reference() {
         r.lum_ratio,
         r.lum_z
     );
+}
+
+fn render_lt(scene: &RenderScene, paths_per_pixel: u64, seed: u64) -> RgbImage {
+    let f = scene.scene.settings.film;
+    let camera = PerspectiveCamera::new(&scene.scene.camera, f.width, f.height, 0.0);
+    let i = &scene.scene.settings.integrator;
+    let tracer = LightTracer {
+        settings: PathSettings::from_mitsuba(i.max_depth, i.rr_depth),
+    };
+    let photons = paths_per_pixel * (f.width * f.height) as u64;
+    let job = LightJob {
+        scene,
+        camera: &camera,
+        tracer: &tracer,
+        photons,
+        seed,
+    };
+    render_light_paths(&job, &AtomicBool::new(false), &|_| {}).0
+}
+
+#[test]
+fn light_tracer_matches_mitsuba_reference_on_cornell_box() {
+    // The light tracer builds every path from the light; it must converge to the same image.
+    let scene = RenderScene::new(
+        pathspace_scene::io::load_mitsuba(&refs().join("scenes/cbox/scene.xml"), &[]).unwrap(),
+    );
+    let reference = read_exr(&refs().join("renders/cbox.exr"), None).unwrap();
+    let (a, b) = (render_lt(&scene, 48, 1), render_lt(&scene, 48, 2));
+    let n = a.pixels.len() as f64;
+    let var_mean: f64 = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(x, y)| (luminance(*x) as f64 - luminance(*y) as f64).powi(2) / 2.0)
+        .sum::<f64>()
+        / (n * n);
+    let (la, lr) = (
+        luminance(a.mean()) as f64,
+        luminance(reference.mean()) as f64,
+    );
+    let (rel, expected) = (rel_mse(&a, &reference), rel_mse(&a, &b) / 2.0 + 2.8e-5);
+    eprintln!(
+        "light tracer at 48 paths/pixel: relMSE {rel:.3e} (noise predicts {expected:.3e}), luminance {la:.5} vs {lr:.5}"
+    );
+    assert!(
+        rel < 1.25 * expected,
+        "relMSE {rel:.3e}, noise predicts {expected:.3e}"
+    );
+    let z = (la - lr) / var_mean.sqrt();
+    assert!(
+        z.abs() < 4.0 && (la / lr - 1.0).abs() < 0.005,
+        "luminance ratio {:.4} (z = {z:.2})",
+        la / lr
+    );
+    // Deterministic for any thread count.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| render_lt(&scene, 1, 9));
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap()
+        .install(|| render_lt(&scene, 1, 9));
+    assert!(one == two, "light tracing depends on the thread count");
 }
 
 #[test]

@@ -2,6 +2,7 @@
 //! [`crate::render`] is shared by all of them.
 
 pub mod direct;
+pub mod light;
 pub mod path;
 
 use crate::camera::PerspectiveCamera;

@@ -112,23 +112,8 @@ impl ShapeSampler {
     /// Sample a point as seen from `reference`.
     pub fn sample(&self, reference: Vec3, u: Vec2) -> Option<PointSample> {
         match self {
-            ShapeSampler::Mesh {
-                mesh,
-                triangles,
-                area,
-            } => {
-                let (i, _, ux) = triangles.sample(u.x);
-                let b = square_to_uniform_triangle(Vec2::new(ux, u.y));
-                let [a, bb, c] = mesh.indices[i];
-                let [pa, pb, pc] = mesh.triangle(i);
-                let p = pa * (1.0 - b.x - b.y) + pb * b.x + pc * b.y;
-                let n = match &mesh.normals {
-                    Some(ns) => (ns[a as usize] * (1.0 - b.x - b.y)
-                        + ns[bb as usize] * b.x
-                        + ns[c as usize] * b.y)
-                        .normalize_or_zero(),
-                    None => (pb - pa).cross(pc - pa).normalize_or_zero(),
-                };
+            ShapeSampler::Mesh { area, .. } | ShapeSampler::Disk { area, .. } => {
+                let (p, n) = self.sample_area(u)?;
                 let pdf = to_solid_angle(1.0 / area, reference, p, n);
                 (pdf > 0.0).then_some(PointSample { p, n, pdf })
             }
@@ -171,12 +156,43 @@ impl ShapeSampler {
                     pdf: 1.0 / (2.0 * PI * one_minus_cos_max),
                 })
             }
-            ShapeSampler::Disk { to_world, area } => {
+        }
+    }
+
+    /// A point uniformly distributed by area, with its normal.
+    pub fn sample_area(&self, u: Vec2) -> Option<(Vec3, Vec3)> {
+        match self {
+            ShapeSampler::Mesh {
+                mesh, triangles, ..
+            } => {
+                let (i, _, ux) = triangles.sample(u.x);
+                let b = square_to_uniform_triangle(Vec2::new(ux, u.y));
+                let [a, bb, c] = mesh.indices[i];
+                let [pa, pb, pc] = mesh.triangle(i);
+                let p = pa * (1.0 - b.x - b.y) + pb * b.x + pc * b.y;
+                let n = match &mesh.normals {
+                    Some(ns) => (ns[a as usize] * (1.0 - b.x - b.y)
+                        + ns[bb as usize] * b.x
+                        + ns[c as usize] * b.y)
+                        .normalize_or_zero(),
+                    None => (pb - pa).cross(pc - pa).normalize_or_zero(),
+                };
+                (n != Vec3::ZERO).then_some((p, n))
+            }
+            ShapeSampler::Sphere {
+                center,
+                radius,
+                flip,
+            } => {
+                let n = square_to_uniform_sphere(u);
+                Some((*center + n * *radius, if *flip { -n } else { n }))
+            }
+            ShapeSampler::Disk { to_world, .. } => {
                 let d = square_to_uniform_disk_concentric(u);
-                let p = to_world.point(Vec3::new(d.x, d.y, 0.0));
-                let n = to_world.normal(Vec3::Z).normalize();
-                let pdf = to_solid_angle(1.0 / area, reference, p, n);
-                (pdf > 0.0).then_some(PointSample { p, n, pdf })
+                Some((
+                    to_world.point(Vec3::new(d.x, d.y, 0.0)),
+                    to_world.normal(Vec3::Z).normalize(),
+                ))
             }
         }
     }

@@ -65,6 +65,25 @@ pub enum RenderLight {
     },
 }
 
+/// A ray leaving a light, for tracing from the lights (photons, light tracing).
+#[derive(Clone, Copy, Debug)]
+pub struct EmissionSample {
+    /// Where the ray starts.
+    pub p: Vec3,
+    /// Surface normal there (zero for lights without a surface).
+    pub n: Vec3,
+    /// Unit direction of travel.
+    pub d: Vec3,
+    /// Radiance (or intensity) × cos / (pdf of position × pdf of direction): the power the
+    /// ray carries, before dividing by the light selection probability.
+    pub weight: Rgb,
+    /// Weight of connecting the origin straight to the camera, per unit of the camera's
+    /// importance: Le(towards `w`) · |cos| / pdf of position, given by [`RenderLight::le_towards`].
+    pub positional: Rgb,
+    /// The light is at infinity (the origin lies on a disk outside the scene).
+    pub infinite: bool,
+}
+
 /// Incident radiance sampled towards a light.
 #[derive(Clone, Copy, Debug)]
 pub struct LightSample {
@@ -264,6 +283,129 @@ impl RenderLight {
                     infinite: true,
                 })
             }
+        }
+    }
+
+    /// Sample a ray leaving the light: `u1` picks the position, `u2` the direction. The scene's
+    /// bounding sphere (`center`, `radius`) sizes the disks that distant lights shine through.
+    pub fn sample_le(
+        &self,
+        u1: Vec2,
+        u2: Vec2,
+        center: Vec3,
+        radius: f32,
+    ) -> Option<EmissionSample> {
+        use pathspace_math::Frame;
+        use pathspace_math::sampling::{
+            square_to_cosine_hemisphere, square_to_uniform_cone, square_to_uniform_disk_concentric,
+        };
+        let r = radius.max(1e-3);
+        match self {
+            RenderLight::Area {
+                radiance, sampler, ..
+            } => {
+                let (p, n) = sampler.sample_area(u1)?;
+                let local = square_to_cosine_hemisphere(u2);
+                let d = Frame::from_normal(n).to_world(local);
+                // Le cos / (pdf_A · cos/π) = L π A.
+                let area = sampler.area();
+                Some(EmissionSample {
+                    p,
+                    n,
+                    d,
+                    weight: *radiance * (PI * area),
+                    positional: *radiance * area,
+                    infinite: false,
+                })
+            }
+            RenderLight::Point {
+                position,
+                intensity,
+            } => {
+                let d = square_to_uniform_sphere(u2);
+                Some(EmissionSample {
+                    p: *position,
+                    n: Vec3::ZERO,
+                    d,
+                    weight: *intensity * (4.0 * PI),
+                    positional: *intensity,
+                    infinite: false,
+                })
+            }
+            RenderLight::Spot {
+                to_world,
+                intensity,
+                cos_cutoff,
+                cos_beam,
+                cutoff,
+                inv_transition,
+            } => {
+                let local = square_to_uniform_cone(u2, *cos_cutoff);
+                let falloff =
+                    Self::spot_falloff(local.z, *cos_cutoff, *cos_beam, *cutoff, *inv_transition);
+                let pdf = pathspace_math::sampling::square_to_uniform_cone_pdf(*cos_cutoff);
+                let d = to_world.vector(local).normalize();
+                let p = to_world.point(Vec3::ZERO);
+                Some(EmissionSample {
+                    p,
+                    n: Vec3::ZERO,
+                    d,
+                    weight: *intensity * (falloff / pdf),
+                    positional: *intensity,
+                    infinite: false,
+                })
+            }
+            RenderLight::Directional {
+                direction,
+                irradiance,
+            } => {
+                let frame = Frame::from_normal(*direction);
+                let q = square_to_uniform_disk_concentric(u1) * r;
+                let p = center - *direction * r + frame.to_world(Vec3::new(q.x, q.y, 0.0));
+                Some(EmissionSample {
+                    p,
+                    n: Vec3::ZERO,
+                    d: *direction,
+                    weight: *irradiance * (PI * r * r),
+                    positional: Rgb::ZERO,
+                    infinite: true,
+                })
+            }
+            RenderLight::Constant { radiance } => {
+                let d = -square_to_uniform_sphere(u2);
+                let frame = Frame::from_normal(d);
+                let q = square_to_uniform_disk_concentric(u1) * r;
+                let p = center - d * r + frame.to_world(Vec3::new(q.x, q.y, 0.0));
+                Some(EmissionSample {
+                    p,
+                    n: Vec3::ZERO,
+                    d,
+                    weight: *radiance * (4.0 * PI * PI * r * r),
+                    positional: Rgb::ZERO,
+                    infinite: true,
+                })
+            }
+        }
+    }
+
+    /// Emission leaving a light's own point `p` (normal `n`) in direction `w`, relative to the
+    /// `positional` weight of [`Self::sample_le`]: the cosine and spot falloff factors.
+    pub fn le_towards(&self, n: Vec3, w: Vec3) -> f32 {
+        match self {
+            RenderLight::Area { .. } => n.dot(w).max(0.0),
+            RenderLight::Point { .. } => 1.0,
+            RenderLight::Spot {
+                to_world,
+                cos_cutoff,
+                cos_beam,
+                cutoff,
+                inv_transition,
+                ..
+            } => {
+                let local = to_world.inv.transform_vector3(w).normalize();
+                Self::spot_falloff(local.z, *cos_cutoff, *cos_beam, *cutoff, *inv_transition)
+            }
+            _ => 0.0,
         }
     }
 
