@@ -56,12 +56,9 @@ impl LightTracer {
             spawn_ray(e.p, e.n, e.d)
         };
         let mut depth = 1u32; // segments so far
-        loop {
-            let Some(si) = scene.intersect(&ray) else {
-                break;
-            };
+        while let Some(si) = scene.intersect(&ray) {
             // Connect to the camera: one more segment.
-            if self.settings.max_depth.is_none_or(|m| depth + 1 <= m)
+            if self.settings.max_depth.is_none_or(|m| depth < m)
                 && let Some(c) = camera.connect(si.p)
             {
                 let bsdf = scene.bsdf(&si);
