@@ -43,7 +43,12 @@ fn names_for(scene: &Option<PathBuf>) -> Result<Names> {
     let Some(path) = scene else {
         return Ok(Names::permissive());
     };
-    let s = pathspace_scene::io::load_mitsuba(path, &[])?;
+    Ok(scene_names(&pathspace_scene::io::load_mitsuba(path, &[])?))
+}
+
+/// The scene's object names for path expressions (emissive surfaces and environment lights
+/// for OSL's `O` and `B`); regions are accepted by any name.
+pub fn scene_names(s: &pathspace_scene::Scene) -> Names {
     let emissive = s
         .shapes
         .iter()
@@ -56,11 +61,9 @@ fn names_for(scene: &Option<PathBuf>) -> Result<Names> {
         .filter(|o| matches!(o.kind, ObjectKind::Light(l) if matches!(s.lights[l].kind, LightKind::Constant { .. })))
         .map(|o| o.id.0)
         .collect();
-    Ok(
-        Names::new(s.objects.iter().map(|o| o.name.clone()).collect(), vec![])
-            .with_any_regions()
-            .with_light_classes(emissive, background),
-    )
+    Names::new(s.objects.iter().map(|o| o.name.clone()).collect(), vec![])
+        .with_any_regions()
+        .with_light_classes(emissive, background)
 }
 
 /// A concrete path: tokens and, per vertex, the regions it lies in.

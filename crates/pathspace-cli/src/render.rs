@@ -3,8 +3,8 @@
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use pathspace_render::{
-    Film, LightJob, LightTracer, PathSettings, PathTracer, PerspectiveCamera, RenderJob,
-    RenderScene, render_film, render_light_paths, write_image,
+    Film, Layers, LightJob, LightTracer, MAX_LAYERS, PathSettings, PathTracer, PerspectiveCamera,
+    RenderJob, RenderScene, render_film, render_light_paths, write_image,
 };
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -40,6 +40,10 @@ pub struct RenderArgs {
     /// Estimator: `pt` path tracing, `lt` light tracing (then --spp counts light paths per pixel).
     #[arg(long, value_enum, default_value_t = Integrator::Pt)]
     pub integrator: Integrator,
+    /// An extra EXR layer NAME.R/G/B holding the light of paths matching EXPR, in Heckbert
+    /// notation, or in OSL syntax as NAME=lpe:EXPR (repeatable, up to 16).
+    #[arg(long = "layer", value_parser = parse_param)]
+    pub layers: Vec<(String, String)>,
     /// Output image: .exr (linear float RGB) or .png (sRGB).
     #[arg(short, long)]
     pub output: PathBuf,
@@ -55,6 +59,45 @@ pub enum Integrator {
     Pt,
     /// Light tracing: paths from the lights, splatted to the camera.
     Lt,
+}
+
+/// Compile `--layer` arguments against the scene's names.
+fn compile_layers(
+    args: &[(String, String)],
+    scene: &pathspace_scene::Scene,
+) -> Result<Option<Layers>> {
+    if args.is_empty() {
+        return Ok(None);
+    }
+    if args.len() > MAX_LAYERS {
+        bail!("at most {MAX_LAYERS} layers, got {}", args.len());
+    }
+    let names = crate::expr::scene_names(scene);
+    let mut patterns = vec![];
+    let mut layer_names: Vec<String> = vec![];
+    for (name, expr) in args {
+        if !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            bail!("--layer {name}: layer names use letters, digits, '_' and '-'");
+        }
+        if layer_names.contains(name) || name == "R" || name == "G" || name == "B" {
+            bail!("--layer {name}: the name is already taken");
+        }
+        let parsed = match expr.strip_prefix("lpe:") {
+            Some(lpe) => pathspace_paths::parse_lpe(lpe, &names),
+            None => pathspace_paths::parse(expr, &names),
+        };
+        patterns.push(parsed.map_err(|e| anyhow::anyhow!("--layer {name}={expr}: {e}"))?);
+        layer_names.push(name.clone());
+    }
+    let set = pathspace_paths::FilterSet::compile(&patterns)
+        .map_err(|e| anyhow::anyhow!("--layer: {e}"))?;
+    Ok(Some(Layers {
+        names: layer_names,
+        set,
+    }))
 }
 
 /// Parse `NAME=VALUE`.
@@ -103,11 +146,13 @@ pub fn run(a: RenderArgs) -> Result<()> {
         .build()
         .context("cannot start worker threads")?;
     let t0 = Instant::now();
+    let layers = compile_layers(&a.layers, &scene)?;
+    let n_layers = layers.as_ref().map_or(0, |l| l.len());
     let rscene = pool.install(|| RenderScene::new(scene));
     let build_s = t0.elapsed().as_secs_f64();
     let camera = PerspectiveCamera::new(&rscene.scene.camera, width, height, 0.0);
     let integrator = PathTracer { settings };
-    let mut film = Film::new(width, height);
+    let mut film = Film::with_layers(width, height, n_layers);
 
     let cancel = Arc::new(AtomicBool::new(false));
     {
@@ -132,21 +177,25 @@ pub fn run(a: RenderArgs) -> Result<()> {
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let t1 = Instant::now();
-    // (image, samples or photons done, target reached, invalid samples, spp reached)
-    let (image, done, cancelled, invalid, spp_done) = match a.integrator {
+    // (image, layers, samples or photons done, stopped early, invalid samples, per-pixel count)
+    let (image, layer_images, done, cancelled, invalid, spp_done) = match a.integrator {
         Integrator::Pt => {
+            let filter = film_settings.filter.into();
             let job = RenderJob {
                 scene: &rscene,
                 camera: &camera,
                 integrator: &integrator,
                 spp,
                 seed: a.seed,
-                filter: film_settings.filter.into(),
+                filter,
+                layers: layers.as_ref(),
             };
             let stats =
                 pool.install(|| render_film(&job, &mut film, &cancel, &|d| bar.set_position(d)));
+            let li = (0..n_layers).map(|k| film.layer(k)).collect();
             (
                 film.image(),
+                li,
                 stats.samples,
                 stats.cancelled,
                 stats.invalid,
@@ -161,16 +210,33 @@ pub fn run(a: RenderArgs) -> Result<()> {
                 tracer: &tracer,
                 photons: total,
                 seed: a.seed,
+                layers: layers.as_ref(),
             };
-            let (image, traced) =
+            let (image, li, traced) =
                 pool.install(|| render_light_paths(&job, &cancel, &|d| bar.set_position(d)));
             let npix = (width as u64 * height as u64) as f64;
-            (image, traced, traced < total, 0, traced as f64 / npix)
+            (image, li, traced, traced < total, 0, traced as f64 / npix)
         }
     };
     let render_s = t1.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    write_image(&a.output, &image, &[]).with_context(|| "cannot write the image".to_string())?;
+    let named: Vec<(String, pathspace_render::RgbImage)> = layers
+        .iter()
+        .flat_map(|l| l.names.iter().cloned())
+        .zip(layer_images)
+        .collect();
+    if !named.is_empty()
+        && !a
+            .output
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+    {
+        tracing::warn!(
+            "layers are written only to EXR files; {} gets the beauty pass",
+            a.output.display()
+        );
+    }
+    write_image(&a.output, &image, &named).with_context(|| "cannot write the image".to_string())?;
     let unit = if a.integrator == Integrator::Pt {
         "samples"
     } else {

@@ -320,3 +320,55 @@ fn expr_errors_name_the_column_and_exit_nonzero() {
         stderr(&o)
     );
 }
+
+#[test]
+fn layers_are_written_as_exr_channels_for_both_integrators() {
+    let dir = temp_dir("layers");
+    for integrator in ["pt", "lt"] {
+        let out = dir.join(format!("{integrator}.exr"));
+        let o = bin()
+            .arg("render")
+            .arg(workspace().join("scenes/caustic-box.xml"))
+            .args([
+                "--spp",
+                "2",
+                "--width",
+                "32",
+                "--height",
+                "24",
+                "-q",
+                "--integrator",
+                integrator,
+            ])
+            .args([
+                "--layer",
+                "caustics=L S+ X E",
+                "--layer",
+                "direct=lpe:C D L",
+                "-o",
+            ])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{integrator}: {}", stderr(&o));
+        for layer in ["caustics", "direct"] {
+            let img = pathspace_render::read_exr(&out, Some(layer)).unwrap();
+            assert_eq!((img.width, img.height), (32, 24));
+        }
+    }
+    let o = bin()
+        .arg("render")
+        .arg(workspace().join("scenes/caustic-box.xml"))
+        .args(["--spp", "1", "--layer", "bad=L D_nothing E", "-o"])
+        .arg(dir.join("x.exr"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("unknown object 'nothing'"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("x.exr").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -43,6 +43,7 @@ fn pathtracer(c: &mut Criterion) {
                     spp,
                     seed,
                     filter: PixelFilter::Box,
+                    layers: None,
                 };
                 render_film(&job, &mut film, &AtomicBool::new(false), &|_| {})
             }

@@ -58,7 +58,7 @@ pub struct Tile {
     pub w: u32,
     /// Height.
     pub h: u32,
-    /// Sum of sample values per pixel (row-major within the tile).
+    /// Sums per pixel (row-major within the tile): the beauty pass, then each layer.
     pub sum: Vec<Rgb>,
     /// Samples taken per pixel so far.
     pub spp: u32,
@@ -73,14 +73,22 @@ pub struct Film {
     pub height: u32,
     /// The tiles, in row-major tile order.
     pub tiles: Vec<Tile>,
+    /// Values per pixel: 1 (beauty) + number of layers.
+    pub channels: usize,
 }
 
 /// Edge length of a tile in pixels.
 pub const TILE_SIZE: u32 = 16;
 
 impl Film {
-    /// An empty film.
+    /// An empty film for the beauty pass only.
     pub fn new(width: u32, height: u32) -> Self {
+        Self::with_layers(width, height, 0)
+    }
+
+    /// An empty film with `layers` extra per-class layers.
+    pub fn with_layers(width: u32, height: u32, layers: usize) -> Self {
+        let channels = 1 + layers;
         let mut tiles = vec![];
         for y0 in (0..height).step_by(TILE_SIZE as usize) {
             for x0 in (0..width).step_by(TILE_SIZE as usize) {
@@ -90,7 +98,7 @@ impl Film {
                     y0,
                     w,
                     h,
-                    sum: vec![Rgb::ZERO; (w * h) as usize],
+                    sum: vec![Rgb::ZERO; (w * h) as usize * channels],
                     spp: 0,
                 });
             }
@@ -99,6 +107,7 @@ impl Film {
             width,
             height,
             tiles,
+            channels,
         }
     }
 
@@ -109,13 +118,22 @@ impl Film {
 
     /// The per-pixel mean (each tile divided by its own sample count).
     pub fn image(&self) -> RgbImage {
+        self.channel(0)
+    }
+
+    /// Per-class layer `k` (0-based), as a per-pixel mean like the beauty pass.
+    pub fn layer(&self, k: usize) -> RgbImage {
+        self.channel(1 + k)
+    }
+
+    fn channel(&self, c: usize) -> RgbImage {
         let mut img = RgbImage::new(self.width as usize, self.height as usize);
         for t in &self.tiles {
             let inv = if t.spp > 0 { 1.0 / t.spp as f32 } else { 0.0 };
             for y in 0..t.h {
                 for x in 0..t.w {
-                    img.pixels[((t.y0 + y) * self.width + t.x0 + x) as usize] =
-                        t.sum[(y * t.w + x) as usize] * inv;
+                    let i = (y * t.w + x) as usize * self.channels + c;
+                    img.pixels[((t.y0 + y) * self.width + t.x0 + x) as usize] = t.sum[i] * inv;
                 }
             }
         }

@@ -5,9 +5,11 @@
 
 use crate::camera::PerspectiveCamera;
 use crate::film::{Film, PixelFilter, Tile};
+use crate::image_io::RgbImage;
 use crate::integrator::PixelIntegrator;
+use crate::layers::MAX_LAYERS;
 use crate::scene::RenderScene;
-use pathspace_math::{Pcg32, Vec2};
+use pathspace_math::{Pcg32, Rgb, Vec2};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
@@ -40,27 +42,35 @@ pub struct RenderJob<'a> {
     pub seed: u64,
     /// Pixel reconstruction filter.
     pub filter: PixelFilter,
+    /// Per-class layers (the film must have as many).
+    pub layers: Option<&'a crate::layers::Layers>,
 }
 
 /// Render one tile's samples `[tile.spp, tile.spp + n)`; returns the count of invalid samples.
-fn render_tile(job: &RenderJob, tile: &mut Tile, n: u32, width: u32) -> u64 {
+fn render_tile(job: &RenderJob, tile: &mut Tile, n: u32, width: u32, channels: usize) -> u64 {
     let mut invalid = 0;
+    let nl = channels - 1;
     for y in 0..tile.h {
         for x in 0..tile.w {
             let (px, py) = (tile.x0 + x, tile.y0 + y);
             let key = py as u64 * width as u64 + px as u64;
-            let mut sum = tile.sum[(y * tile.w + x) as usize];
+            let base = (y * tile.w + x) as usize * channels;
             for s in tile.spp..tile.spp + n {
                 let mut rng = Pcg32::for_sample(job.seed, key, s as u64);
                 let p = Vec2::new(px as f32, py as f32) + job.filter.offset(rng.next_2d());
-                let v = job.integrator.sample(job.scene, job.camera, p, &mut rng);
-                if v.is_finite() {
-                    sum += v;
+                let mut out = [Rgb::ZERO; MAX_LAYERS];
+                let v = job
+                    .integrator
+                    .sample(job.scene, job.camera, p, &mut rng, job.layers, &mut out);
+                if v.is_finite() && out[..nl].iter().all(|l| l.is_finite()) {
+                    tile.sum[base] += v;
+                    for (k, l) in out[..nl].iter().enumerate() {
+                        tile.sum[base + 1 + k] += *l;
+                    }
                 } else {
                     invalid += 1;
                 }
             }
-            tile.sum[(y * tile.w + x) as usize] = sum;
         }
     }
     tile.spp += n;
@@ -77,14 +87,17 @@ pub fn render_film(
 ) -> RenderStats {
     let done = AtomicU64::new(0);
     let invalid = AtomicU64::new(0);
-    let (width, spp) = (film.width, job.spp);
+    let (width, spp, channels) = (film.width, job.spp, film.channels);
     while film.min_spp() < spp && !cancel.load(Ordering::Relaxed) {
         film.tiles.par_iter_mut().for_each(|tile| {
             if tile.spp >= spp || cancel.load(Ordering::Relaxed) {
                 return;
             }
             let n = PASS_SPP.min(spp - tile.spp);
-            invalid.fetch_add(render_tile(job, tile, n, width), Ordering::Relaxed);
+            invalid.fetch_add(
+                render_tile(job, tile, n, width, channels),
+                Ordering::Relaxed,
+            );
             let k = (tile.w * tile.h * n) as u64;
             progress(done.fetch_add(k, Ordering::Relaxed) + k);
         });
@@ -109,6 +122,8 @@ pub struct LightJob<'a> {
     pub photons: u64,
     /// Seed of all random streams.
     pub seed: u64,
+    /// Per-class layers.
+    pub layers: Option<&'a crate::layers::Layers>,
 }
 
 /// Fixed number of splat buffers: photon ranges map to buffers independently of the thread
@@ -117,37 +132,49 @@ const SPLAT_CHUNKS: u64 = 16;
 /// Photons traced between cancellation checks.
 const PHOTON_BATCH: u64 = 4096;
 
-/// Trace `job.photons` light paths (stopping early if `cancel` is set); returns the image
-/// and the number of photons traced. `progress` receives photons finished so far.
+/// Trace `job.photons` light paths (stopping early if `cancel` is set); returns the beauty
+/// image, one image per layer, and the number of photons traced. `progress` receives photons
+/// finished so far.
 pub fn render_light_paths(
     job: &LightJob,
     cancel: &AtomicBool,
     progress: &(dyn Fn(u64) + Sync),
-) -> (crate::image_io::RgbImage, u64) {
+) -> (RgbImage, Vec<RgbImage>, u64) {
     let (w, h) = (job.camera.width(), job.camera.height());
     let npix = (w * h) as usize;
+    let nl = job.layers.map_or(0, |l| l.len().min(MAX_LAYERS));
+    let channels = 1 + nl;
     let done = AtomicU64::new(0);
-    let chunks: Vec<(Vec<pathspace_math::Rgb>, u64)> = (0..SPLAT_CHUNKS)
+    let chunks: Vec<(Vec<Rgb>, u64)> = (0..SPLAT_CHUNKS)
         .into_par_iter()
         .map(|c| {
             let (begin, end) = (
                 job.photons * c / SPLAT_CHUNKS,
                 job.photons * (c + 1) / SPLAT_CHUNKS,
             );
-            let mut buf = vec![pathspace_math::Rgb::ZERO; npix];
+            let mut buf = vec![Rgb::ZERO; npix * channels];
             let mut traced = 0;
             let mut i = begin;
             while i < end && !cancel.load(Ordering::Relaxed) {
                 let batch_end = (i + PHOTON_BATCH).min(end);
                 for k in i..batch_end {
                     let mut rng = Pcg32::for_sample(job.seed, k, 0);
-                    job.tracer
-                        .trace(job.scene, job.camera, &mut rng, &mut |p, v| {
-                            if v.is_finite() {
+                    job.tracer.trace(
+                        job.scene,
+                        job.camera,
+                        &mut rng,
+                        job.layers,
+                        &mut |p, v, layers| {
+                            if v.is_finite() && layers[..nl].iter().all(|l| l.is_finite()) {
                                 let (x, y) = ((p.x as u32).min(w - 1), (p.y as u32).min(h - 1));
-                                buf[(y * w + x) as usize] += v;
+                                let base = (y * w + x) as usize * channels;
+                                buf[base] += v;
+                                for (j, l) in layers[..nl].iter().enumerate() {
+                                    buf[base + 1 + j] += *l;
+                                }
                             }
-                        });
+                        },
+                    );
                 }
                 traced += batch_end - i;
                 progress(done.fetch_add(batch_end - i, Ordering::Relaxed) + batch_end - i);
@@ -157,17 +184,24 @@ pub fn render_light_paths(
         })
         .collect();
     let traced: u64 = chunks.iter().map(|c| c.1).sum();
-    let mut img = crate::image_io::RgbImage::new(w as usize, h as usize);
-    for (buf, _) in &chunks {
-        for (p, v) in img.pixels.iter_mut().zip(buf) {
-            *p += *v;
-        }
-    }
     let scale = if traced > 0 {
         npix as f32 / traced as f32
     } else {
         0.0
     };
-    img.pixels.iter_mut().for_each(|p| *p *= scale);
-    (img, traced)
+    let mut images: Vec<RgbImage> = (0..channels)
+        .map(|_| RgbImage::new(w as usize, h as usize))
+        .collect();
+    for (buf, _) in &chunks {
+        for (p, vals) in buf.chunks_exact(channels).enumerate() {
+            for (c, v) in vals.iter().enumerate() {
+                images[c].pixels[p] += *v;
+            }
+        }
+    }
+    for img in &mut images {
+        img.pixels.iter_mut().for_each(|p| *p *= scale);
+    }
+    let beauty = images.remove(0);
+    (beauty, images, traced)
 }

@@ -22,7 +22,8 @@ fn estimate(s: &RenderScene, max_depth: i32, p: Vec2, n: u32) -> (f64, f64) {
     let (mut sum, mut sum2) = (0.0f64, 0.0f64);
     for i in 0..n {
         let mut rng = Pcg32::for_sample(7, 0, i as u64);
-        let v = luminance(pt.sample(s, &camera, p, &mut rng)) as f64;
+        let mut layers = [pathspace_math::Rgb::ZERO; pathspace_render::MAX_LAYERS];
+        let v = luminance(pt.sample(s, &camera, p, &mut rng, None, &mut layers)) as f64;
         sum += v;
         sum2 += v * v;
     }

@@ -40,6 +40,7 @@ fn render(scene: &RenderScene, spp: u32, seed: u64) -> RgbImage {
         spp,
         seed,
         filter: f.filter.into(),
+        layers: None,
     };
     render_film(&job, &mut film, &AtomicBool::new(false), &|_| {});
     film.image()
@@ -142,6 +143,7 @@ fn render_lt(scene: &RenderScene, paths_per_pixel: u64, seed: u64) -> RgbImage {
         tracer: &tracer,
         photons,
         seed,
+        layers: None,
     };
     render_light_paths(&job, &AtomicBool::new(false), &|_| {}).0
 }

@@ -2,14 +2,36 @@
 //! sampling against BSDF sampling (Veach thesis §9.2, power heuristic). Shared by the
 //! integrators that build paths from the camera.
 
-use crate::bsdf::{Bsdf, Mode};
+use crate::bsdf::{Bsdf, LobeValues, Mode};
 use crate::interaction::SurfaceInteraction;
 use crate::scene::RenderScene;
 use pathspace_math::ray::spawn_ray_to;
 use pathspace_math::sampling::power_heuristic;
 use pathspace_math::{Pcg32, Rgb, Vec3};
 
-/// Unoccluded direct light reaching `si` and scattered towards `si.wo`, MIS-weighted.
+/// An unoccluded light sample: per-lobe BSDF values and the MIS-weighted incident radiance
+/// over the pdf; the contribution of lobe k is `f.values[k].1 * li`.
+#[derive(Clone, Copy, Debug)]
+pub struct DirectLight {
+    /// f · |cos θi| per lobe.
+    pub f: LobeValues,
+    /// Li · w / pdf.
+    pub li: Rgb,
+    /// Which light.
+    pub light: usize,
+    /// World direction to the light.
+    pub wi: Vec3,
+}
+
+impl DirectLight {
+    /// The whole contribution (before the path throughput).
+    #[inline]
+    pub fn total(&self) -> Rgb {
+        self.f.total() * self.li
+    }
+}
+
+/// Sample one light at `si` and test visibility.
 #[inline]
 pub fn sample_direct(
     scene: &RenderScene,
@@ -17,28 +39,22 @@ pub fn sample_direct(
     bsdf: &Bsdf,
     wo: Vec3,
     rng: &mut Pcg32,
-) -> Rgb {
+) -> Option<DirectLight> {
     let lights = &scene.lights;
     let (li, pmf, _) = lights.select(rng.next_f32());
     let u = rng.next_2d();
-    let light = &lights.lights[li];
-    let Some(ls) = light.sample_li(si.p, u, scene.radius) else {
-        return Rgb::ZERO;
-    };
+    let ls = lights.lights[li].sample_li(si.p, u, scene.radius)?;
     let wi = si.to_local(ls.wi);
-    let f = bsdf.eval(wo, wi, Mode::Radiance);
-    if f == Rgb::ZERO {
-        return Rgb::ZERO;
+    let f = bsdf.eval_lobes(wo, wi, Mode::Radiance);
+    if f.total() == Rgb::ZERO {
+        return None;
     }
-    let shadow = if ls.infinite {
-        let mut r = spawn_ray_to(si.p, si.ng, ls.p);
-        r.t_max = f32::INFINITY;
-        r
-    } else {
-        spawn_ray_to(si.p, si.ng, ls.p)
-    };
+    let mut shadow = spawn_ray_to(si.p, si.ng, ls.p);
+    if ls.infinite {
+        shadow.t_max = f32::INFINITY;
+    }
     if scene.occluded(&shadow) {
-        return Rgb::ZERO;
+        return None;
     }
     let light_pdf = pmf * ls.pdf;
     let w = if ls.delta {
@@ -46,7 +62,12 @@ pub fn sample_direct(
     } else {
         power_heuristic(light_pdf, bsdf.pdf(wo, wi))
     };
-    f * ls.li * (w / light_pdf)
+    Some(DirectLight {
+        f,
+        li: ls.li * (w / light_pdf),
+        light: li,
+        wi: ls.wi,
+    })
 }
 
 /// MIS weight of emission found by BSDF sampling from `prev` with density `bsdf_pdf`.

@@ -7,9 +7,11 @@
 use super::PathSettings;
 use crate::bsdf::Mode;
 use crate::camera::PerspectiveCamera;
+use crate::layers::{EYE, LayerValues, Layers, MAX_LAYERS, light_token, scatter_token};
 use crate::scene::RenderScene;
 use pathspace_math::ray::{spawn_ray, spawn_ray_to};
 use pathspace_math::{Pcg32, Ray, Rgb, Vec2, Vec3};
+use pathspace_paths::Direction;
 
 /// The light tracer.
 #[derive(Clone, Copy, Debug)]
@@ -19,14 +21,16 @@ pub struct LightTracer {
 }
 
 impl LightTracer {
-    /// Trace one light path; `splat(raster, value)` receives each camera connection. A splat
-    /// of value v, times pixel count / photon count, estimates a box-filtered pixel.
+    /// Trace one light path; `splat(raster, value, layer values)` receives each camera
+    /// connection. A splat of value v, times pixel count / photon count, estimates a
+    /// box-filtered pixel. With `layers`, the light-side class is stepped vertex by vertex.
     pub fn trace(
         &self,
         scene: &RenderScene,
         camera: &PerspectiveCamera,
         rng: &mut Pcg32,
-        splat: &mut impl FnMut(Vec2, Rgb),
+        layers: Option<&Layers>,
+        splat: &mut impl FnMut(Vec2, Rgb, &LayerValues),
     ) {
         let lights = &scene.lights;
         if lights.is_empty() {
@@ -38,13 +42,40 @@ impl LightTracer {
         let Some(e) = light.sample_le(u1, u2, scene.center, scene.radius) else {
             return;
         };
+        let start = |l: &Layers| l.set.start(Direction::FromLight);
+        let mut state = layers.map(|l| {
+            l.set.step(
+                Direction::FromLight,
+                start(l),
+                light_token(lights.objects[li]),
+            )
+        });
+        // Layer values of a contribution whose last scattering vertex is `vertex` (or none).
+        let classify = |state: Option<pathspace_paths::MatchState>,
+                        vertex: Option<pathspace_paths::Token>,
+                        value: Rgb| {
+            let mut out = [Rgb::ZERO; MAX_LAYERS];
+            if let (Some(l), Some(mut s)) = (layers, state) {
+                if let Some(t) = vertex {
+                    s = l.set.step(Direction::FromLight, s, t);
+                }
+                l.add(
+                    Direction::FromLight,
+                    l.set.step(Direction::FromLight, s, EYE),
+                    value,
+                    &mut out,
+                );
+            }
+            out
+        };
         // Emission seen directly: the light's own point connected to the camera.
         if !e.infinite
             && let Some(c) = camera.connect(e.p)
         {
             let le = e.positional * (light.le_towards(e.n, c.wi) / pmf);
             if le != Rgb::ZERO && !scene.occluded(&connection_ray(e.p, e.n, c.position)) {
-                splat(c.raster, le * c.importance);
+                let v = le * c.importance;
+                splat(c.raster, v, &classify(state, None, v));
             }
         }
         let power = e.weight / pmf;
@@ -63,10 +94,23 @@ impl LightTracer {
             {
                 let bsdf = scene.bsdf(&si);
                 let (wo, wi) = (si.to_local(si.wo), si.to_local(c.wi));
-                let f = bsdf.eval(wo, wi, Mode::Importance)
-                    * shading_correction(si.wo, c.wi, si.frame.n, si.ng);
-                if f != Rgb::ZERO && !scene.occluded(&spawn_ray_to(si.p, si.ng, c.position)) {
-                    splat(c.raster, power * throughput * f * c.importance);
+                let lobes = bsdf.eval_lobes(wo, wi, Mode::Importance);
+                let scale = power
+                    * throughput
+                    * (shading_correction(si.wo, c.wi, si.frame.n, si.ng) * c.importance);
+                if lobes.total() != Rgb::ZERO
+                    && !scene.occluded(&spawn_ray_to(si.p, si.ng, c.position))
+                {
+                    let mut out = [Rgb::ZERO; MAX_LAYERS];
+                    for (lobe, f) in lobes.values.iter().filter_map(|(l, f)| l.map(|l| (l, *f))) {
+                        let part = classify(
+                            state,
+                            Some(scatter_token(lobe, si.wo, c.wi, si.ng, si.object)),
+                            scale * f,
+                        );
+                        out.iter_mut().zip(part).for_each(|(o, p)| *o += p);
+                    }
+                    splat(c.raster, scale * lobes.total(), &out);
                 }
             }
             if self.settings.max_depth.is_some_and(|m| depth + 2 > m) {
@@ -79,6 +123,13 @@ impl LightTracer {
                 break;
             };
             let wi = si.to_world(bs.wi);
+            if let (Some(l), Some(s)) = (layers, &mut state) {
+                *s = l.set.step(
+                    Direction::FromLight,
+                    *s,
+                    scatter_token(bs.lobe, si.wo, wi, si.ng, si.object),
+                );
+            }
             throughput *= bs.weight * shading_correction(si.wo, wi, si.frame.n, si.ng);
             eta *= bs.eta;
             ray = spawn_ray(si.p, si.ng, wi);

@@ -6,6 +6,7 @@ pub mod light;
 pub mod path;
 
 use crate::camera::PerspectiveCamera;
+use crate::layers::{LayerValues, Layers};
 use crate::scene::RenderScene;
 use pathspace_math::{Pcg32, Rgb, Vec2};
 
@@ -30,12 +31,15 @@ impl PathSettings {
 
 /// An estimator of the radiance arriving at a film position.
 pub trait PixelIntegrator: Sync {
-    /// One radiance sample for raster position `p` using `rng`.
+    /// One radiance sample for raster position `p` using `rng`; with `layers`, its split by
+    /// path class is added to `out`.
     fn sample(
         &self,
         scene: &RenderScene,
         camera: &PerspectiveCamera,
         p: Vec2,
         rng: &mut Pcg32,
+        layers: Option<&Layers>,
+        out: &mut LayerValues,
     ) -> Rgb;
 }

@@ -1,0 +1,76 @@
+//! Per-class output layers: contributions are split by the class of the full path (light →
+//! eye) that carried them, using compiled path expressions (`pathspace-paths`). Integrators
+//! step the automaton as they create vertices — the path tracer from the eye, the light tracer
+//! from the light — and add each contribution to every layer whose expression matches. Layers
+//! whose expressions partition path space sum to the beauty image.
+
+use crate::bsdf::Lobe;
+use pathspace_math::{Rgb, Vec3};
+use pathspace_paths::{Direction, Event, FilterSet, Kind, MatchState, NO_OBJECT, Token};
+use pathspace_scene::{LobeKind, ObjectId};
+
+/// Most layers one render can write.
+pub const MAX_LAYERS: usize = 16;
+
+/// Per-sample layer values.
+pub type LayerValues = [Rgb; MAX_LAYERS];
+
+/// Named layers and their compiled expressions.
+#[derive(Clone, Debug)]
+pub struct Layers {
+    /// Layer names, in output order.
+    pub names: Vec<String>,
+    /// The expressions, compiled together.
+    pub set: FilterSet,
+}
+
+impl Layers {
+    /// Number of layers.
+    pub fn len(&self) -> usize {
+        self.names.len()
+    }
+
+    /// True when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+
+    /// Add `value` to every layer that the path state `s` matches.
+    #[inline]
+    pub fn add(&self, dir: Direction, s: MatchState, value: Rgb, out: &mut LayerValues) {
+        let mut m = self.set.matched(dir, s);
+        while m != 0 {
+            let i = m.trailing_zeros() as usize;
+            m &= m - 1;
+            if i < MAX_LAYERS {
+                out[i] += value;
+            }
+        }
+    }
+}
+
+/// Token of a scattering vertex: the lobe's kind, the event by the geometric normal (incoming
+/// and outgoing directions on opposite sides = transmission), and the object.
+#[inline]
+pub fn scatter_token(lobe: Lobe, wo: Vec3, wi: Vec3, ng: Vec3, object: ObjectId) -> Token {
+    let kind = match lobe.kind {
+        LobeKind::Diffuse => Kind::D,
+        LobeKind::Glossy => Kind::G,
+        LobeKind::Specular => Kind::S,
+    };
+    let event = if wo.dot(ng) * wi.dot(ng) < 0.0 {
+        Event::T
+    } else {
+        Event::R
+    };
+    Token::new(kind, event, object.0)
+}
+
+/// Token of a light vertex.
+#[inline]
+pub fn light_token(object: ObjectId) -> Token {
+    Token::new(Kind::L, Event::None, object.0)
+}
+
+/// Token of the eye.
+pub const EYE: Token = Token::new(Kind::E, Event::None, NO_OBJECT);
