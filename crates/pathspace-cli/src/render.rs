@@ -4,7 +4,7 @@ use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use pathspace_render::{
     Film, Layers, LightJob, LightTracer, MAX_LAYERS, PathSettings, PathTracer, PerspectiveCamera,
-    RenderJob, RenderScene, render_film, render_light_paths, write_image,
+    RenderJob, RenderScene, Sppm, SppmSettings, render_film, render_light_paths, write_image,
 };
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -44,6 +44,18 @@ pub struct RenderArgs {
     /// notation, or in OSL syntax as NAME=lpe:EXPR (repeatable, up to 16).
     #[arg(long = "layer", value_parser = parse_param)]
     pub layers: Vec<(String, String)>,
+    /// SPPM iterations (default: --spp).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub iterations: Option<u32>,
+    /// SPPM photons per iteration (default: one per pixel).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub photons: Option<u64>,
+    /// SPPM initial radius in world units (default: two pixel footprints).
+    #[arg(long)]
+    pub radius: Option<f32>,
+    /// SPPM: estimate direct light by next-event estimation in the eye pass.
+    #[arg(long)]
+    pub nee: bool,
     /// Output image: .exr (linear float RGB) or .png (sRGB).
     #[arg(short, long)]
     pub output: PathBuf,
@@ -59,6 +71,8 @@ pub enum Integrator {
     Pt,
     /// Light tracing: paths from the lights, splatted to the camera.
     Lt,
+    /// Stochastic progressive photon mapping.
+    Sppm,
 }
 
 /// Compile `--layer` arguments against the scene's names.
@@ -202,6 +216,36 @@ pub fn run(a: RenderArgs) -> Result<()> {
                 film.min_spp() as f64,
             )
         }
+        Integrator::Sppm => {
+            let iterations = a.iterations.unwrap_or(spp);
+            let photons = a.photons.unwrap_or(width as u64 * height as u64);
+            if a.radius.is_some_and(|r| r.is_nan() || r <= 0.0) {
+                bail!("--radius must be positive");
+            }
+            let s = SppmSettings {
+                path: settings,
+                photons,
+                alpha: 2.0 / 3.0,
+                radius: a.radius,
+                direct_nee: a.nee,
+            };
+            let mut sppm = Sppm::new(&rscene, &camera, s, a.seed);
+            bar.set_length(iterations as u64);
+            let mut done = 0;
+            while done < iterations && !cancel.load(Ordering::Relaxed) {
+                pool.install(|| sppm.iterate());
+                done += 1;
+                bar.set_position(done as u64);
+            }
+            (
+                sppm.image(),
+                vec![],
+                done as u64 * photons,
+                done < iterations,
+                0,
+                done as f64,
+            )
+        }
         Integrator::Lt => {
             let tracer = LightTracer { settings };
             let job = LightJob {
@@ -237,21 +281,23 @@ pub fn run(a: RenderArgs) -> Result<()> {
         );
     }
     write_image(&a.output, &image, &named).with_context(|| "cannot write the image".to_string())?;
-    let unit = if a.integrator == Integrator::Pt {
+    let unit = if a.integrator == Integrator::Sppm {
+        "photons"
+    } else if a.integrator == Integrator::Pt {
         "samples"
     } else {
         "light paths"
     };
     eprintln!(
-        "{}: {}x{} at {:.1} {} per pixel{} in {:.2} s (scene setup {:.2} s), {:.3} M {unit}/s{}",
+        "{}: {}x{} at {:.1} {}{} in {:.2} s (scene setup {:.2} s), {:.3} M {unit}/s{}",
         a.output.display(),
         width,
         height,
         spp_done,
-        if a.integrator == Integrator::Pt {
-            "samples"
-        } else {
-            "light paths"
+        match a.integrator {
+            Integrator::Pt => "samples per pixel",
+            Integrator::Lt => "light paths per pixel",
+            Integrator::Sppm => "iterations",
         },
         if cancelled { " (interrupted)" } else { "" },
         render_s,
@@ -264,7 +310,9 @@ pub fn run(a: RenderArgs) -> Result<()> {
         }
     );
     if cancelled {
-        bail!("interrupted; wrote the {spp_done:.1} per pixel rendered so far");
+        bail!(
+            "interrupted; wrote the image rendered so far ({spp_done:.1} per pixel or iterations)"
+        );
     }
     Ok(())
 }

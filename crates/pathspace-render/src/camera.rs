@@ -58,6 +58,11 @@ impl PerspectiveCamera {
         self.height
     }
 
+    /// Angular size of a pixel at the image centre (radians, approximately).
+    pub fn pixel_angle(&self) -> f32 {
+        2.0 * self.tan_half.0 / self.width as f32
+    }
+
     /// Pixel count of the image.
     pub fn pixel_count(&self) -> usize {
         (self.width * self.height) as usize

@@ -17,6 +17,7 @@ pub use film::{Film, PixelFilter};
 pub use image_io::{RgbImage, read_exr, write_image};
 pub use integrator::light::LightTracer;
 pub use integrator::path::PathTracer;
+pub use integrator::sppm::{Sppm, SppmSettings};
 pub use integrator::{PathSettings, PixelIntegrator};
 pub use layers::{Layers, MAX_LAYERS};
 pub use render::{LightJob, RenderJob, RenderStats, render_film, render_light_paths};

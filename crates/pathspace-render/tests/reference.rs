@@ -12,6 +12,7 @@ use pathspace_render::{
     Film, LightJob, LightTracer, PathSettings, PathTracer, PerspectiveCamera, RenderJob,
     RenderScene, RgbImage, read_exr, render_film, render_light_paths,
 };
+use pathspace_render::{Sppm, SppmSettings};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -228,4 +229,66 @@ fn same_seed_gives_bit_identical_images_for_any_thread_count() {
     // A different seed gives a different image.
     let other = render(&scene, 6, 43);
     assert!(images[0].pixels != other.pixels);
+}
+
+#[test]
+fn sppm_converges_to_mitsuba_reference_on_cornell_box() {
+    // SPPM is consistent, not unbiased: its error must fall as iterations grow, and reach the
+    // issue's bar (relMSE < 0.01, mean luminance within 2%) in well under a minute.
+    let scene = RenderScene::new(
+        pathspace_scene::io::load_mitsuba(&refs().join("scenes/cbox/scene.xml"), &[]).unwrap(),
+    );
+    let reference = read_exr(&refs().join("renders/cbox.exr"), None).unwrap();
+    let f = scene.scene.settings.film;
+    let camera = PerspectiveCamera::new(&scene.scene.camera, f.width, f.height, 0.0);
+    let i = &scene.scene.settings.integrator;
+    let settings = SppmSettings {
+        path: PathSettings::from_mitsuba(i.max_depth, i.rr_depth),
+        photons: 50_000,
+        alpha: 2.0 / 3.0,
+        radius: None,
+        direct_nee: false,
+    };
+    let mut sppm = Sppm::new(&scene, &camera, settings, 1);
+    let mut errors = vec![];
+    for target in [4, 16, 48] {
+        while sppm.iterations() < target {
+            sppm.iterate();
+        }
+        let img = sppm.image();
+        errors.push((
+            rel_mse(&img, &reference),
+            luminance(img.mean()) as f64 / luminance(reference.mean()) as f64,
+        ));
+    }
+    eprintln!("SPPM relMSE / luminance ratio at 4, 16, 48 iterations: {errors:?}");
+    assert!(
+        errors[0].0 > errors[1].0 && errors[1].0 > errors[2].0,
+        "error does not fall: {errors:?}"
+    );
+    let (rel, ratio) = errors[2];
+    assert!(
+        rel < 0.01 && (ratio - 1.0).abs() < 0.02,
+        "relMSE {rel:.3e}, luminance ratio {ratio:.4}"
+    );
+    // With next-event estimation for direct light the same holds.
+    let mut nee = Sppm::new(
+        &scene,
+        &camera,
+        SppmSettings {
+            direct_nee: true,
+            ..settings
+        },
+        2,
+    );
+    for _ in 0..16 {
+        nee.iterate();
+    }
+    let img = nee.image();
+    let ratio = luminance(img.mean()) as f64 / luminance(reference.mean()) as f64;
+    assert!(
+        rel_mse(&img, &reference) < 0.01 && (ratio - 1.0).abs() < 0.02,
+        "NEE: relMSE {:.3e}, ratio {ratio:.4}",
+        rel_mse(&img, &reference)
+    );
 }

@@ -31,7 +31,7 @@ impl DirectLight {
     }
 }
 
-/// Sample one light at `si` and test visibility.
+/// Sample one light at `si` and test visibility, MIS-weighted against BSDF sampling.
 #[inline]
 pub fn sample_direct(
     scene: &RenderScene,
@@ -39,6 +39,20 @@ pub fn sample_direct(
     bsdf: &Bsdf,
     wo: Vec3,
     rng: &mut Pcg32,
+) -> Option<DirectLight> {
+    sample_light(scene, si, bsdf, wo, rng, true)
+}
+
+/// Sample one light at `si`; `mis` weights against BSDF sampling (off when nothing else
+/// estimates direct light, as in SPPM's eye pass).
+#[inline]
+pub fn sample_light(
+    scene: &RenderScene,
+    si: &SurfaceInteraction,
+    bsdf: &Bsdf,
+    wo: Vec3,
+    rng: &mut Pcg32,
+    mis: bool,
 ) -> Option<DirectLight> {
     let lights = &scene.lights;
     let (li, pmf, _) = lights.select(rng.next_f32());
@@ -57,7 +71,7 @@ pub fn sample_direct(
         return None;
     }
     let light_pdf = pmf * ls.pdf;
-    let w = if ls.delta {
+    let w = if ls.delta || !mis {
         1.0
     } else {
         power_heuristic(light_pdf, bsdf.pdf(wo, wi))

@@ -4,6 +4,7 @@
 pub mod direct;
 pub mod light;
 pub mod path;
+pub mod sppm;
 
 use crate::camera::PerspectiveCamera;
 use crate::layers::{LayerValues, Layers};
