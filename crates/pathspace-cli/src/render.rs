@@ -229,7 +229,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
                 radius: a.radius,
                 direct_nee: a.nee,
             };
-            let mut sppm = Sppm::new(&rscene, &camera, s, a.seed);
+            let mut sppm = Sppm::new(&rscene, &camera, s, a.seed, layers.as_ref());
             bar.set_length(iterations as u64);
             let mut done = 0;
             while done < iterations && !cancel.load(Ordering::Relaxed) {

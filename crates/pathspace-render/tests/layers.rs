@@ -138,3 +138,41 @@ fn caustics_layer_holds_the_caustic_and_not_the_direct_light() {
         total_caustic / lum.len() as f32
     );
 }
+
+#[test]
+fn partitioning_layers_sum_to_the_beauty_image_in_sppm() {
+    use pathspace_render::{Sppm, SppmSettings};
+    let scene = caustic_box();
+    let l = layers(&scene, &PARTITION);
+    let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
+    let settings = SppmSettings {
+        path: PathSettings::from_mitsuba(12, 5),
+        photons: 20_000,
+        alpha: 2.0 / 3.0,
+        radius: None,
+        direct_nee: false,
+    };
+    for nee in [false, true] {
+        let mut sppm = Sppm::new(
+            &scene,
+            &camera,
+            SppmSettings {
+                direct_nee: nee,
+                ..settings
+            },
+            5,
+            Some(&l),
+        );
+        for _ in 0..4 {
+            sppm.iterate();
+        }
+        let parts: Vec<RgbImage> = (0..l.len()).map(|k| sppm.layer(k)).collect();
+        assert_partition(
+            if nee { "SPPM with NEE" } else { "SPPM" },
+            &sppm.image(),
+            &parts,
+        );
+        // Photons through the glass (first vertex specular) carry the caustics.
+        assert!(luminance(parts[3].mean()) > 0.0);
+    }
+}

@@ -249,7 +249,7 @@ fn sppm_converges_to_mitsuba_reference_on_cornell_box() {
         radius: None,
         direct_nee: false,
     };
-    let mut sppm = Sppm::new(&scene, &camera, settings, 1);
+    let mut sppm = Sppm::new(&scene, &camera, settings, 1, None);
     let mut errors = vec![];
     for target in [4, 16, 48] {
         while sppm.iterations() < target {
@@ -280,6 +280,7 @@ fn sppm_converges_to_mitsuba_reference_on_cornell_box() {
             ..settings
         },
         2,
+        None,
     );
     for _ in 0..16 {
         nee.iterate();
