@@ -3,6 +3,7 @@
 //! so the grid is a deterministic function of the points whatever the thread count.
 
 use pathspace_math::{Bounds3, Vec3};
+use rayon::prelude::*;
 
 /// Cells → visible point indices, in compressed rows.
 pub struct HashGrid {
@@ -45,20 +46,21 @@ impl HashGrid {
             starts: vec![0; size + 1],
             entries: vec![],
         };
-        let mut pairs: Vec<(u32, u32)> = vec![];
-        for &i in &live {
-            let (p, r) = points[i];
-            let lo = g.cell_of(p - Vec3::splat(r));
-            let hi = g.cell_of(p + Vec3::splat(r));
-            for z in lo[2]..=hi[2] {
-                for y in lo[1]..=hi[1] {
-                    for x in lo[0]..=hi[0] {
-                        pairs.push((hash([x, y, z], size) as u32, i as u32));
-                    }
-                }
-            }
-        }
-        pairs.sort_unstable();
+        // Cell entries built and sorted in parallel; (cell, point) pairs are unique, so the
+        // sorted order, and the grid, do not depend on the thread count.
+        let mut pairs: Vec<(u32, u32)> = live
+            .par_iter()
+            .flat_map_iter(|&i| {
+                let (p, r) = points[i];
+                let (lo, hi) = (g.cell_of(p - Vec3::splat(r)), g.cell_of(p + Vec3::splat(r)));
+                (lo[2]..=hi[2]).flat_map(move |z| {
+                    (lo[1]..=hi[1]).flat_map(move |y| {
+                        (lo[0]..=hi[0]).map(move |x| (hash([x, y, z], size) as u32, i as u32))
+                    })
+                })
+            })
+            .collect();
+        pairs.par_sort_unstable();
         for &(h, _) in &pairs {
             g.starts[h as usize + 1] += 1;
         }

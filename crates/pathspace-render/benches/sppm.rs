@@ -1,0 +1,77 @@
+//! SPPM iterations/s at 256x256 with 50k photons per iteration on the caustic box, with path
+//! bookkeeping (4 layers) on and off, and light-tracer photons/s.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use pathspace_paths::{FilterSet, Names};
+use pathspace_render::{
+    Layers, LightJob, LightTracer, PathSettings, PerspectiveCamera, RenderScene, Sppm,
+    SppmSettings, render_light_paths,
+};
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+fn caustic_box() -> RenderScene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/caustic-box.xml");
+    RenderScene::new(pathspace_scene::io::load_mitsuba(&path, &[]).expect("the caustic box loads"))
+}
+
+fn sppm(c: &mut Criterion) {
+    let scene = caustic_box();
+    let camera = PerspectiveCamera::new(&scene.scene.camera, 256, 256, 0.0);
+    let names = Names::new(
+        scene.scene.objects.iter().map(|o| o.name.clone()).collect(),
+        vec![],
+    );
+    let exprs = ["L S+ X E", "L D E", "L X X+ E", "L X* S^R_mirror E"];
+    let patterns: Vec<_> = exprs
+        .iter()
+        .map(|e| pathspace_paths::parse(e, &names).unwrap())
+        .collect();
+    let layers = Layers {
+        names: exprs.iter().map(|e| e.to_string()).collect(),
+        set: FilterSet::compile(&patterns).unwrap(),
+    };
+    let settings = SppmSettings {
+        path: PathSettings::from_mitsuba(12, 5),
+        photons: 50_000,
+        alpha: 2.0 / 3.0,
+        radius: None,
+        direct_nee: false,
+    };
+    let mut g = c.benchmark_group("sppm/caustic-box-256");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(1));
+    for (name, l) in [
+        ("iteration", None),
+        ("iteration_with_4_layers", Some(&layers)),
+    ] {
+        let mut s = Sppm::new(&scene, &camera, settings, 1, l);
+        s.iterate();
+        g.bench_function(name, |b| b.iter(|| s.iterate()));
+    }
+    g.finish();
+    let mut g = c.benchmark_group("lighttracer/caustic-box-256");
+    g.sample_size(10);
+    let photons = 200_000;
+    g.throughput(Throughput::Elements(photons));
+    let tracer = LightTracer {
+        settings: PathSettings::from_mitsuba(12, 5),
+    };
+    g.bench_function("photons", |b| {
+        b.iter(|| {
+            let job = LightJob {
+                scene: &scene,
+                camera: &camera,
+                tracer: &tracer,
+                photons,
+                seed: 1,
+                layers: None,
+            };
+            render_light_paths(&job, &AtomicBool::new(false), &|_| {})
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, sppm);
+criterion_main!(benches);
