@@ -56,6 +56,9 @@ pub struct RenderArgs {
     /// SPPM: estimate direct light by next-event estimation in the eye pass.
     #[arg(long)]
     pub nee: bool,
+    /// Stop after this many seconds of rendering and write the image so far (exit code 0).
+    #[arg(long, value_parser = parse_seconds)]
+    pub time_limit: Option<f64>,
     /// Output image: .exr (linear float RGB) or .png (sRGB).
     #[arg(short, long)]
     pub output: PathBuf,
@@ -114,6 +117,16 @@ fn compile_layers(
     }))
 }
 
+/// Parse a positive number of seconds.
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!(
+            "expected a positive number of seconds, found '{s}'"
+        )),
+    }
+}
+
 /// Parse `NAME=VALUE`.
 pub fn parse_param(s: &str) -> Result<(String, String), String> {
     let (k, v) = s
@@ -169,10 +182,22 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let mut film = Film::with_layers(width, height, n_layers);
 
     let cancel = Arc::new(AtomicBool::new(false));
+    // --time-limit: a watcher stops the render like Ctrl-C, but the run counts as complete.
+    let interrupted = Arc::new(AtomicBool::new(false));
+    if let Some(limit) = a.time_limit {
+        let (c, i) = (cancel.clone(), interrupted.clone());
+        std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_secs_f64(limit));
+            if !c.load(Ordering::SeqCst) {
+                i.store(false, Ordering::SeqCst);
+                c.store(true, Ordering::SeqCst);
+            }
+        });
+    }
     {
-        let c = cancel.clone();
-        // A second Ctrl-C while writing falls through to the default handler's exit.
+        let (c, i) = (cancel.clone(), interrupted.clone());
         let _ = ctrlc::set_handler(move || {
+            i.store(true, Ordering::SeqCst);
             if c.swap(true, Ordering::SeqCst) {
                 std::process::exit(130);
             }
@@ -299,7 +324,11 @@ pub fn run(a: RenderArgs) -> Result<()> {
             Integrator::Lt => "light paths per pixel",
             Integrator::Sppm => "iterations",
         },
-        if cancelled { " (interrupted)" } else { "" },
+        match (cancelled, interrupted.load(Ordering::SeqCst)) {
+            (false, _) => "",
+            (true, true) => " (interrupted)",
+            (true, false) => " (time limit reached)",
+        },
         render_s,
         build_s,
         done as f64 / render_s.max(1e-9) / 1e6,
@@ -309,7 +338,8 @@ pub fn run(a: RenderArgs) -> Result<()> {
             String::new()
         }
     );
-    if cancelled {
+    // Stopped by the time limit: a complete run of shorter length.
+    if cancelled && interrupted.load(Ordering::SeqCst) {
         bail!(
             "interrupted; wrote the image rendered so far ({spp_done:.1} per pixel or iterations)"
         );

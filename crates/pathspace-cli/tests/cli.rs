@@ -372,3 +372,36 @@ fn layers_are_written_as_exr_channels_for_both_integrators() {
     assert!(!dir.join("x.exr").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn time_limit_stops_every_integrator_and_succeeds() {
+    let dir = temp_dir("timelimit");
+    for integrator in ["pt", "lt", "sppm"] {
+        let out = dir.join(format!("{integrator}.exr"));
+        let o = bin()
+            .arg("render")
+            .arg(workspace().join("scenes/cornell-box.xml"))
+            .args([
+                "--spp",
+                "1000000",
+                "--width",
+                "32",
+                "--height",
+                "32",
+                "-q",
+                "--time-limit",
+                "1",
+                "--integrator",
+                integrator,
+                "-o",
+            ])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{integrator}: {}", stderr(&o));
+        assert!(stderr(&o).contains("time limit reached"), "{}", stderr(&o));
+        let img = pathspace_render::read_exr(&out, None).unwrap();
+        assert!(img.mean().min_element() > 0.0, "{integrator}: empty image");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -183,16 +183,35 @@ fn sppm_and_layers_are_independent_of_the_thread_count() {
     let scene = caustic_box();
     let l = layers(&scene, &PARTITION);
     let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
-    let settings = SppmSettings { path: PathSettings::from_mitsuba(12, 5), photons: 10_000, alpha: 2.0 / 3.0, radius: None, direct_nee: false };
+    let settings = SppmSettings {
+        path: PathSettings::from_mitsuba(12, 5),
+        photons: 10_000,
+        alpha: 2.0 / 3.0,
+        radius: None,
+        direct_nee: false,
+    };
     let run = |threads: usize| {
-        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
-            let mut s = Sppm::new(&scene, &camera, settings, 7, Some(&l));
-            s.iterate();
-            s.iterate();
-            (s.image(), s.layer(3))
-        })
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut s = Sppm::new(&scene, &camera, settings, 7, Some(&l));
+                s.iterate();
+                s.iterate();
+                (s.image(), s.layer(3))
+            })
     };
     assert!(run(1) == run(2), "SPPM depends on the thread count");
-    let pt = |threads: usize| rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| render_pt(&scene, &l, 2));
-    assert!(pt(1) == pt(2), "path-tracer layers depend on the thread count");
+    let pt = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| render_pt(&scene, &l, 2))
+    };
+    assert!(
+        pt(1) == pt(2),
+        "path-tracer layers depend on the thread count"
+    );
 }
