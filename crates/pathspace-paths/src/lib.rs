@@ -4,6 +4,7 @@
 
 pub mod ast;
 pub mod error;
+mod grammar;
 pub mod names;
 pub mod parse;
 pub mod token;

@@ -19,187 +19,74 @@
 
 use crate::ast::{KindSet, Node, ObjectSet, Pattern, VertexPred};
 use crate::error::PatternError;
+use crate::grammar::{Cursor, Syntax, parse_all};
 use crate::names::Names;
-use crate::parse::MAX_REPEAT;
 use crate::token::{Event, Kind};
 
 /// Parse an OSL light path expression into a light → eye pattern.
 pub fn parse_lpe(input: &str, names: &Names) -> Result<Pattern, PatternError> {
     let mut p = Lpe {
-        s: input,
-        pos: 0,
+        c: Cursor::new(input),
         names,
-        depth: 0,
     };
-    p.skip_ws();
-    let root = p.alt()?;
-    p.skip_ws();
-    if p.pos < input.len() {
-        return Err(PatternError::syntax(
-            input,
-            p.pos,
-            "an event, '|', ')' or a repetition",
-        ));
-    }
+    let root = parse_all(&mut p, "an event, '|', ')' or a repetition")?;
     Ok(Pattern {
         root: root.reversed(),
     })
 }
 
 struct Lpe<'a> {
-    s: &'a str,
-    pos: usize,
+    c: Cursor<'a>,
     names: &'a Names,
-    depth: usize,
+}
+
+impl<'a> Syntax<'a> for Lpe<'a> {
+    fn cursor(&mut self) -> &mut Cursor<'a> {
+        &mut self.c
+    }
+    fn element(&mut self) -> Result<Node, PatternError> {
+        self.atom()
+    }
+    fn expected_element(&self) -> &'static str {
+        "an event (C, L, O, B, D, G, S, R, T, '.', '<', '[', a 'label' or '(')"
+    }
 }
 
 const NOTHING: KindSet = KindSet(0);
 
 impl Lpe<'_> {
-    fn peek(&self) -> Option<u8> {
-        self.s.as_bytes().get(self.pos).copied()
-    }
-    fn skip_ws(&mut self) {
-        while self.peek().is_some_and(|c| c.is_ascii_whitespace()) {
-            self.pos += 1;
-        }
-    }
-    fn err(&self, expected: &str) -> PatternError {
-        PatternError::syntax(self.s, self.pos, expected)
-    }
-
-    fn alt(&mut self) -> Result<Node, PatternError> {
-        let mut alts = vec![self.seq()?];
-        while self.peek() == Some(b'|') {
-            self.pos += 1;
-            self.skip_ws();
-            alts.push(self.seq()?);
-        }
-        Ok(if alts.len() == 1 {
-            alts.pop().unwrap()
-        } else {
-            Node::Alt(alts)
-        })
-    }
-
-    fn seq(&mut self) -> Result<Node, PatternError> {
-        let mut items = vec![];
-        while !matches!(self.peek(), None | Some(b'|') | Some(b')')) {
-            items.push(self.rep()?);
-            self.skip_ws();
-        }
-        match items.len() {
-            0 => {
-                Err(self
-                    .err("an event (C, L, O, B, D, G, S, R, T, '.', '<', '[', a 'label' or '(')"))
-            }
-            1 => Ok(items.pop().unwrap()),
-            _ => Ok(Node::Seq(items)),
-        }
-    }
-
-    fn number(&mut self) -> Result<u32, PatternError> {
-        let start = self.pos;
-        while self.peek().is_some_and(|c| c.is_ascii_digit()) {
-            self.pos += 1;
-        }
-        match self.s[start..self.pos].parse::<u32>() {
-            Ok(n) if n <= MAX_REPEAT => Ok(n),
-            _ => {
-                self.pos = start;
-                Err(self.err(&format!("a repetition count of at most {MAX_REPEAT}")))
-            }
-        }
-    }
-
-    fn rep(&mut self) -> Result<Node, PatternError> {
-        let mut node = self.atom()?;
-        loop {
-            self.skip_ws();
-            let (min, max) = match self.peek() {
-                Some(b'*') => (0, None),
-                Some(b'+') => (1, None),
-                Some(b'?') => (0, Some(1)),
-                Some(b'{') => {
-                    self.pos += 1;
-                    let n = self.number()?;
-                    let max = if self.peek() == Some(b',') {
-                        self.pos += 1;
-                        if self.peek() == Some(b'}') {
-                            None
-                        } else {
-                            Some(self.number()?)
-                        }
-                    } else {
-                        Some(n)
-                    };
-                    if self.peek() != Some(b'}') {
-                        return Err(self.err("'}' closing the repetition"));
-                    }
-                    if max.is_some_and(|m| m < n) {
-                        return Err(self.err("a maximum not below the minimum"));
-                    }
-                    (n, max)
-                }
-                _ => return Ok(node),
-            };
-            self.pos += 1;
-            node = Node::Repeat {
-                node: Box::new(node),
-                min,
-                max,
-            };
-        }
-    }
-
     fn atom(&mut self) -> Result<Node, PatternError> {
-        match self.peek() {
-            Some(b'(') => {
-                if self.depth >= 64 {
-                    return Err(self.err("at most 64 nested parentheses"));
-                }
-                self.depth += 1;
-                self.pos += 1;
-                self.skip_ws();
-                let inner = self.alt()?;
-                self.skip_ws();
-                if self.peek() != Some(b')') {
-                    return Err(self.err("')'"));
-                }
-                self.pos += 1;
-                self.depth -= 1;
-                Ok(inner)
-            }
+        match self.c.peek() {
             Some(b'<') => {
-                self.pos += 1;
+                self.c.pos += 1;
                 let v = self.event_body()?;
-                if self.peek() != Some(b'>') {
-                    return Err(self.err("'>' closing the event, or another 'label'"));
+                if self.c.peek() != Some(b'>') {
+                    return Err(self.c.err("'>' closing the event, or another 'label'"));
                 }
-                self.pos += 1;
+                self.c.pos += 1;
                 Ok(Node::Vertex(v))
             }
             Some(b'[') => {
-                self.pos += 1;
-                let negated = self.peek() == Some(b'^');
+                self.c.pos += 1;
+                let negated = self.c.peek() == Some(b'^');
                 if negated {
-                    self.pos += 1;
+                    self.c.pos += 1;
                 }
                 let mut alts: Vec<VertexPred> = vec![];
-                while self.peek() != Some(b']') {
+                while self.c.peek() != Some(b']') {
                     alts.push(self.single_event()?);
                 }
                 if alts.is_empty() {
-                    return Err(self.err("an event inside '[]'"));
+                    return Err(self.c.err("an event inside '[]'"));
                 }
-                self.pos += 1;
+                self.c.pos += 1;
                 if negated {
                     // Only kind classes can be complemented: [^S] = the other scattering kinds.
                     let mut set = 0;
                     for a in &alts {
                         if a.event.is_some() || a.object.is_some() || a.kinds.0 & !KindSet::X.0 != 0
                         {
-                            return Err(self.err("only D, G and S inside '[^...]'"));
+                            return Err(self.c.err("only D, G and S inside '[^...]'"));
                         }
                         set |= a.kinds.0;
                     }
@@ -222,16 +109,16 @@ impl Lpe<'_> {
 
     fn label(&mut self) -> Result<ObjectSet, PatternError> {
         // At an opening quote.
-        self.pos += 1;
-        let start = self.pos;
-        while self.peek().is_some_and(|c| c != b'\'') {
-            self.pos += 1;
+        self.c.pos += 1;
+        let start = self.c.pos;
+        while self.c.peek().is_some_and(|c| c != b'\'') {
+            self.c.pos += 1;
         }
-        if self.peek() != Some(b'\'') {
-            return Err(self.err("a closing quote"));
+        if self.c.peek() != Some(b'\'') {
+            return Err(self.c.err("a closing quote"));
         }
-        let name = self.s[start..self.pos].to_string();
-        self.pos += 1;
+        let name = self.c.s[start..self.c.pos].to_string();
+        self.c.pos += 1;
         let id = self
             .names
             .object(&name)
@@ -259,7 +146,7 @@ impl Lpe<'_> {
 
     /// One event written without `<>`.
     fn single_event(&mut self) -> Result<VertexPred, PatternError> {
-        let c = self.peek().ok_or_else(|| self.err("an event"))?;
+        let c = self.c.peek().ok_or_else(|| self.c.err("an event"))?;
         let v = match c {
             b'C' => VertexPred::kinds(KindSet::of(Kind::E)),
             b'L' => VertexPred::kinds(KindSet::of(Kind::L)),
@@ -292,40 +179,40 @@ impl Lpe<'_> {
                 });
             }
             _ => {
-                return Err(self.err(
+                return Err(self.c.err(
                     "an event (C, L, O, B, D, G, S, s, R, T, '.', '<', '[', a 'label' or '(')",
                 ));
             }
         };
-        self.pos += 1;
+        self.c.pos += 1;
         Ok(v)
     }
 
     /// `[...]` or `[^...]` of letters from `allowed`, at the '['; returns them and the negation.
     fn letter_set(&mut self, allowed: &[u8]) -> Result<(Vec<u8>, bool), PatternError> {
-        self.pos += 1;
-        let negated = self.peek() == Some(b'^');
+        self.c.pos += 1;
+        let negated = self.c.peek() == Some(b'^');
         if negated {
-            self.pos += 1;
+            self.c.pos += 1;
         }
         let mut letters = vec![];
-        while let Some(c) = self.peek().filter(|c| allowed.contains(c)) {
+        while let Some(c) = self.c.peek().filter(|c| allowed.contains(c)) {
             letters.push(c);
-            self.pos += 1;
+            self.c.pos += 1;
         }
-        if self.peek() != Some(b']') || letters.is_empty() {
+        if self.c.peek() != Some(b']') || letters.is_empty() {
             let what: Vec<String> = allowed.iter().map(|c| (*c as char).to_string()).collect();
-            return Err(self.err(&format!("{} or ']'", what.join(", "))));
+            return Err(self.c.err(&format!("{} or ']'", what.join(", "))));
         }
-        self.pos += 1;
+        self.c.pos += 1;
         Ok((letters, negated))
     }
 
     /// Inside `<...>`: event type, then scattering, then labels.
     fn event_body(&mut self) -> Result<VertexPred, PatternError> {
-        self.skip_ws();
-        let type_consumed = matches!(self.peek(), Some(b'[' | b'L' | b'C' | b'O' | b'B'));
-        let mut v = match self.peek() {
+        self.c.skip_ws();
+        let type_consumed = matches!(self.c.peek(), Some(b'[' | b'L' | b'C' | b'O' | b'B'));
+        let mut v = match self.c.peek() {
             Some(b'[') => {
                 // A set of event types: [RT] (any), [^R] = T, ...
                 let (letters, negated) = self.letter_set(b"RT")?;
@@ -334,7 +221,7 @@ impl Lpe<'_> {
                     (true, true) => None,
                     (true, false) => Some(Event::R),
                     (false, true) => Some(Event::T),
-                    (false, false) => return Err(self.err("a type set that leaves R or T")),
+                    (false, false) => return Err(self.c.err("a type set that leaves R or T")),
                 };
                 VertexPred {
                     event,
@@ -351,14 +238,14 @@ impl Lpe<'_> {
             },
             Some(b'L' | b'C' | b'O' | b'B') => self.single_event()?,
             Some(b'.') => VertexPred::kinds(KindSet::ANY),
-            _ => return Err(self.err("an event type (R, T, L, C, O, B or '.')")),
+            _ => return Err(self.c.err("an event type (R, T, L, C, O, B or '.')")),
         };
         // R, T and '.' were only peeked at; sets and C/L/O/B consumed themselves.
         if !type_consumed {
-            self.pos += 1;
+            self.c.pos += 1;
         }
-        self.skip_ws();
-        let scattering = match self.peek() {
+        self.c.skip_ws();
+        let scattering = match self.c.peek() {
             Some(b'[') => {
                 let (letters, negated) = self.letter_set(b"DGS")?;
                 let mut set = 0;
@@ -368,7 +255,7 @@ impl Lpe<'_> {
                     }
                 }
                 // letter_set consumed the ']'; step back so the common advance below lands after it.
-                self.pos -= 1;
+                self.c.pos -= 1;
                 Some(KindSet(set))
             }
             Some(b'D') => Some(KindSet::of(Kind::D)),
@@ -379,12 +266,12 @@ impl Lpe<'_> {
             _ => None,
         };
         if let Some(k) = scattering {
-            self.pos += 1;
+            self.c.pos += 1;
             v.kinds = KindSet(v.kinds.0 & k.0);
         }
         loop {
-            self.skip_ws();
-            match self.peek() {
+            self.c.skip_ws();
+            match self.c.peek() {
                 Some(b'\'') => {
                     let o = self.label()?;
                     v.object = Some(match v.object.take() {
@@ -397,7 +284,7 @@ impl Lpe<'_> {
                         },
                     });
                 }
-                Some(b'.') => self.pos += 1,
+                Some(b'.') => self.c.pos += 1,
                 _ => return Ok(v),
             }
         }
