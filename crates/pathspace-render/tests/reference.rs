@@ -54,12 +54,14 @@ struct Agreement {
     lum_z: f64,
 }
 
-fn agreement(scene_file: &str, reference: &str, spp: u32, ref_noise: f64) -> Agreement {
-    let scene =
-        RenderScene::new(pathspace_scene::io::load_mitsuba(&refs().join(scene_file), &[]).unwrap());
-    let reference = read_exr(&refs().join(reference), None).unwrap();
-    let a = render(&scene, spp, 1);
-    let b = render(&scene, spp, 2);
+/// Compare two independent renders A and B with the reference.
+fn compare(
+    label: &str,
+    a: &RgbImage,
+    b: &RgbImage,
+    reference: &RgbImage,
+    ref_noise: f64,
+) -> Agreement {
     assert_eq!((a.width, a.height), (reference.width, reference.height));
     let n = a.pixels.len() as f64;
     let var_mean: f64 = a
@@ -73,17 +75,30 @@ fn agreement(scene_file: &str, reference: &str, spp: u32, ref_noise: f64) -> Agr
         luminance(a.mean()) as f64,
         luminance(reference.mean()) as f64,
     );
-    eprintln!(
-        "{scene_file} at {spp} spp: relMSE {:.3e} (A vs B / 2: {:.3e}), luminance {la:.5} vs {lr:.5}",
-        rel_mse(&a, &reference),
-        rel_mse(&a, &b) / 2.0
-    );
-    Agreement {
-        rel_mse: rel_mse(&a, &reference),
-        expected: rel_mse(&a, &b) / 2.0 + ref_noise,
+    let r = Agreement {
+        rel_mse: rel_mse(a, reference),
+        expected: rel_mse(a, b) / 2.0 + ref_noise,
         lum_ratio: la / lr,
         lum_z: (la - lr) / var_mean.sqrt(),
-    }
+    };
+    eprintln!(
+        "{label}: relMSE {:.3e} (noise predicts {:.3e}), luminance {la:.5} vs {lr:.5}",
+        r.rel_mse, r.expected
+    );
+    r
+}
+
+fn agreement(scene_file: &str, reference: &str, spp: u32, ref_noise: f64) -> Agreement {
+    let scene =
+        RenderScene::new(pathspace_scene::io::load_mitsuba(&refs().join(scene_file), &[]).unwrap());
+    let reference = read_exr(&refs().join(reference), None).unwrap();
+    compare(
+        &format!("{scene_file} at {spp} spp"),
+        &render(&scene, spp, 1),
+        &render(&scene, spp, 2),
+        &reference,
+        ref_noise,
+    )
 }
 
 #[test]
@@ -156,32 +171,24 @@ fn light_tracer_matches_mitsuba_reference_on_cornell_box() {
         pathspace_scene::io::load_mitsuba(&refs().join("scenes/cbox/scene.xml"), &[]).unwrap(),
     );
     let reference = read_exr(&refs().join("renders/cbox.exr"), None).unwrap();
-    let (a, b) = (render_lt(&scene, 48, 1), render_lt(&scene, 48, 2));
-    let n = a.pixels.len() as f64;
-    let var_mean: f64 = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .map(|(x, y)| (luminance(*x) as f64 - luminance(*y) as f64).powi(2) / 2.0)
-        .sum::<f64>()
-        / (n * n);
-    let (la, lr) = (
-        luminance(a.mean()) as f64,
-        luminance(reference.mean()) as f64,
-    );
-    let (rel, expected) = (rel_mse(&a, &reference), rel_mse(&a, &b) / 2.0 + 2.8e-5);
-    eprintln!(
-        "light tracer at 48 paths/pixel: relMSE {rel:.3e} (noise predicts {expected:.3e}), luminance {la:.5} vs {lr:.5}"
+    let r = compare(
+        "light tracer at 48 paths/pixel",
+        &render_lt(&scene, 48, 1),
+        &render_lt(&scene, 48, 2),
+        &reference,
+        2.8e-5,
     );
     assert!(
-        rel < 1.25 * expected,
-        "relMSE {rel:.3e}, noise predicts {expected:.3e}"
+        r.rel_mse < 1.25 * r.expected,
+        "relMSE {:.3e}, noise predicts {:.3e}",
+        r.rel_mse,
+        r.expected
     );
-    let z = (la - lr) / var_mean.sqrt();
     assert!(
-        z.abs() < 4.0 && (la / lr - 1.0).abs() < 0.005,
-        "luminance ratio {:.4} (z = {z:.2})",
-        la / lr
+        r.lum_z.abs() < 4.0 && (r.lum_ratio - 1.0).abs() < 0.005,
+        "luminance ratio {:.4} (z = {:.2})",
+        r.lum_ratio,
+        r.lum_z
     );
     // Deterministic for any thread count.
     let one = rayon::ThreadPoolBuilder::new()
