@@ -119,19 +119,7 @@ impl Lpe<'_> {
         }
         let name = self.c.s[start..self.c.pos].to_string();
         self.c.pos += 1;
-        let id = self
-            .names
-            .object(&name)
-            .ok_or_else(|| PatternError::UnknownName {
-                column: start + 1,
-                what: "object",
-                suggestions: self.names.suggest(&name),
-                name,
-            })?;
-        Ok(ObjectSet {
-            ids: vec![id],
-            negated: false,
-        })
+        self.names.object_set(&name, start + 1)
     }
 
     fn light_set(&self, ids: &[u32]) -> ObjectSet {

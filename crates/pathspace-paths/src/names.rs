@@ -1,6 +1,8 @@
 //! Resolving object and region names. Patterns refer to objects by name or id and to regions by
 //! name; the caller supplies the tables (a scene's objects, an edit document's regions).
 
+use crate::ast::ObjectSet;
+use crate::error::PatternError;
 use std::cell::RefCell;
 use std::collections::HashMap;
 
@@ -81,6 +83,21 @@ impl Names {
             return Some(id);
         }
         None
+    }
+
+    /// The one-object set named `name` (found at 1-based `column`), or an error suggesting
+    /// the nearest known names.
+    pub fn object_set(&self, name: &str, column: usize) -> Result<ObjectSet, PatternError> {
+        let id = self.object(name).ok_or_else(|| PatternError::UnknownName {
+            column,
+            what: "object",
+            name: name.to_string(),
+            suggestions: self.suggest(name),
+        })?;
+        Ok(ObjectSet {
+            ids: vec![id],
+            negated: false,
+        })
     }
 
     /// Name of an object id, if it has one.

@@ -167,19 +167,7 @@ impl Parser<'_> {
         } else {
             self.bare_name("an object name or id after '_'")?
         };
-        let id = self
-            .names
-            .object(&name)
-            .ok_or_else(|| PatternError::UnknownName {
-                column: start + 1,
-                what: "object",
-                suggestions: self.names.suggest(&name),
-                name,
-            })?;
-        Ok(ObjectSet {
-            ids: vec![id],
-            negated: false,
-        })
+        self.names.object_set(&name, start + 1)
     }
 }
 
