@@ -2,6 +2,7 @@
 //! with SIMD slab tests. Both levels use it: triangles of the static level and meshes, and the
 //! proxy groups of the top level.
 
+use arrayvec::ArrayVec;
 use pathspace_math::{Bounds3, Ray, Vec3, Vec3A};
 
 /// A box in SIMD layout.
@@ -192,8 +193,8 @@ impl Bvh2 {
         let o = Vec3A::from(ray.o);
         let inv_d = Vec3A::from(ray.d).recip();
         let mut t_max = ray.t_max;
-        let mut stack = [(0u32, 0.0f32); STACK];
-        let mut sp = 0usize;
+        // ArrayVec: a zero-filled array here costs a memset per ray.
+        let mut stack: ArrayVec<(u32, f32), STACK> = ArrayVec::new();
         let Some(t0) = self.nodes[0].bounds.hit(o, inv_d, t_max) else {
             return;
         };
@@ -222,8 +223,7 @@ impl Bvh2 {
                             } else {
                                 ((b, y), (a, x))
                             };
-                            stack[sp] = far;
-                            sp += 1;
+                            stack.push(far);
                             current = near;
                             continue;
                         }
@@ -239,11 +239,10 @@ impl Bvh2 {
                     }
                 }
             }
-            if sp == 0 {
-                return;
+            match stack.pop() {
+                Some(next) => current = next,
+                None => return,
             }
-            sp -= 1;
-            current = stack[sp];
         }
     }
 }

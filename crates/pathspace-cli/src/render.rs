@@ -3,8 +3,8 @@
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use pathspace_render::{
-    Film, Layers, LightJob, LightTracer, MAX_LAYERS, PathSettings, PathTracer, PerspectiveCamera,
-    RenderJob, RenderScene, Sppm, SppmSettings, render_film, render_light_paths, write_image,
+    Estimator, Layers, MAX_LAYERS, PathSettings, PerspectiveCamera, RenderScene, Session,
+    SessionSettings, write_image,
 };
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -16,7 +16,8 @@ use std::time::Instant;
 pub struct RenderArgs {
     /// Scene file (Mitsuba 3 XML).
     pub scene: PathBuf,
-    /// Samples per pixel (default: the scene's sampler).
+    /// Samples per pixel (default: the scene's sampler); for light tracing, light paths per
+    /// pixel; for SPPM, iterations. Each iteration adds one of them.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub spp: Option<u32>,
     /// Longest path in segments, -1 = unlimited (default: the scene's integrator).
@@ -44,10 +45,11 @@ pub struct RenderArgs {
     /// notation, or in OSL syntax as NAME=lpe:EXPR (repeatable, up to 16).
     #[arg(long = "layer", value_parser = parse_param)]
     pub layers: Vec<(String, String)>,
-    /// SPPM iterations (default: --spp).
+    /// Iterations (default: --spp): samples per pixel for path tracing, batches of --photons
+    /// light paths for light tracing, eye + photon passes for SPPM.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub iterations: Option<u32>,
-    /// SPPM photons per iteration (default: one per pixel).
+    /// Light paths (light tracing) or photons (SPPM) per iteration (default: one per pixel).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub photons: Option<u64>,
     /// SPPM initial radius in world units (default: two pixel footprints).
@@ -56,6 +58,12 @@ pub struct RenderArgs {
     /// SPPM: estimate direct light by next-event estimation in the eye pass.
     #[arg(long)]
     pub nee: bool,
+    /// SPPM: memory for the path records of recent photon passes, in MiB (0 = none).
+    #[arg(long, default_value_t = 256)]
+    pub records_mib: u32,
+    /// Rewrite this PNG with the current image at most once a second while rendering.
+    #[arg(long)]
+    pub preview: Option<PathBuf>,
     /// Stop after this many seconds of rendering and write the image so far (exit code 0).
     #[arg(long, value_parser = parse_seconds)]
     pub time_limit: Option<f64>,
@@ -168,20 +176,46 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let max_depth = a.max_depth.unwrap_or(scene.settings.integrator.max_depth);
     let settings = PathSettings::from_mitsuba(max_depth, scene.settings.integrator.rr_depth);
 
+    if a.radius.is_some_and(|r| r.is_nan() || r <= 0.0) {
+        bail!("--radius must be positive");
+    }
+    if let Some(p) = &a.preview
+        && !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        bail!(
+            "{}: --preview writes PNG files (expected a .png file name)",
+            p.display()
+        );
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0) as usize)
         .build()
         .context("cannot start worker threads")?;
     let t0 = Instant::now();
-    let layers = compile_layers(&a.layers, &scene)?;
-    let n_layers = layers.as_ref().map_or(0, |l| l.len());
-    let rscene = pool.install(|| RenderScene::new(scene));
+    let layers = compile_layers(&a.layers, &scene)?.map(Arc::new);
+    let rscene = Arc::new(pool.install(|| RenderScene::new(scene)));
     let build_s = t0.elapsed().as_secs_f64();
     let camera = PerspectiveCamera::new(&rscene.scene.camera, width, height, 0.0);
-    let integrator = PathTracer { settings };
-    let mut film = Film::with_layers(width, height, n_layers);
+    let npix = width as u64 * height as u64;
+    let estimator = match a.integrator {
+        Integrator::Pt => Estimator::Path,
+        Integrator::Lt => Estimator::Light,
+        Integrator::Sppm => Estimator::Sppm,
+    };
+    let iterations = a.iterations.unwrap_or(spp);
+    let settings = SessionSettings {
+        path: settings,
+        seed: a.seed,
+        filter: film_settings.filter.into(),
+        photons: a.photons.unwrap_or(npix),
+        radius: a.radius,
+        direct_nee: a.nee,
+        records: (a.records_mib as usize) << 20,
+        ..SessionSettings::new(estimator)
+    };
+    let mut session = Session::new(rscene, camera, layers.clone(), settings);
 
-    let cancel = Arc::new(AtomicBool::new(false));
+    let cancel = session.cancel_flag();
     // --time-limit: a watcher stops the render like Ctrl-C, but the run counts as complete.
     let interrupted = Arc::new(AtomicBool::new(false));
     if let Some(limit) = a.time_limit {
@@ -203,97 +237,45 @@ pub fn run(a: RenderArgs) -> Result<()> {
             }
         });
     }
-    let total = width as u64 * height as u64 * spp as u64;
+    // Work per iteration, in the units the progress bar counts.
+    let per_iteration = match estimator {
+        Estimator::Path => npix,
+        Estimator::Light | Estimator::Sppm => settings.photons,
+    };
     let bar = if a.quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new(total)
+        ProgressBar::new(per_iteration * iterations as u64)
     };
     bar.set_style(
         ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {wide_bar} {percent}% ({eta} left)",
+            "{spinner} [{elapsed_precise}] {wide_bar} {percent}% ({eta} left) {msg}",
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let t1 = Instant::now();
-    // (image, layers, samples or photons done, stopped early, invalid samples, per-pixel count)
-    let (image, layer_images, done, cancelled, invalid, spp_done) = match a.integrator {
-        Integrator::Pt => {
-            let filter = film_settings.filter.into();
-            let job = RenderJob {
-                scene: &rscene,
-                camera: &camera,
-                integrator: &integrator,
-                spp,
-                seed: a.seed,
-                filter,
-                layers: layers.as_ref(),
-            };
-            let stats =
-                pool.install(|| render_film(&job, &mut film, &cancel, &|d| bar.set_position(d)));
-            let li = (0..n_layers).map(|k| film.layer(k)).collect();
-            (
-                film.image(),
-                li,
-                stats.samples,
-                stats.cancelled,
-                stats.invalid,
-                film.min_spp() as f64,
-            )
+    let mut last_preview: Option<Instant> = None;
+    while session.stats().iterations < iterations && !session.is_cancelled() {
+        let base = session.stats().iterations as u64 * per_iteration;
+        pool.install(|| session.iterate_with(&|d| bar.set_position(base + d.min(per_iteration))));
+        let st = session.stats();
+        bar.set_message(format!(
+            "{} it, {:.0} ms/it",
+            st.iterations,
+            st.last_iteration.as_secs_f64() * 1e3
+        ));
+        if let Some(p) = &a.preview
+            && last_preview.is_none_or(|t| t.elapsed().as_secs_f64() >= 1.0)
+        {
+            write_image(p, &session.image(), &[]).context("cannot write the preview")?;
+            last_preview = Some(Instant::now());
         }
-        Integrator::Sppm => {
-            let iterations = a.iterations.unwrap_or(spp);
-            let photons = a.photons.unwrap_or(width as u64 * height as u64);
-            if a.radius.is_some_and(|r| r.is_nan() || r <= 0.0) {
-                bail!("--radius must be positive");
-            }
-            let s = SppmSettings {
-                path: settings,
-                photons,
-                alpha: 2.0 / 3.0,
-                radius: a.radius,
-                direct_nee: a.nee,
-            };
-            let mut sppm = Sppm::new(&rscene, &camera, s, a.seed, layers.as_ref());
-            bar.set_length(iterations as u64);
-            let mut done = 0;
-            while done < iterations && !cancel.load(Ordering::Relaxed) {
-                pool.install(|| sppm.iterate());
-                done += 1;
-                bar.set_position(done as u64);
-            }
-            (
-                sppm.image(),
-                vec![],
-                done as u64 * photons,
-                done < iterations,
-                0,
-                done as f64,
-            )
-        }
-        Integrator::Lt => {
-            let tracer = LightTracer { settings };
-            let job = LightJob {
-                scene: &rscene,
-                camera: &camera,
-                tracer: &tracer,
-                photons: total,
-                seed: a.seed,
-                layers: layers.as_ref(),
-            };
-            let (image, li, traced) =
-                pool.install(|| render_light_paths(&job, &cancel, &|d| bar.set_position(d)));
-            let npix = (width as u64 * height as u64) as f64;
-            (image, li, traced, traced < total, 0, traced as f64 / npix)
-        }
-    };
+    }
     let render_s = t1.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    let named: Vec<(String, pathspace_render::RgbImage)> = layers
-        .iter()
-        .flat_map(|l| l.names.iter().cloned())
-        .zip(layer_images)
-        .collect();
+    let stats = session.stats();
+    let cancelled = stats.iterations < iterations;
+    let (image, named) = session.images();
     if !named.is_empty()
         && !a
             .output
@@ -305,24 +287,34 @@ pub fn run(a: RenderArgs) -> Result<()> {
             a.output.display()
         );
     }
+    if let Some(p) = &a.preview {
+        write_image(p, &image, &[]).context("cannot write the preview")?;
+    }
     write_image(&a.output, &image, &named).with_context(|| "cannot write the image".to_string())?;
-    let unit = if a.integrator == Integrator::Sppm {
-        "photons"
-    } else if a.integrator == Integrator::Pt {
-        "samples"
-    } else {
-        "light paths"
+    let per_pixel = session.per_pixel();
+    let unit = match estimator {
+        Estimator::Path => "samples",
+        Estimator::Light => "light paths",
+        Estimator::Sppm => "photons",
     };
+    let records = session.records().map_or(String::new(), |r| {
+        format!(
+            ", {} path records ({:.1} MiB, {:.1} bytes each)",
+            r.len(),
+            r.bytes() as f64 / (1 << 20) as f64,
+            r.bytes_per_record()
+        )
+    });
     eprintln!(
-        "{}: {}x{} at {:.1} {}{} in {:.2} s (scene setup {:.2} s), {:.3} M {unit}/s{}",
+        "{}: {}x{} at {:.1} {}{} in {:.2} s (scene setup {:.2} s), {:.3} M {unit}/s, {:.1} ms per iteration{}{}",
         a.output.display(),
         width,
         height,
-        spp_done,
-        match a.integrator {
-            Integrator::Pt => "samples per pixel",
-            Integrator::Lt => "light paths per pixel",
-            Integrator::Sppm => "iterations",
+        per_pixel,
+        match estimator {
+            Estimator::Path => "samples per pixel",
+            Estimator::Light => "light paths per pixel",
+            Estimator::Sppm => "iterations",
         },
         match (cancelled, interrupted.load(Ordering::SeqCst)) {
             (false, _) => "",
@@ -331,17 +323,18 @@ pub fn run(a: RenderArgs) -> Result<()> {
         },
         render_s,
         build_s,
-        done as f64 / render_s.max(1e-9) / 1e6,
-        if invalid > 0 {
-            format!(", {invalid} invalid samples dropped")
+        stats.samples as f64 / render_s.max(1e-9) / 1e6,
+        stats.mean_iteration().as_secs_f64() * 1e3,
+        records,
+        if stats.invalid > 0 {
+            format!(", {} invalid samples dropped", stats.invalid)
         } else {
             String::new()
         }
     );
-    // Stopped by the time limit: a complete run of shorter length.
     if cancelled && interrupted.load(Ordering::SeqCst) {
         bail!(
-            "interrupted; wrote the image rendered so far ({spp_done:.1} per pixel or iterations)"
+            "interrupted; wrote the image rendered so far ({per_pixel:.1} per pixel or iterations)"
         );
     }
     Ok(())

@@ -322,9 +322,9 @@ fn expr_errors_name_the_column_and_exit_nonzero() {
 }
 
 #[test]
-fn layers_are_written_as_exr_channels_for_both_integrators() {
+fn layers_are_written_as_exr_channels_for_every_integrator() {
     let dir = temp_dir("layers");
-    for integrator in ["pt", "lt"] {
+    for integrator in ["pt", "lt", "sppm"] {
         let out = dir.join(format!("{integrator}.exr"));
         let o = bin()
             .arg("render")
@@ -354,6 +354,13 @@ fn layers_are_written_as_exr_channels_for_both_integrators() {
         for layer in ["caustics", "direct"] {
             let img = pathspace_render::read_exr(&out, Some(layer)).unwrap();
             assert_eq!((img.width, img.height), (32, 24));
+            // (The path tracer cannot find the spot light's caustic: L is a point.)
+            if integrator != "pt" || layer == "direct" {
+                assert!(
+                    img.mean().max_element() > 0.0,
+                    "{integrator}: {layer} is empty"
+                );
+            }
         }
     }
     let o = bin()
@@ -403,5 +410,49 @@ fn time_limit_stops_every_integrator_and_succeeds() {
         let img = pathspace_render::read_exr(&out, None).unwrap();
         assert!(img.mean().min_element() > 0.0, "{integrator}: empty image");
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn preview_png_is_rewritten_while_rendering_and_left_complete() {
+    let dir = temp_dir("preview");
+    let (out, preview) = (dir.join("out.exr"), dir.join("preview.png"));
+    let o = bin()
+        .arg("render")
+        .arg(workspace().join("scenes/cornell-box.xml"))
+        .args(["--spp", "1000000", "--width", "40", "--height", "30", "-q"])
+        .args(["--integrator", "sppm", "--time-limit", "2.5", "--preview"])
+        .arg(&preview)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("ms per iteration"), "{}", stderr(&o));
+    let png = image::open(&preview)
+        .expect("the preview is a PNG")
+        .to_rgb8();
+    assert_eq!(png.dimensions(), (40, 30));
+    // Only the two images are left: previews are replaced atomically.
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["out.exr", "preview.png"]);
+    let o = bin()
+        .arg("render")
+        .arg(workspace().join("scenes/cornell-box.xml"))
+        .args(["--spp", "1", "--preview", "p.exr", "-o"])
+        .arg(dir.join("x.exr"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("--preview writes PNG"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("x.exr").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -13,7 +13,7 @@ pub use ast::{KindSet, Node, ObjectSet, Pattern, VertexPred};
 pub use error::PatternError;
 pub use names::Names;
 pub use parse::parse;
-pub use token::{Event, Kind, NO_OBJECT, PathPrefix, Token};
+pub use token::{Event, Kind, MAX_PATH, NO_OBJECT, PathPrefix, Token};
 pub mod describe;
 pub mod dfa;
 pub mod lpe;

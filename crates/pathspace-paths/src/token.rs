@@ -141,6 +141,21 @@ impl PathPrefix {
         }
     }
 
+    /// Remove every token.
+    #[inline]
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    /// Replace the last token (no-op when empty): a vertex's token is known only once the
+    /// path scatters there.
+    #[inline]
+    pub fn set_last(&mut self, t: Token) {
+        if self.len > 0 {
+            self.tokens[self.len as usize - 1] = t;
+        }
+    }
+
     /// The tokens.
     #[inline]
     pub fn as_slice(&self) -> &[Token] {

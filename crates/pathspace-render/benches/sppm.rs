@@ -8,6 +8,7 @@ use pathspace_render::{
     SppmSettings, render_light_paths,
 };
 use std::path::Path;
+use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 fn caustic_box() -> RenderScene {
@@ -31,21 +32,26 @@ fn sppm(c: &mut Criterion) {
         names: exprs.iter().map(|e| e.to_string()).collect(),
         set: FilterSet::compile(&patterns).unwrap(),
     };
-    let settings = SppmSettings {
-        path: PathSettings::from_mitsuba(12, 5),
-        photons: 50_000,
-        alpha: 2.0 / 3.0,
-        radius: None,
-        direct_nee: false,
-    };
+    let settings = SppmSettings::new(PathSettings::from_mitsuba(12, 5), 50_000);
+    let (scene, layers) = (Arc::new(scene), Arc::new(layers));
     let mut g = c.benchmark_group("sppm/caustic-box-256");
     g.sample_size(10);
     g.throughput(Throughput::Elements(1));
-    for (name, l) in [
-        ("iteration", None),
-        ("iteration_with_4_layers", Some(&layers)),
+    let records = SppmSettings {
+        records: 256 << 20,
+        ..settings
+    };
+    for (name, l, s) in [
+        ("iteration", None, settings),
+        ("iteration_with_4_layers", Some(layers.clone()), settings),
+        ("iteration_with_records", None, records),
+        (
+            "iteration_with_4_layers_and_records",
+            Some(layers.clone()),
+            records,
+        ),
     ] {
-        let mut s = Sppm::new(&scene, &camera, settings, 1, l);
+        let mut s = Sppm::new(scene.clone(), camera.clone(), s, 1, l);
         s.iterate();
         g.bench_function(name, |b| b.iter(|| s.iterate()));
     }

@@ -11,14 +11,19 @@ pub mod layers;
 pub mod light;
 pub mod render;
 pub mod scene;
+pub mod session;
 
 pub use camera::PerspectiveCamera;
 pub use film::{Film, PixelFilter};
 pub use image_io::{RgbImage, read_exr, write_image};
 pub use integrator::light::LightTracer;
 pub use integrator::path::PathTracer;
-pub use integrator::sppm::{Sppm, SppmSettings};
+pub use integrator::sppm::{PathRecords, Record, RecordBlock, Sppm, SppmSettings, SppmTimings};
 pub use integrator::{PathSettings, PixelIntegrator};
 pub use layers::{Layers, MAX_LAYERS};
-pub use render::{LightJob, RenderJob, RenderStats, render_film, render_light_paths};
+pub use render::{
+    LightJob, RenderJob, RenderStats, light_images, render_film, render_light_paths,
+    splat_light_paths,
+};
 pub use scene::RenderScene;
+pub use session::{Estimator, Session, SessionSettings, SessionStats};

@@ -132,25 +132,28 @@ const SPLAT_CHUNKS: u64 = 16;
 /// Photons traced between cancellation checks.
 const PHOTON_BATCH: u64 = 4096;
 
-/// Trace `job.photons` light paths (stopping early if `cancel` is set); returns the beauty
-/// image, one image per layer, and the number of photons traced. `progress` receives photons
-/// finished so far.
-pub fn render_light_paths(
+/// Trace light paths `first..first + job.photons` (path k uses stream k, so a range split
+/// into parts gives the same paths), adding their splats to `sums` (per pixel: beauty, then
+/// each layer); stops early if `cancel` is set. Returns the number of paths traced.
+pub fn splat_light_paths(
     job: &LightJob,
+    first: u64,
+    sums: &mut [Rgb],
     cancel: &AtomicBool,
     progress: &(dyn Fn(u64) + Sync),
-) -> (RgbImage, Vec<RgbImage>, u64) {
+) -> u64 {
     let (w, h) = (job.camera.width(), job.camera.height());
     let npix = (w * h) as usize;
     let nl = job.layers.map_or(0, |l| l.len().min(MAX_LAYERS));
     let channels = 1 + nl;
+    assert_eq!(sums.len(), npix * channels, "splat buffer size");
     let done = AtomicU64::new(0);
     let chunks: Vec<(Vec<Rgb>, u64)> = (0..SPLAT_CHUNKS)
         .into_par_iter()
         .map(|c| {
             let (begin, end) = (
-                job.photons * c / SPLAT_CHUNKS,
-                job.photons * (c + 1) / SPLAT_CHUNKS,
+                first + job.photons * c / SPLAT_CHUNKS,
+                first + job.photons * (c + 1) / SPLAT_CHUNKS,
             );
             let mut buf = vec![Rgb::ZERO; npix * channels];
             let mut traced = 0;
@@ -183,25 +186,47 @@ pub fn render_light_paths(
             (buf, traced)
         })
         .collect();
-    let traced: u64 = chunks.iter().map(|c| c.1).sum();
+    for (buf, _) in &chunks {
+        for (s, v) in sums.iter_mut().zip(buf) {
+            *s += *v;
+        }
+    }
+    chunks.iter().map(|c| c.1).sum()
+}
+
+/// Light-tracing splat sums as images: each of `channels` images gets every `channels`-th
+/// value, scaled by pixels per traced path.
+pub fn light_images(sums: &[Rgb], channels: usize, w: u32, h: u32, traced: u64) -> Vec<RgbImage> {
+    let npix = (w * h) as usize;
     let scale = if traced > 0 {
         npix as f32 / traced as f32
     } else {
         0.0
     };
-    let mut images: Vec<RgbImage> = (0..channels)
-        .map(|_| RgbImage::new(w as usize, h as usize))
-        .collect();
-    for (buf, _) in &chunks {
-        for (p, vals) in buf.chunks_exact(channels).enumerate() {
-            for (c, v) in vals.iter().enumerate() {
-                images[c].pixels[p] += *v;
+    (0..channels)
+        .map(|c| {
+            let mut img = RgbImage::new(w as usize, h as usize);
+            for (p, out) in img.pixels.iter_mut().enumerate() {
+                *out = sums[p * channels + c] * scale;
             }
-        }
-    }
-    for img in &mut images {
-        img.pixels.iter_mut().for_each(|p| *p *= scale);
-    }
+            img
+        })
+        .collect()
+}
+
+/// Trace `job.photons` light paths (stopping early if `cancel` is set); returns the beauty
+/// image, one image per layer, and the number of photons traced. `progress` receives photons
+/// finished so far.
+pub fn render_light_paths(
+    job: &LightJob,
+    cancel: &AtomicBool,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (RgbImage, Vec<RgbImage>, u64) {
+    let (w, h) = (job.camera.width(), job.camera.height());
+    let channels = 1 + job.layers.map_or(0, |l| l.len().min(MAX_LAYERS));
+    let mut sums = vec![Rgb::ZERO; (w * h) as usize * channels];
+    let traced = splat_light_paths(job, 0, &mut sums, cancel, progress);
+    let mut images = light_images(&sums, channels, w, h, traced);
     let beauty = images.remove(0);
     (beauty, images, traced)
 }

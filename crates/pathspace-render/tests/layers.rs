@@ -9,6 +9,7 @@ use pathspace_render::{
     RenderJob, RenderScene, RgbImage, render_film, render_light_paths,
 };
 use std::path::Path;
+use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 fn caustic_box() -> RenderScene {
@@ -145,23 +146,18 @@ fn partitioning_layers_sum_to_the_beauty_image_in_sppm() {
     let scene = caustic_box();
     let l = layers(&scene, &PARTITION);
     let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
-    let settings = SppmSettings {
-        path: PathSettings::from_mitsuba(12, 5),
-        photons: 20_000,
-        alpha: 2.0 / 3.0,
-        radius: None,
-        direct_nee: false,
-    };
+    let settings = SppmSettings::new(PathSettings::from_mitsuba(12, 5), 20_000);
+    let (scene, l) = (Arc::new(scene), Arc::new(l));
     for nee in [false, true] {
         let mut sppm = Sppm::new(
-            &scene,
-            &camera,
+            scene.clone(),
+            camera.clone(),
             SppmSettings {
                 direct_nee: nee,
                 ..settings
             },
             5,
-            Some(&l),
+            Some(l.clone()),
         );
         for _ in 0..4 {
             sppm.iterate();
@@ -183,20 +179,15 @@ fn sppm_and_layers_are_independent_of_the_thread_count() {
     let scene = caustic_box();
     let l = layers(&scene, &PARTITION);
     let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
-    let settings = SppmSettings {
-        path: PathSettings::from_mitsuba(12, 5),
-        photons: 10_000,
-        alpha: 2.0 / 3.0,
-        radius: None,
-        direct_nee: false,
-    };
+    let settings = SppmSettings::new(PathSettings::from_mitsuba(12, 5), 10_000);
+    let (scene, l) = (Arc::new(scene), Arc::new(l));
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap()
             .install(|| {
-                let mut s = Sppm::new(&scene, &camera, settings, 7, Some(&l));
+                let mut s = Sppm::new(scene.clone(), camera.clone(), settings, 7, Some(l.clone()));
                 s.iterate();
                 s.iterate();
                 (s.image(), s.layer(3))

@@ -14,6 +14,7 @@ use pathspace_render::{
 };
 use pathspace_render::{Sppm, SppmSettings};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 fn refs() -> PathBuf {
@@ -249,14 +250,9 @@ fn sppm_converges_to_mitsuba_reference_on_cornell_box() {
     let f = scene.scene.settings.film;
     let camera = PerspectiveCamera::new(&scene.scene.camera, f.width, f.height, 0.0);
     let i = &scene.scene.settings.integrator;
-    let settings = SppmSettings {
-        path: PathSettings::from_mitsuba(i.max_depth, i.rr_depth),
-        photons: 50_000,
-        alpha: 2.0 / 3.0,
-        radius: None,
-        direct_nee: false,
-    };
-    let mut sppm = Sppm::new(&scene, &camera, settings, 1, None);
+    let settings = SppmSettings::new(PathSettings::from_mitsuba(i.max_depth, i.rr_depth), 50_000);
+    let scene = Arc::new(scene);
+    let mut sppm = Sppm::new(scene.clone(), camera.clone(), settings, 1, None);
     let mut errors = vec![];
     for target in [4, 16, 48] {
         while sppm.iterations() < target {
@@ -280,8 +276,8 @@ fn sppm_converges_to_mitsuba_reference_on_cornell_box() {
     );
     // With next-event estimation for direct light the same holds.
     let mut nee = Sppm::new(
-        &scene,
-        &camera,
+        scene,
+        camera,
         SppmSettings {
             direct_nee: true,
             ..settings

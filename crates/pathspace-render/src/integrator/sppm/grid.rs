@@ -1,17 +1,30 @@
 //! A uniform hash grid over visible points (pbrt-v4 §Stochastic Progressive Photon Mapping):
 //! each point is entered in every cell its search sphere overlaps; entries are sorted by cell,
-//! so the grid is a deterministic function of the points whatever the thread count.
+//! so the grid is a deterministic function of the points whatever the thread count. Entries
+//! carry the point's position and squared radius, so that the range test of a photon touches
+//! only the cell's own contiguous memory.
 
 use pathspace_math::{Bounds3, Vec3};
 use rayon::prelude::*;
 
-/// Cells → visible point indices, in compressed rows.
+/// A visible point as the grid stores it.
+#[derive(Clone, Copy, Debug)]
+pub struct GridPoint {
+    /// Position.
+    pub p: Vec3,
+    /// Squared search radius.
+    pub r2: f32,
+    /// Index of the pixel.
+    pub index: u32,
+}
+
+/// Cells → visible points, in compressed rows.
 pub struct HashGrid {
     origin: Vec3,
     inv_cell: f32,
     size: usize,
     starts: Vec<u32>,
-    entries: Vec<u32>,
+    entries: Vec<GridPoint>,
 }
 
 fn hash(c: [i32; 3], size: usize) -> usize {
@@ -24,14 +37,17 @@ fn hash(c: [i32; 3], size: usize) -> usize {
 impl HashGrid {
     /// Build over points `p` with radii `r` (points with radius 0 are left out).
     pub fn build(points: &[(Vec3, f32)]) -> Self {
-        let live: Vec<usize> = (0..points.len()).filter(|&i| points[i].1 > 0.0).collect();
+        let live: Vec<u32> = (0..points.len() as u32)
+            .filter(|&i| points[i as usize].1 > 0.0)
+            .collect();
         let bounds = live.iter().fold(Bounds3::EMPTY, |b, &i| {
-            b.union(Bounds3::new(
-                points[i].0 - Vec3::splat(points[i].1),
-                points[i].0 + Vec3::splat(points[i].1),
-            ))
+            let (p, r) = points[i as usize];
+            b.union(Bounds3::new(p - Vec3::splat(r), p + Vec3::splat(r)))
         });
-        let max_r = live.iter().map(|&i| points[i].1).fold(0.0f32, f32::max);
+        let max_r = live
+            .iter()
+            .map(|&i| points[i as usize].1)
+            .fold(0.0f32, f32::max);
         let size = (2 * live.len()).max(1);
         let cell = (2.0 * max_r).max(1e-6);
         let origin = if bounds.is_empty() {
@@ -46,28 +62,43 @@ impl HashGrid {
             starts: vec![0; size + 1],
             entries: vec![],
         };
-        // Cell entries built and sorted in parallel; (cell, point) pairs are unique, so the
-        // sorted order, and the grid, do not depend on the thread count.
-        let mut pairs: Vec<(u32, u32)> = live
+        // (cell, point) pairs in point order, then a counting sort by cell: the grid is a
+        // function of the points alone, whatever the thread count.
+        let pairs: Vec<(u32, u32)> = live
             .par_iter()
             .flat_map_iter(|&i| {
-                let (p, r) = points[i];
+                let (p, r) = points[i as usize];
                 let (lo, hi) = (g.cell_of(p - Vec3::splat(r)), g.cell_of(p + Vec3::splat(r)));
                 (lo[2]..=hi[2]).flat_map(move |z| {
                     (lo[1]..=hi[1]).flat_map(move |y| {
-                        (lo[0]..=hi[0]).map(move |x| (hash([x, y, z], size) as u32, i as u32))
+                        (lo[0]..=hi[0]).map(move |x| (hash([x, y, z], size) as u32, i))
                     })
                 })
             })
             .collect();
-        pairs.par_sort_unstable();
         for &(h, _) in &pairs {
             g.starts[h as usize + 1] += 1;
         }
         for i in 0..size {
             g.starts[i + 1] += g.starts[i];
         }
-        g.entries = pairs.into_iter().map(|(_, i)| i).collect();
+        let mut cursor = g.starts.clone();
+        let empty = GridPoint {
+            p: Vec3::ZERO,
+            r2: 0.0,
+            index: 0,
+        };
+        g.entries = vec![empty; pairs.len()];
+        for &(h, i) in &pairs {
+            let (p, r) = points[i as usize];
+            let slot = &mut cursor[h as usize];
+            g.entries[*slot as usize] = GridPoint {
+                p,
+                r2: r * r,
+                index: i,
+            };
+            *slot += 1;
+        }
         g
     }
 
@@ -78,7 +109,7 @@ impl HashGrid {
 
     /// Visible points whose cell list includes the cell of `p` (candidates; test the radius).
     #[inline]
-    pub fn candidates(&self, p: Vec3) -> &[u32] {
+    pub fn candidates(&self, p: Vec3) -> &[GridPoint] {
         let h = hash(self.cell_of(p), self.size);
         &self.entries[self.starts[h] as usize..self.starts[h + 1] as usize]
     }

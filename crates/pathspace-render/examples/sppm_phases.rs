@@ -1,0 +1,61 @@
+//! Prints SPPM phase timings on the caustic box (profiling aid).
+use pathspace_render::{PathSettings, PerspectiveCamera, RenderScene, Sppm, SppmSettings};
+use std::sync::Arc;
+fn main() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/caustic-box.xml");
+    let scene = Arc::new(RenderScene::new(
+        pathspace_scene::io::load_mitsuba(&path, &[]).unwrap(),
+    ));
+    let camera = PerspectiveCamera::new(&scene.scene.camera, 256, 256, 0.0);
+    let rec: usize = std::env::args().nth(1).map_or(0, |a| a.parse().unwrap());
+    let s = SppmSettings {
+        records: rec << 20,
+        ..SppmSettings::new(PathSettings::from_mitsuba(12, 5), 50_000)
+    };
+    let names = pathspace_paths::Names::new(
+        scene.scene.objects.iter().map(|o| o.name.clone()).collect(),
+        vec![],
+    );
+    let exprs = ["L S+ X E", "L D E", "L X X+ E", "L X* S^R_mirror E"];
+    let pats: Vec<_> = exprs
+        .iter()
+        .map(|e| pathspace_paths::parse(e, &names).unwrap())
+        .collect();
+    let layers = std::env::args().nth(2).filter(|a| a == "l").map(|_| {
+        Arc::new(pathspace_render::Layers {
+            names: exprs.iter().map(|e| e.to_string()).collect(),
+            set: pathspace_paths::FilterSet::compile(&pats).unwrap(),
+        })
+    });
+    let mut sppm = Sppm::new(scene, camera, s, 1, layers);
+    let mut sum = [0.0f64; 4];
+    let n: usize = std::env::var("N").map_or(30, |v| v.parse().unwrap());
+    for i in 0..n + 2 {
+        sppm.iterate();
+        let t = sppm.timings();
+        if i >= 2 {
+            let v = [t.eye, t.grid, t.photons, t.update];
+            for k in 0..4 {
+                sum[k] = if i == 2 { v[k] } else { sum[k].min(v[k]) };
+            }
+        }
+    }
+    let tot: f64 = sum.iter().sum();
+    println!(
+        "min: eye {:.1} ms grid {:.1} ms photons {:.1} ms update {:.1} ms  => {:.2} it/s",
+        sum[0] * 1e3,
+        sum[1] * 1e3,
+        sum[2] * 1e3,
+        sum[3] * 1e3,
+        1.0 / tot
+    );
+    if let Some(r) = sppm.records() {
+        println!(
+            "records {} bytes/rec {:.1} MiB {:.1}",
+            r.len(),
+            r.bytes_per_record(),
+            r.bytes() as f64 / 1048576.0
+        );
+    }
+}

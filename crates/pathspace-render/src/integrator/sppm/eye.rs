@@ -1,0 +1,128 @@
+//! The eye pass: one camera path per pixel through specular vertices to its first diffuse or
+//! glossy vertex (the visible point), collecting emission on the way (light no photon can
+//! bring: `L S* E`) and, optionally, next-event direct light at the visible point.
+
+use super::{MAX_SUFFIX, Sppm, VisiblePoint};
+use crate::bsdf::Mode;
+use crate::integrator::direct::sample_light;
+use crate::layers::{EYE, Layers, MAX_LAYERS, light_token, scatter_token};
+use pathspace_math::ray::spawn_ray;
+use pathspace_math::{Pcg32, Rgb, Vec2};
+use pathspace_paths::{Direction, MatchState, Token};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// File `value` under the layers matched by `first` (light side), then `mid`, then the eye
+/// suffix `tokens` (eye first).
+fn add_to_layers(l: &Layers, first: &[Token], tokens: &[Token], value: Rgb, out: &mut [Rgb]) {
+    let mut s: MatchState = l.set.start(Direction::FromLight);
+    for &t in first {
+        s = l.set.step(Direction::FromLight, s, t);
+    }
+    for &t in tokens.iter().rev() {
+        s = l.set.step(Direction::FromLight, s, t);
+    }
+    let mut vals = [Rgb::ZERO; MAX_LAYERS];
+    l.add(Direction::FromLight, s, value, &mut vals);
+    out.iter_mut().zip(vals).for_each(|(o, v)| *o += v);
+}
+
+impl Sppm {
+    /// Trace this iteration's camera paths; false when cancelled (nothing is committed then).
+    pub(super) fn eye_pass(&mut self, cancel: &AtomicBool) -> bool {
+        let (scene, camera, settings) = (&*self.scene, &self.camera, self.settings);
+        let layers = self.layers.as_deref();
+        let (w, it, seed, nl) = (camera.width(), self.iterations, self.seed, self.n_layers());
+        let footprint = 2.0 * camera.pixel_angle();
+        let stride = self.stride();
+        let mut layer_ld = std::mem::take(&mut self.layer_ld_iter);
+        self.pixels
+            .par_iter_mut()
+            .zip(self.vps.par_iter_mut())
+            .zip(self.ld_iter.par_iter_mut())
+            .zip(layer_ld.par_chunks_mut(stride))
+            .enumerate()
+            .for_each(|(i, (((px, vp_out), ld), ld_layer))| {
+                *vp_out = None;
+                *ld = Rgb::ZERO;
+                ld_layer.iter_mut().for_each(|v| *v = Rgb::ZERO);
+                let ld_layer = &mut ld_layer[..nl];
+                if cancel.load(Ordering::Relaxed) {
+                    return;
+                }
+                let mut rng = Pcg32::for_sample(seed, i as u64, 2 * it as u64);
+                let raster =
+                    Vec2::new((i as u32 % w) as f32, (i as u32 / w) as f32) + rng.next_2d();
+                let mut ray = camera.generate_ray(raster);
+                let mut beta = Rgb::ONE;
+                let mut tokens = [EYE; MAX_SUFFIX];
+                let mut len = 1usize;
+                let mut depth = 0u32;
+                while let Some(si) = scene.intersect(&ray) {
+                    if let Some((_, le)) = scene.emitted(&si) {
+                        *ld += beta * le;
+                        if let Some(l) = layers {
+                            let first = [light_token(si.object)];
+                            add_to_layers(l, &first, &tokens[..len], beta * le, ld_layer);
+                        }
+                    }
+                    if settings.path.max_depth.is_some_and(|m| depth + 1 >= m) {
+                        break;
+                    }
+                    let bsdf = scene.bsdf(&si);
+                    let wo = si.to_local(si.wo);
+                    if bsdf.has_smooth() {
+                        if settings.direct_nee
+                            && let Some(d) = sample_light(scene, &si, &bsdf, wo, &mut rng, false)
+                        {
+                            *ld += beta * d.total();
+                            if let Some(l) = layers {
+                                let light = light_token(scene.lights.objects[d.light]);
+                                for (lobe, f) in
+                                    d.f.values
+                                        .iter()
+                                        .filter_map(|(lb, f)| lb.map(|lb| (lb, *f)))
+                                {
+                                    let at = scatter_token(lobe, d.wi, si.wo, si.ng, si.object);
+                                    let value = beta * f * d.li;
+                                    add_to_layers(l, &[light, at], &tokens[..len], value, ld_layer);
+                                }
+                            }
+                        }
+                        if px.radius == 0.0 {
+                            px.radius = footprint * (si.p - camera.position()).length();
+                        }
+                        *vp_out = Some(VisiblePoint {
+                            p: si.p,
+                            ng: si.ng,
+                            object: si.object,
+                            wo,
+                            wo_world: si.wo,
+                            frame: si.frame,
+                            bsdf,
+                            beta,
+                            eye_segments: depth + 1,
+                            eye_tokens: tokens,
+                            eye_len: len as u8,
+                        });
+                        break;
+                    }
+                    let Some(bs) = bsdf.sample(wo, rng.next_f32(), rng.next_2d(), Mode::Radiance)
+                    else {
+                        break;
+                    };
+                    let wi = si.to_world(bs.wi);
+                    if len == MAX_SUFFIX {
+                        break;
+                    }
+                    tokens[len] = scatter_token(bs.lobe, wi, si.wo, si.ng, si.object);
+                    len += 1;
+                    beta *= bs.weight;
+                    ray = spawn_ray(si.p, si.ng, wi);
+                    depth += 1;
+                }
+            });
+        self.layer_ld_iter = layer_ld;
+        !cancel.load(Ordering::Relaxed)
+    }
+}

@@ -1,0 +1,347 @@
+//! The photon pass: light paths traced from lights chosen by power, each carrying its token
+//! prefix and the layers' automaton state; at every diffuse or glossy vertex the photon is
+//! offered to the visible points around it.
+
+use super::grid::HashGrid;
+use super::records::RecordBlock;
+use super::{Sppm, SppmSettings};
+use crate::bsdf::Mode;
+use crate::layers::{Layers, light_token, scatter_token};
+use crate::scene::RenderScene;
+use pathspace_math::ray::spawn_ray;
+use pathspace_math::{Pcg32, Ray, Rgb, Vec3};
+use pathspace_paths::{Direction, Event, Kind, MAX_PATH, MatchState, PathPrefix, Token};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// A photon at a vertex, as offered to the visible points.
+pub struct Photon {
+    /// Where it is.
+    pub p: Vec3,
+    /// Unit direction back towards where it came from.
+    pub wi: Vec3,
+    /// Power arriving.
+    pub power: Rgb,
+    /// Segments from the light to here.
+    pub segments: u32,
+    /// The layers' state after the vertices before this one.
+    pub state: Option<MatchState>,
+}
+
+/// The light sub-path so far, inline: tokens, positions and powers of its vertices, and which
+/// of them received a deposit. Full paths stop being recorded (not traced) at [`MAX_PATH`].
+pub struct PhotonPath {
+    /// Tokens, light first; the last vertex's token names only its object until it scatters.
+    pub prefix: PathPrefix,
+    /// Vertex positions, parallel to `prefix`.
+    pub vertices: [Vec3; MAX_PATH],
+    /// Power arriving at each vertex (emitted power at the light).
+    pub powers: [Rgb; MAX_PATH],
+    /// Bit i: a deposit was made at vertex i.
+    pub landed: u64,
+}
+
+impl PhotonPath {
+    /// An empty path (reused from photon to photon: the arrays are large).
+    pub fn new() -> Self {
+        Self {
+            prefix: PathPrefix::new(),
+            vertices: [Vec3::ZERO; MAX_PATH],
+            powers: [Rgb::ZERO; MAX_PATH],
+            landed: 0,
+        }
+    }
+
+    fn push(&mut self, t: Token, p: Vec3, power: Rgb) -> bool {
+        let i = self.prefix.len();
+        if self.prefix.push(t) {
+            self.vertices[i] = p;
+            self.powers[i] = power;
+            true
+        } else {
+            false
+        }
+    }
+}
+
+/// Trace one photon, building its sub-path in `path`. `deposit` is called at every diffuse or
+/// glossy vertex.
+pub fn trace_photon(
+    scene: &RenderScene,
+    s: &SppmSettings,
+    layers: Option<&Layers>,
+    rng: &mut Pcg32,
+    path: &mut PhotonPath,
+    deposit: &mut impl FnMut(&Photon),
+) {
+    path.prefix.clear();
+    path.landed = 0;
+    let lights = &scene.lights;
+    if lights.is_empty() {
+        return;
+    }
+    let (li, pmf, _) = lights.select(rng.next_f32());
+    let (u1, u2) = (rng.next_2d(), rng.next_2d());
+    let Some(e) = lights.lights[li].sample_le(u1, u2, scene.center, scene.radius) else {
+        return;
+    };
+    let light = light_token(lights.objects[li]);
+    let mut power = e.weight / pmf;
+    path.push(light, e.p, power);
+    let mut state = layers.map(|l| {
+        l.set.step(
+            Direction::FromLight,
+            l.set.start(Direction::FromLight),
+            light,
+        )
+    });
+    let mut ray = if e.n == Vec3::ZERO {
+        Ray::new(e.p, e.d)
+    } else {
+        spawn_ray(e.p, e.n, e.d)
+    };
+    // Segments from the light to the current vertex.
+    let mut depth = 1u32;
+    let mut eta = 1.0f32;
+    let mut throughput = Rgb::ONE;
+    while let Some(si) = scene.intersect(&ray) {
+        let bsdf = scene.bsdf(&si);
+        let vertex = path.prefix.len();
+        let recorded = path.push(Token::new(Kind::D, Event::None, si.object.0), si.p, power);
+        if bsdf.has_smooth() && (!s.direct_nee || depth > 1) {
+            deposit(&Photon {
+                p: si.p,
+                wi: si.wo,
+                power,
+                segments: depth,
+                state,
+            });
+            if recorded {
+                path.landed |= 1 << vertex;
+            }
+        }
+        // A deposit needs at least one eye segment after it.
+        if s.path.max_depth.is_some_and(|m| depth + 1 >= m) {
+            break;
+        }
+        let wo = si.to_local(si.wo);
+        let Some(bs) = bsdf.sample(wo, rng.next_f32(), rng.next_2d(), Mode::Importance) else {
+            break;
+        };
+        let wi = si.to_world(bs.wi);
+        let token = scatter_token(bs.lobe, si.wo, wi, si.ng, si.object);
+        if recorded {
+            path.prefix.set_last(token);
+        }
+        if let (Some(l), Some(st)) = (layers, &mut state) {
+            *st = l.set.step(Direction::FromLight, *st, token);
+        }
+        power *= bs.weight;
+        throughput *= bs.weight;
+        eta *= bs.eta;
+        ray = spawn_ray(si.p, si.ng, wi);
+        depth += 1;
+        if depth > s.path.rr_depth {
+            let q = (throughput.max_element() * eta * eta).min(0.95);
+            if rng.next_f32() >= q {
+                break;
+            }
+            power /= q;
+            throughput /= q;
+        }
+        if power.max_element() == 0.0 {
+            break;
+        }
+    }
+}
+
+/// Deposits of one range of photons, in photon order: pixel and flux, and with layers, per
+/// lobe of the visible point's BSDF, the flux and the mask of layers the full path matches.
+#[derive(Default)]
+pub struct DepositChunk {
+    pixel: Vec<u32>,
+    phi: Vec<Rgb>,
+    lobes: Vec<[(u16, Rgb); 2]>,
+}
+
+impl DepositChunk {
+    fn clear(&mut self) {
+        self.pixel.clear();
+        self.phi.clear();
+        self.lobes.clear();
+    }
+}
+
+/// One photon pass's deposits, in a fixed chunk order.
+pub struct Deposits {
+    /// The chunks, in photon order.
+    pub chunks: Vec<DepositChunk>,
+}
+
+impl Deposits {
+    /// Per-pixel sums (flux, photon count, layer flux with `stride` entries per pixel), added
+    /// in photon order so that they do not depend on the thread count.
+    pub fn per_pixel(&self, npix: usize, stride: usize) -> (Vec<Rgb>, Vec<u32>, Vec<Rgb>) {
+        let mut phi = vec![Rgb::ZERO; npix];
+        let mut m = vec![0u32; npix];
+        let mut layers = vec![Rgb::ZERO; npix * stride];
+        for c in &self.chunks {
+            for (&v, &f) in c.pixel.iter().zip(&c.phi) {
+                phi[v as usize] += f;
+                m[v as usize] += 1;
+            }
+            for (&v, lobes) in c.pixel.iter().zip(&c.lobes) {
+                let dst = &mut layers[v as usize * stride..(v as usize + 1) * stride];
+                for &(mut mask, value) in lobes {
+                    while mask != 0 {
+                        dst[mask.trailing_zeros() as usize] += value;
+                        mask &= mask - 1;
+                    }
+                }
+            }
+        }
+        (phi, m, layers)
+    }
+}
+
+/// The last full-path class computed at one photon landing: neighbouring visible points
+/// mostly share the landing token and the eye suffix, so the automaton runs once per landing.
+struct ClassMemo<'a> {
+    token: Token,
+    suffix: &'a [Token],
+    mask: u16,
+}
+
+/// Fixed number of photon chunks (deterministic merge order).
+const CHUNKS: u64 = 16;
+/// Photons between cancellation checks.
+const CANCEL_CHECK: u64 = 1024;
+/// Distinguishes photon streams from eye-pass streams of the same seed.
+const PHOTON_STREAM: u64 = 0x5eed_0f07_f07e_0000;
+
+impl Sppm {
+    /// Trace this iteration's photons against its visible points, writing records into the
+    /// `spare` blocks and deposits into the `pool` chunks (storage reused from earlier
+    /// iterations); `None` when cancelled. Returns the deposits, the
+    /// record blocks (with a record budget) and the grid build time.
+    pub(super) fn photon_pass(
+        &self,
+        cancel: &AtomicBool,
+        spare: Vec<RecordBlock>,
+        pool: Vec<DepositChunk>,
+    ) -> Option<(Deposits, Vec<RecordBlock>, f64)> {
+        let t0 = Instant::now();
+        let (scene, settings, it, seed) =
+            (&*self.scene, &self.settings, self.iterations, self.seed);
+        let layers = self.layers.as_deref();
+        let points: Vec<(Vec3, f32)> = self
+            .vps
+            .par_iter()
+            .zip(&self.pixels)
+            .map(|(vp, px)| vp.map_or((Vec3::ZERO, 0.0), |v| (v.p, px.radius)))
+            .collect();
+        let grid = HashGrid::build(&points);
+        let grid_s = t0.elapsed().as_secs_f64();
+        let vps = &self.vps;
+        let record = self.records.is_some();
+        let n = settings.photons;
+        let (mut spare, mut pool) = (spare, pool);
+        spare.resize_with(CHUNKS as usize, RecordBlock::default);
+        pool.resize_with(CHUNKS as usize, DepositChunk::default);
+        let chunks: Vec<Option<(DepositChunk, RecordBlock)>> = pool
+            .into_par_iter()
+            .zip(spare)
+            .enumerate()
+            .map(|(c, (mut out, mut block))| {
+                let c = c as u64;
+                out.clear();
+                let mut path = PhotonPath::new();
+                let (begin, end) = (n * c / CHUNKS, n * (c + 1) / CHUNKS);
+                block.reset(it, end - begin);
+                for k in begin..end {
+                    if (k - begin) % CANCEL_CHECK == 0 && cancel.load(Ordering::Relaxed) {
+                        return None;
+                    }
+                    let mut rng = Pcg32::for_sample(seed ^ PHOTON_STREAM, k, 2 * it as u64 + 1);
+                    let mut deposit = |ph: &Photon| {
+                        let mut memo: Option<ClassMemo> = None;
+                        for gp in grid.candidates(ph.p) {
+                            if (gp.p - ph.p).length_squared() > gp.r2 {
+                                continue;
+                            }
+                            let Some(vp) = &vps[gp.index as usize] else {
+                                continue;
+                            };
+                            // The joined path: photon segments plus the eye's, as max_depth counts them.
+                            if settings
+                                .path
+                                .max_depth
+                                .is_some_and(|m| ph.segments + vp.eye_segments > m)
+                            {
+                                continue;
+                            }
+                            let wl = vp.frame.to_local(ph.wi);
+                            // BSDF values themselves: eval includes |cos θi|.
+                            let inv_cos = 1.0 / wl.z.abs().max(1e-8);
+                            let lobes = vp.bsdf.eval_lobes(vp.wo, wl, Mode::Radiance);
+                            let f = lobes.total() * inv_cos;
+                            if f == Rgb::ZERO {
+                                continue;
+                            }
+                            out.pixel.push(gp.index);
+                            out.phi.push(ph.power * f);
+                            let (Some(l), Some(s)) = (layers, ph.state) else {
+                                continue;
+                            };
+                            let mut per_lobe = [(0u16, Rgb::ZERO); 2];
+                            for (slot, (lobe, fl)) in per_lobe.iter_mut().zip(lobes.values) {
+                                let Some(lobe) = lobe else { continue };
+                                let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
+                                let suffix = vp.suffix();
+                                let mask = match &memo {
+                                    Some(m) if m.token == t && m.suffix == suffix => m.mask,
+                                    _ => {
+                                        let end = vp.close(l, s, t);
+                                        let mask = l.set.matched(Direction::FromLight, end) as u16;
+                                        memo = Some(ClassMemo {
+                                            token: t,
+                                            suffix,
+                                            mask,
+                                        });
+                                        mask
+                                    }
+                                };
+                                *slot = (mask, ph.power * fl * inv_cos);
+                            }
+                            out.lobes.push(per_lobe);
+                        }
+                    };
+                    trace_photon(scene, settings, layers, &mut rng, &mut path, &mut deposit);
+                    if record {
+                        let n = path.prefix.len();
+                        block.push_path(
+                            &path.vertices[..n],
+                            &path.powers[..n],
+                            path.prefix.as_slice(),
+                            path.landed,
+                        );
+                    }
+                }
+                Some((out, block))
+            })
+            .collect();
+        let mut deposits = Deposits {
+            chunks: Vec::with_capacity(CHUNKS as usize),
+        };
+        let mut blocks = vec![];
+        for c in chunks {
+            let (d, b) = c?;
+            deposits.chunks.push(d);
+            if record {
+                blocks.push(b);
+            }
+        }
+        Some((deposits, blocks, grid_s))
+    }
+}

@@ -1,0 +1,408 @@
+//! The progressive render session: one object owning the scene, the view, the settings and the
+//! estimator's accumulated state, advanced one iteration at a time. The CLI, the tests and the
+//! editor all drive renders through it. Any change of what is rendered restarts accumulation
+//! and bumps a generation counter, so a consumer can tell which state an image belongs to.
+//!
+//! An iteration is one sample per pixel (path tracing), one batch of light paths (light
+//! tracing), or one eye pass plus one photon pass (SPPM). Cancelling — from any thread, through
+//! [`Session::cancel_flag`] — stops inside an iteration: the path tracer and the light tracer keep
+//! the samples they finished (every pixel's mean stays an unbiased estimate), SPPM drops the
+//! unfinished iteration.
+
+use crate::camera::PerspectiveCamera;
+use crate::film::{Film, PixelFilter};
+use crate::image_io::RgbImage;
+use crate::integrator::PathSettings;
+use crate::integrator::light::LightTracer;
+use crate::integrator::path::PathTracer;
+use crate::integrator::sppm::{PathRecords, Sppm, SppmSettings};
+use crate::layers::{Layers, MAX_LAYERS};
+use crate::render::{LightJob, RenderJob, light_images, render_film, splat_light_paths};
+use crate::scene::RenderScene;
+use pathspace_math::Rgb;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// Which estimator a session runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Estimator {
+    /// Path tracing with next-event estimation and MIS.
+    Path,
+    /// Light tracing: paths from the lights, splatted to the camera.
+    Light,
+    /// Stochastic progressive photon mapping.
+    Sppm,
+}
+
+/// What a session renders with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SessionSettings {
+    /// The estimator.
+    pub estimator: Estimator,
+    /// Depth limits.
+    pub path: PathSettings,
+    /// Seed of all random streams.
+    pub seed: u64,
+    /// Pixel filter of the path tracer.
+    pub filter: PixelFilter,
+    /// Path tracing: samples per pixel per iteration.
+    pub samples_per_iteration: u32,
+    /// Light tracing: light paths per iteration; SPPM: photons per iteration (0 = one per
+    /// pixel).
+    pub photons: u64,
+    /// SPPM radius reduction α.
+    pub alpha: f32,
+    /// SPPM initial radius (`None`: two pixel footprints).
+    pub radius: Option<f32>,
+    /// SPPM next-event estimation of direct light.
+    pub direct_nee: bool,
+    /// SPPM path-record budget in bytes (0 = no records).
+    pub records: usize,
+}
+
+impl SessionSettings {
+    /// Defaults for `estimator`: one sample or one photon per pixel per iteration, Mitsuba's
+    /// `path` depth defaults, box filter, seed 0, α = 2/3, 256 MiB of records.
+    pub fn new(estimator: Estimator) -> Self {
+        Self {
+            estimator,
+            path: PathSettings::from_mitsuba(-1, 5),
+            seed: 0,
+            filter: PixelFilter::Box,
+            samples_per_iteration: 1,
+            photons: 0,
+            alpha: 2.0 / 3.0,
+            radius: None,
+            direct_nee: false,
+            records: 256 << 20,
+        }
+    }
+}
+
+/// Progress of a session since its last restart.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SessionStats {
+    /// Restarts so far; images and stats belong to this generation.
+    pub generation: u64,
+    /// Completed iterations.
+    pub iterations: u32,
+    /// Pixel samples (path tracing), light paths (light tracing) or photons (SPPM) done.
+    pub samples: u64,
+    /// Samples dropped as NaN or infinite.
+    pub invalid: u64,
+    /// Wall time of the last completed iteration.
+    pub last_iteration: Duration,
+    /// Wall time spent iterating.
+    pub total: Duration,
+}
+
+impl SessionStats {
+    /// Mean wall time per completed iteration.
+    pub fn mean_iteration(&self) -> Duration {
+        if self.iterations == 0 {
+            Duration::ZERO
+        } else {
+            self.total / self.iterations
+        }
+    }
+}
+
+/// Accumulated state of each estimator.
+enum State {
+    Path(Film),
+    /// Splat sums, paths traced, and batches started (a cancelled batch is not redone).
+    Light {
+        sums: Vec<Rgb>,
+        traced: u64,
+        batches: u64,
+    },
+    Sppm(Box<Sppm>),
+}
+
+/// A progressive render: call [`Session::iterate`] until satisfied, read [`Session::image`].
+pub struct Session {
+    scene: Arc<RenderScene>,
+    camera: PerspectiveCamera,
+    layers: Option<Arc<Layers>>,
+    settings: SessionSettings,
+    state: State,
+    stats: SessionStats,
+    cancel: Arc<AtomicBool>,
+}
+
+impl Session {
+    /// A session at iteration 0; `layers` adds per-class images.
+    pub fn new(
+        scene: Arc<RenderScene>,
+        camera: PerspectiveCamera,
+        layers: Option<Arc<Layers>>,
+        settings: SessionSettings,
+    ) -> Self {
+        let state = Self::fresh_state(&scene, &camera, &layers, &settings);
+        Self {
+            scene,
+            camera,
+            layers,
+            settings,
+            state,
+            stats: SessionStats::default(),
+            cancel: Arc::new(AtomicBool::new(false)),
+        }
+    }
+
+    fn n_layers(layers: &Option<Arc<Layers>>) -> usize {
+        layers.as_ref().map_or(0, |l| l.len().min(MAX_LAYERS))
+    }
+
+    fn photons(&self) -> u64 {
+        match self.settings.photons {
+            0 => self.camera.pixel_count() as u64,
+            n => n,
+        }
+    }
+
+    fn fresh_state(
+        scene: &Arc<RenderScene>,
+        camera: &PerspectiveCamera,
+        layers: &Option<Arc<Layers>>,
+        s: &SessionSettings,
+    ) -> State {
+        let (w, h) = (camera.width(), camera.height());
+        let nl = Self::n_layers(layers);
+        match s.estimator {
+            Estimator::Path => State::Path(Film::with_layers(w, h, nl)),
+            Estimator::Light => State::Light {
+                sums: vec![Rgb::ZERO; (w * h) as usize * (1 + nl)],
+                traced: 0,
+                batches: 0,
+            },
+            Estimator::Sppm => {
+                let photons = match s.photons {
+                    0 => camera.pixel_count() as u64,
+                    n => n,
+                };
+                let settings = SppmSettings {
+                    path: s.path,
+                    photons,
+                    alpha: s.alpha,
+                    radius: s.radius,
+                    direct_nee: s.direct_nee,
+                    records: s.records,
+                };
+                State::Sppm(Box::new(Sppm::new(
+                    scene.clone(),
+                    camera.clone(),
+                    settings,
+                    s.seed,
+                    layers.clone(),
+                )))
+            }
+        }
+    }
+
+    /// Drop everything accumulated and start a new generation.
+    pub fn restart(&mut self) {
+        self.state = Self::fresh_state(&self.scene, &self.camera, &self.layers, &self.settings);
+        self.stats = SessionStats {
+            generation: self.stats.generation + 1,
+            ..SessionStats::default()
+        };
+    }
+
+    /// Change the settings (restarts when they differ).
+    pub fn set_settings(&mut self, settings: SessionSettings) {
+        if settings != self.settings {
+            self.settings = settings;
+            self.restart();
+        }
+    }
+
+    /// Change the view (restarts).
+    pub fn set_camera(&mut self, camera: PerspectiveCamera) {
+        self.camera = camera;
+        self.restart();
+    }
+
+    /// Change the per-class layers (restarts).
+    pub fn set_layers(&mut self, layers: Option<Arc<Layers>>) {
+        self.layers = layers;
+        self.restart();
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &SessionSettings {
+        &self.settings
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Arc<RenderScene> {
+        &self.scene
+    }
+
+    /// The view.
+    pub fn camera(&self) -> &PerspectiveCamera {
+        &self.camera
+    }
+
+    /// The per-class layers.
+    pub fn layers(&self) -> Option<&Arc<Layers>> {
+        self.layers.as_ref()
+    }
+
+    /// Restarts so far.
+    pub fn generation(&self) -> u64 {
+        self.stats.generation
+    }
+
+    /// Progress since the last restart.
+    pub fn stats(&self) -> SessionStats {
+        self.stats
+    }
+
+    /// Set from any thread to stop the running iteration (and every later one until
+    /// [`Session::resume`]).
+    pub fn cancel_flag(&self) -> Arc<AtomicBool> {
+        self.cancel.clone()
+    }
+
+    /// Clear a cancellation so that iterations run again.
+    pub fn resume(&self) {
+        self.cancel.store(false, Ordering::SeqCst);
+    }
+
+    /// True when cancellation was asked for.
+    pub fn is_cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
+    /// Run one iteration; false when it was cancelled before it completed.
+    pub fn iterate(&mut self) -> bool {
+        self.iterate_with(&|_| {})
+    }
+
+    /// [`Session::iterate`], reporting the samples finished within the iteration so far.
+    pub fn iterate_with(&mut self, progress: &(dyn Fn(u64) + Sync)) -> bool {
+        if self.is_cancelled() {
+            return false;
+        }
+        let t0 = Instant::now();
+        let photons = self.photons();
+        let (scene, camera) = (&*self.scene, &self.camera);
+        let layers = self.layers.as_deref();
+        let cancel = &*self.cancel;
+        let (done, samples, invalid) = match &mut self.state {
+            State::Path(film) => {
+                let integrator = PathTracer {
+                    settings: self.settings.path,
+                };
+                let before = film.min_spp();
+                let job = RenderJob {
+                    scene,
+                    camera,
+                    integrator: &integrator,
+                    spp: before + self.settings.samples_per_iteration,
+                    seed: self.settings.seed,
+                    filter: self.settings.filter,
+                    layers,
+                };
+                let stats = render_film(&job, film, cancel, progress);
+                (!stats.cancelled, stats.samples, stats.invalid)
+            }
+            State::Light {
+                sums,
+                traced,
+                batches,
+            } => {
+                let tracer = LightTracer {
+                    settings: self.settings.path,
+                };
+                let job = LightJob {
+                    scene,
+                    camera,
+                    tracer: &tracer,
+                    photons,
+                    seed: self.settings.seed,
+                    layers,
+                };
+                let n = splat_light_paths(&job, *batches * photons, sums, cancel, progress);
+                *batches += 1;
+                *traced += n;
+                (n == photons, n, 0)
+            }
+            State::Sppm(sppm) => {
+                let done = sppm.try_iterate(cancel);
+                if done {
+                    progress(photons);
+                }
+                (done, if done { photons } else { 0 }, 0)
+            }
+        };
+        let dt = t0.elapsed();
+        self.stats.samples += samples;
+        self.stats.invalid += invalid;
+        self.stats.total += dt;
+        if done {
+            self.stats.iterations += 1;
+            self.stats.last_iteration = dt;
+        }
+        done
+    }
+
+    fn all_images(&self) -> Vec<RgbImage> {
+        let (w, h) = (self.camera.width(), self.camera.height());
+        let nl = Self::n_layers(&self.layers);
+        match &self.state {
+            State::Path(film) => std::iter::once(film.image())
+                .chain((0..nl).map(|k| film.layer(k)))
+                .collect(),
+            State::Light { sums, traced, .. } => light_images(sums, 1 + nl, w, h, *traced),
+            State::Sppm(s) => std::iter::once(s.image())
+                .chain((0..nl).map(|k| s.layer(k)))
+                .collect(),
+        }
+    }
+
+    /// The current estimate.
+    pub fn image(&self) -> RgbImage {
+        match &self.state {
+            State::Path(film) => film.image(),
+            State::Sppm(s) => s.image(),
+            State::Light { .. } => self.all_images().swap_remove(0),
+        }
+    }
+
+    /// The current estimate and each named layer's.
+    pub fn images(&self) -> (RgbImage, Vec<(String, RgbImage)>) {
+        let mut all = self.all_images();
+        let beauty = all.remove(0);
+        let names = self.layers.iter().flat_map(|l| l.names.iter().cloned());
+        (beauty, names.zip(all).collect())
+    }
+
+    /// Samples per pixel so far: the least of any pixel for path tracing, light paths per
+    /// pixel for light tracing, iterations for SPPM.
+    pub fn per_pixel(&self) -> f64 {
+        match &self.state {
+            State::Path(film) => film.min_spp() as f64,
+            State::Light { traced, .. } => *traced as f64 / self.camera.pixel_count() as f64,
+            State::Sppm(s) => s.iterations() as f64,
+        }
+    }
+
+    /// SPPM's retained path records.
+    pub fn records(&self) -> Option<&PathRecords> {
+        match &self.state {
+            State::Sppm(s) => s.records(),
+            _ => None,
+        }
+    }
+
+    /// The SPPM state, when that is the estimator.
+    pub fn sppm(&self) -> Option<&Sppm> {
+        match &self.state {
+            State::Sppm(s) => Some(s),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,181 @@
+//! The progressive session: iterating gives the same images as the one-shot renders,
+//! restarts bump the generation and start over deterministically, and cancellation stops
+//! inside an iteration without corrupting the estimate.
+
+use pathspace_render::{
+    Estimator, Film, LightJob, LightTracer, PathSettings, PathTracer, PerspectiveCamera,
+    PixelFilter, RenderJob, RenderScene, RgbImage, Session, SessionSettings, Sppm, SppmSettings,
+    render_film, render_light_paths,
+};
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+fn scene(name: &str) -> Arc<RenderScene> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes")
+        .join(name);
+    Arc::new(RenderScene::new(
+        pathspace_scene::io::load_mitsuba(&path, &[]).unwrap(),
+    ))
+}
+
+const W: u32 = 48;
+const H: u32 = 36;
+
+fn settings(estimator: Estimator) -> SessionSettings {
+    SessionSettings {
+        path: PathSettings::from_mitsuba(8, 5),
+        seed: 9,
+        photons: 4000,
+        ..SessionSettings::new(estimator)
+    }
+}
+
+fn session(scene: &Arc<RenderScene>, estimator: Estimator) -> Session {
+    let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
+    Session::new(scene.clone(), camera, None, settings(estimator))
+}
+
+fn max_rel_diff(a: &RgbImage, b: &RgbImage) -> f32 {
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(x, y)| {
+            ((*x - *y).abs().max_element()) / (x.max_element().max(y.max_element())).max(1e-3)
+        })
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn iterations_reproduce_the_one_shot_renders() {
+    let scene = scene("cornell-box.xml");
+    let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
+    // Path tracing: 6 iterations of one sample are bit-identical to 6 spp in one go.
+    let mut s = session(&scene, Estimator::Path);
+    for _ in 0..6 {
+        assert!(s.iterate());
+    }
+    let pt = PathTracer {
+        settings: PathSettings::from_mitsuba(8, 5),
+    };
+    let mut film = Film::new(W, H);
+    let job = RenderJob {
+        scene: &scene,
+        camera: &camera,
+        integrator: &pt,
+        spp: 6,
+        seed: 9,
+        filter: PixelFilter::Box,
+        layers: None,
+    };
+    render_film(&job, &mut film, &AtomicBool::new(false), &|_| {});
+    assert!(
+        s.image() == film.image(),
+        "PT session differs from render_film"
+    );
+    assert_eq!(s.stats().samples, 6 * (W * H) as u64);
+    assert_eq!(s.per_pixel(), 6.0);
+    // Light tracing: 3 batches trace the same paths as one render of 3× the paths (only the
+    // order of the splat sums differs).
+    let mut s = session(&scene, Estimator::Light);
+    for _ in 0..3 {
+        assert!(s.iterate());
+    }
+    let tracer = LightTracer {
+        settings: PathSettings::from_mitsuba(8, 5),
+    };
+    let job = LightJob {
+        scene: &scene,
+        camera: &camera,
+        tracer: &tracer,
+        photons: 12_000,
+        seed: 9,
+        layers: None,
+    };
+    let (lt, _, _) = render_light_paths(&job, &AtomicBool::new(false), &|_| {});
+    let d = max_rel_diff(&s.image(), &lt);
+    assert!(d < 1e-4, "LT session differs by {d}");
+    assert!(s.stats().iterations == 3 && s.stats().mean_iteration().as_nanos() > 0);
+}
+
+#[test]
+fn restarts_start_a_new_generation_deterministically() {
+    let scene = scene("cornell-box.xml");
+    for estimator in [Estimator::Path, Estimator::Light, Estimator::Sppm] {
+        let mut s = session(&scene, estimator);
+        s.iterate();
+        s.iterate();
+        let first = s.image();
+        assert_eq!(s.generation(), 0);
+        s.restart();
+        assert_eq!((s.generation(), s.stats().iterations), (1, 0));
+        s.iterate();
+        s.iterate();
+        assert!(
+            s.image() == first,
+            "{estimator:?}: a restart does not start over"
+        );
+        // A settings change restarts; an unchanged one does not.
+        let same = *s.settings();
+        s.set_settings(same);
+        assert_eq!(s.generation(), 1);
+        s.set_settings(SessionSettings { seed: 10, ..same });
+        assert_eq!((s.generation(), s.stats().iterations), (2, 0));
+        s.iterate();
+        assert!(s.image() != first);
+    }
+}
+
+#[test]
+fn cancelling_stops_inside_an_iteration_and_keeps_a_valid_estimate() {
+    let scene = scene("caustic-box.xml");
+    // Path tracing: cancelled from the progress callback after the first tile.
+    let mut s = session(&scene, Estimator::Path);
+    s.iterate();
+    let flag = s.cancel_flag();
+    let completed = s.iterate_with(&|_| flag.store(true, Ordering::SeqCst));
+    assert!(!completed);
+    assert_eq!(s.stats().iterations, 1);
+    assert!(s.stats().samples > (W * H) as u64 && s.stats().samples < 2 * (W * H) as u64);
+    assert!(s.image().pixels.iter().all(|p| p.is_finite()));
+    // Stays cancelled until resumed.
+    assert!(!s.iterate());
+    s.resume();
+    assert!(s.iterate());
+
+    // SPPM: an iteration cancelled from another thread leaves the estimate as it was.
+    let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
+    let settings = SppmSettings::new(PathSettings::from_mitsuba(8, 5), 400_000);
+    let mut sppm = Sppm::new(scene.clone(), camera, settings, 3, None);
+    let flag = Arc::new(AtomicBool::new(false));
+    assert!(sppm.try_iterate(&flag));
+    let before = sppm.image();
+    let stopper = {
+        let flag = flag.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_millis(30));
+            flag.store(true, Ordering::SeqCst);
+        })
+    };
+    assert!(!sppm.try_iterate(&flag));
+    stopper.join().unwrap();
+    assert_eq!(sppm.iterations(), 1);
+    assert!(
+        sppm.image() == before,
+        "a cancelled iteration changed the estimate"
+    );
+    // The next iteration is the one that was cancelled, as if it had never started.
+    flag.store(false, Ordering::SeqCst);
+    assert!(sppm.try_iterate(&flag));
+    let mut fresh = Sppm::new(
+        scene.clone(),
+        PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0),
+        settings,
+        3,
+        None,
+    );
+    fresh.iterate();
+    fresh.iterate();
+    assert!(sppm.image() == fresh.image());
+}
