@@ -7,7 +7,6 @@ use pathspace_paths::{
     Direction, Event, FilterSet, Kind, NO_OBJECT, Names, Status, Token, describe, parse, parse_lpe,
     print,
 };
-use pathspace_scene::{LightKind, ObjectKind};
 use std::path::PathBuf;
 
 /// Which syntax an expression is written in.
@@ -49,21 +48,7 @@ fn names_for(scene: &Option<PathBuf>) -> Result<Names> {
 /// The scene's object names for path expressions (emissive surfaces and environment lights
 /// for OSL's `O` and `B`); regions are accepted by any name.
 pub fn scene_names(s: &pathspace_scene::Scene) -> Names {
-    let emissive = s
-        .shapes
-        .iter()
-        .filter(|sh| sh.emission.is_some())
-        .map(|sh| sh.object.0)
-        .collect();
-    let background = s
-        .objects
-        .iter()
-        .filter(|o| matches!(o.kind, ObjectKind::Light(l) if matches!(s.lights[l].kind, LightKind::Constant { .. })))
-        .map(|o| o.id.0)
-        .collect();
-    Names::new(s.objects.iter().map(|o| o.name.clone()).collect(), vec![])
-        .with_any_regions()
-        .with_light_classes(emissive, background)
+    pathspace_select::scene_names(s, &[])
 }
 
 /// A concrete path: tokens and, per vertex, the regions it lies in.

@@ -3,6 +3,7 @@
 mod compare;
 mod expr;
 mod info;
+mod inspect;
 mod render;
 
 use clap::{Parser, Subcommand};
@@ -26,6 +27,8 @@ enum Command {
     Compare(compare::CompareArgs),
     /// Parse a path expression: canonical form, description, automaton size, path test.
     Expr(expr::ExprArgs),
+    /// Where does the light in a region come from? Rank its path classes.
+    Inspect(inspect::InspectArgs),
 }
 
 fn main() -> ExitCode {
@@ -61,6 +64,7 @@ fn main() -> ExitCode {
         Command::Info(a) => info::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Expr(a) => expr::run(a),
+        Command::Inspect(a) => inspect::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,18 @@
+//! Selecting light transport (paper §4.2): regions, flux histograms of the path classes of the
+//! photons or importons that land there, contribution and discrimination ranking, object-order
+//! selection, and highlight images. Above rendering: it reads SPPM's path records and traces
+//! importons, and turns every ranked class into a filter expression of `pathspace-paths`.
+
+pub mod class;
+pub mod highlight;
+pub mod histogram;
+pub mod importons;
+pub mod rank;
+pub mod region;
+
+pub use class::{Class, ExactClass, Grouping, Side, Step, scene_names};
+pub use highlight::highlight;
+pub use histogram::{Bin, Histogram, Selector};
+pub use importons::trace_importons;
+pub use rank::{Entry, RankOptions, Ranking, rank};
+pub use region::{Region, StrokeRadius};
