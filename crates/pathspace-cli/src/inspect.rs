@@ -36,7 +36,7 @@ pub struct InspectArgs {
     #[arg(long, value_enum, default_value_t = RankArg::Contribution)]
     pub rank: RankArg,
     /// How finely classes are told apart.
-    #[arg(long, value_enum, default_value_t = GroupArg::Runs)]
+    #[arg(long, value_enum, default_value_t = GroupArg::Exact)]
     pub group: GroupArg,
     /// Entries to print.
     #[arg(long, default_value_t = 10)]
@@ -102,7 +102,7 @@ pub enum RankArg {
 pub enum GroupArg {
     /// Every token sequence.
     Exact,
-    /// Repeated same-token runs collapsed.
+    /// Runs of the same token collapsed (each step one or more vertices).
     Runs,
     /// Objects only.
     Objects,

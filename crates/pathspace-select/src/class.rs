@@ -23,7 +23,7 @@ pub enum Grouping {
     /// Every token sequence is its own class.
     Exact,
     /// Runs of vertices with the same token collapse into one repeated vertex
-    /// (`S^T_glass S^T_glass` → `S^T_glass+`).
+    /// (`S^T_glass S^T_glass` and `S^T_glass` → `S^T_glass+`).
     Runs,
     /// Only the objects count (kinds and events are dropped), runs collapsed.
     Objects,
@@ -86,20 +86,13 @@ impl Class {
                 object: (i == 0 || grouping != Grouping::Kinds)
                     .then(|| t.object())
                     .filter(|&o| o != pathspace_paths::NO_OBJECT),
-                repeated: false,
+                // Grouped classes are sequences of runs: each step stands for one or more
+                // vertices, so that the classes still partition the records and each
+                // pattern (`a+ b+ a+`) selects exactly its own.
+                repeated: i > 0 && grouping != Grouping::Exact,
             };
-            match steps.last_mut() {
-                Some(last)
-                    if grouping != Grouping::Exact
-                        && i > 0
-                        && (Step {
-                            repeated: false,
-                            ..*last
-                        }) == s =>
-                {
-                    last.repeated = true
-                }
-                _ => steps.push(s),
+            if grouping == Grouping::Exact || i == 0 || steps.last() != Some(&s) {
+                steps.push(s);
             }
         }
         Class {
@@ -218,7 +211,10 @@ mod tests {
         assert_eq!(Class::group(&e, Grouping::Exact).steps.len(), 4);
         let runs = Class::group(&e, Grouping::Runs);
         assert_eq!(runs.steps.len(), 3);
-        assert!(runs.steps[1].repeated && !runs.steps[2].repeated);
+        assert!(!runs.steps[0].repeated && runs.steps[1].repeated && runs.steps[2].repeated);
+        // One glass vertex or two: the same run class.
+        let once = ExactClass::new(&[prefix[0], prefix[1], prefix[3]], 0);
+        assert_eq!(Class::group(&once, Grouping::Runs), runs);
         let objects = Class::group(&e, Grouping::Objects);
         assert_eq!(objects.steps[1].kind, None);
         assert_eq!(objects.steps[0].kind, Some(Kind::L));

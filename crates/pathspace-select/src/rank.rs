@@ -32,7 +32,7 @@ impl Default for RankOptions {
     fn default() -> Self {
         Self {
             ranking: Ranking::Contribution,
-            grouping: Grouping::Runs,
+            grouping: Grouping::Exact,
             min_photons: 16,
         }
     }
