@@ -298,11 +298,8 @@ pub fn run(a: InspectArgs) -> Result<()> {
         }
         match side {
             Side::Light => {
-                for b in session.records().into_iter().flat_map(|r| r.blocks()) {
-                    if b.iteration == it {
-                        histogram.add_block(b);
-                    }
-                }
+                let records = session.records().into_iter().flat_map(|r| r.blocks());
+                pool.install(|| histogram.add_blocks(records.filter(|b| b.iteration == it)));
             }
             Side::Eye => {
                 let block = pool.install(|| trace_importons(&rscene, &camera, 1, 8, a.seed, it));

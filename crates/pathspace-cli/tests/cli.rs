@@ -456,3 +456,117 @@ fn preview_png_is_rewritten_while_rendering_and_left_complete() {
     assert!(!dir.join("x.exr").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+fn inspect(args: &[&str]) -> Output {
+    bin()
+        .arg("inspect")
+        .arg(workspace().join("scenes/caustic-box.xml"))
+        .args(["--width", "64", "--height", "48", "--iterations", "2"])
+        .args(["--photons", "40000"])
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn inspect_ranks_classes_as_text_and_json_and_writes_a_highlight() {
+    let o = inspect(&["--region", "sphere:-0.75,0,0.04,0.12", "--top", "3"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let first = text.lines().next().unwrap();
+    // Expression first, then a comment with the description and numbers.
+    assert!(
+        first.starts_with("L_key_spot S^T_glass_bunny") && first.contains("# caustic"),
+        "{text}"
+    );
+    assert_eq!(text.lines().count(), 3);
+
+    let dir = temp_dir("inspect");
+    let out = dir.join("highlight.png");
+    let o = inspect(&[
+        "--region",
+        "box:0,0,0.7,0.2,0.05,0.2",
+        "--rank",
+        "discrimination",
+        "--json",
+        "--highlight",
+        "1",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["ranking"], "discrimination");
+    let entries = doc["entries"].as_array().unwrap();
+    assert!(!entries.is_empty());
+    for e in entries {
+        for key in [
+            "expression",
+            "description",
+            "flux",
+            "share",
+            "photons",
+            "reliable",
+        ] {
+            assert!(!e[key].is_null(), "{key} missing in {e}");
+        }
+        // Every expression parses.
+        let check = bin()
+            .args(["expr", e["expression"].as_str().unwrap(), "--scene"])
+            .arg(workspace().join("scenes/caustic-box.xml"))
+            .output()
+            .unwrap();
+        assert!(check.status.success(), "{}", stderr(&check));
+    }
+    let png = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(png.dimensions(), (64, 48));
+    // Eye side, and a stroke region across the middle of the image.
+    let o = inspect(&[
+        "--side",
+        "eye",
+        "--region",
+        "stroke:10,30,50,30;3",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["side"], "eye");
+    assert!(
+        doc["entries"][0]["expression"]
+            .as_str()
+            .unwrap()
+            .ends_with(" E")
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn inspect_explains_what_it_cannot_answer() {
+    for (args, expect) in [
+        (
+            vec!["--region", "sphere:0,50,0,0.5"],
+            "nothing lands in the selection",
+        ),
+        (
+            vec!["--region", "stroke:-500,-500,-400,-500;2"],
+            "no eye ray along the stroke hits the scene",
+        ),
+        (
+            vec!["--objects", "key_spot,glass_bunnny"],
+            "unknown object 'glass_bunnny'",
+        ),
+        (vec!["--region", "sphere:1,2,3"], "takes 4 numbers, found 3"),
+        (
+            vec!["--region", "cone:1,2,3"],
+            "expected sphere, box or stroke",
+        ),
+        (
+            vec!["--region", "box:0,0,0,1,x,1"],
+            "expected a number, found 'x'",
+        ),
+    ] {
+        let o = inspect(&args);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(stderr(&o).contains(expect), "{args:?}: {}", stderr(&o));
+    }
+}

@@ -108,7 +108,8 @@ impl fmt::Debug for Token {
 pub const MAX_PATH: usize = 32;
 
 /// A path prefix of up to [`MAX_PATH`] tokens, light first, stored inline (`Copy`, no heap).
-#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+/// Equality and hashing look at the tokens in use only.
+#[derive(Clone, Copy)]
 pub struct PathPrefix {
     tokens: [Token; MAX_PATH],
     len: u8,
@@ -173,6 +174,20 @@ impl PathPrefix {
     }
 }
 
+impl PartialEq for PathPrefix {
+    fn eq(&self, other: &Self) -> bool {
+        self.as_slice() == other.as_slice()
+    }
+}
+
+impl Eq for PathPrefix {}
+
+impl std::hash::Hash for PathPrefix {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.as_slice().hash(state);
+    }
+}
+
 impl fmt::Debug for PathPrefix {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_list().entries(self.as_slice()).finish()
@@ -205,5 +220,15 @@ mod tests {
         assert!(!p.push(Token::new(Kind::E, Event::None, NO_OBJECT)));
         assert_eq!(p.len(), MAX_PATH);
         assert!(std::mem::size_of::<PathPrefix>() <= 4 * MAX_PATH + 4);
+        // Tokens left behind by a cleared prefix do not count.
+        let mut a = p;
+        a.clear();
+        a.push(Token::new(Kind::L, Event::None, 1));
+        let mut b = PathPrefix::new();
+        b.push(Token::new(Kind::L, Event::None, 1));
+        assert!(a == b);
+        use std::hash::BuildHasher;
+        let s = std::collections::hash_map::RandomState::new();
+        assert_eq!(s.hash_one(a), s.hash_one(b));
     }
 }

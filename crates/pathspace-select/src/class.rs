@@ -104,19 +104,7 @@ impl Class {
     /// Whether the class visits `objects` in this order (light side: in the order light
     /// meets them; the landing object counts last).
     pub fn visits_in_order(exact: &ExactClass, objects: &[u32]) -> bool {
-        let mut want = objects.iter().peekable();
-        for o in exact
-            .prefix
-            .as_slice()
-            .iter()
-            .map(|t| t.object())
-            .chain([exact.landing])
-        {
-            if want.peek() == Some(&&o) {
-                want.next();
-            }
-        }
-        want.peek().is_none()
+        visits_in_order(exact.prefix.as_slice(), exact.landing, objects)
     }
 
     /// The pattern (light → eye) selecting this class's vertices; `region` names the region
@@ -163,6 +151,18 @@ impl Class {
             root: Node::Seq(nodes),
         }
     }
+}
+
+/// Whether a sub-path (its prefix, then the landing object) visits `objects` in this order.
+pub fn visits_in_order(prefix: &[Token], landing: u32, objects: &[u32]) -> bool {
+    let mut want = objects.iter();
+    let mut next = want.next();
+    for o in prefix.iter().map(|t| t.object()).chain([landing]) {
+        if next == Some(&o) {
+            next = want.next();
+        }
+    }
+    next.is_none()
 }
 
 /// The scene's object names, with the light classes OSL expressions need and the region names

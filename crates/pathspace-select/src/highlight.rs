@@ -4,7 +4,8 @@
 use crate::class::{Class, ExactClass, Grouping};
 use crate::histogram::Histogram;
 use crate::importons::shown_at;
-use pathspace_math::{Rgb, luminance};
+use pathspace_math::ray::spawn_ray;
+use pathspace_math::{Ray, Rgb, Vec3, luminance};
 use pathspace_render::{PerspectiveCamera, Record, RenderScene, RgbImage};
 
 /// A perceptual ramp (black → purple → orange → yellow), `t` in [0, 1].
@@ -23,6 +24,28 @@ fn ramp(t: f32) -> Rgb {
     let c = Rgb::from(a.1).lerp(Rgb::from(b.1), f);
     // The ramp is given in sRGB; images are linear.
     c.powf(2.2)
+}
+
+/// Whether `p` shows from `eye`: nothing diffuse or glossy in between (glass and mirrors are
+/// seen through, as the user sees a caustic under a glass object).
+fn seen(scene: &RenderScene, eye: Vec3, p: Vec3) -> bool {
+    let mut o = eye;
+    for _ in 0..16 {
+        let d = p - o;
+        let dist = d.length();
+        if dist < 1e-4 * scene.radius {
+            return true;
+        }
+        let ray = Ray::with_t_max(o, d / dist, dist * (1.0 - 1e-3));
+        let Some(si) = scene.intersect(&ray) else {
+            return true;
+        };
+        if scene.bsdf(&si).has_smooth() {
+            return false;
+        }
+        o = spawn_ray(si.p, si.ng, d / dist).o;
+    }
+    false
 }
 
 /// Splat the records of `class` (as `grouping` groups them) that `h` selects to the pixels
@@ -47,11 +70,7 @@ pub fn highlight<'a>(
         }
         let p = shown_at(h.side(), r.position, r.vertices);
         let Some(c) = camera.connect(p) else { continue };
-        // Visible from the camera (stop short of the surface the point lies on).
-        let d = p - eye;
-        let dist = d.length();
-        let ray = pathspace_math::Ray::with_t_max(eye, d / dist, dist * (1.0 - 1e-3));
-        if scene.occluded(&ray) {
+        if !seen(scene, eye, p) {
             continue;
         }
         let (x, y) = (

@@ -7,7 +7,8 @@ use crate::class::{ExactClass, Side};
 use crate::region::Region;
 use pathspace_math::{Rgb, luminance};
 use pathspace_render::{Record, RecordBlock};
-use std::collections::HashMap;
+use rayon::prelude::*;
+use rustc_hash::FxHashMap as HashMap;
 
 /// Which records are binned.
 #[derive(Clone, Debug)]
@@ -63,7 +64,7 @@ impl Histogram {
         Self {
             side,
             selector,
-            bins: HashMap::new(),
+            bins: HashMap::default(),
             emitted: 0,
         }
     }
@@ -92,7 +93,11 @@ impl Histogram {
     /// Add one record (its sub-path's emitted count is added with [`Histogram::add_emitted`]).
     #[inline]
     pub fn add(&mut self, r: &Record) {
-        let (inner, outer) = match &self.selector {
+        Self::bin_record(&self.selector, &mut self.bins, r);
+    }
+
+    fn bin_record(selector: &Selector, bins: &mut HashMap<ExactClass, Bin>, r: &Record) {
+        let (inner, outer) = match selector {
             Selector::Region { region, outer } => {
                 if !outer.contains(r.position) {
                     return;
@@ -100,15 +105,13 @@ impl Histogram {
                 (region.contains(r.position), true)
             }
             Selector::Objects(objects) => {
-                let c = ExactClass::new(r.prefix, r.object.0);
-                if !crate::class::Class::visits_in_order(&c, objects) {
+                if !crate::class::visits_in_order(r.prefix, r.object.0, objects) {
                     return;
                 }
                 (true, false)
             }
         };
-        let bin = self
-            .bins
+        let bin = bins
             .entry(ExactClass::new(r.prefix, r.object.0))
             .or_default();
         if outer {
@@ -137,6 +140,38 @@ impl Histogram {
             self.add(&r);
         }
         self.add_emitted(block.emitted);
+    }
+
+    /// Add several blocks in parallel (one partial histogram per block, merged in order, so
+    /// the sums do not depend on the thread count).
+    pub fn add_blocks<'a>(&mut self, blocks: impl IntoIterator<Item = &'a RecordBlock>) {
+        let blocks: Vec<&RecordBlock> = blocks.into_iter().collect();
+        let selector = &self.selector;
+        let parts: Vec<HashMap<ExactClass, Bin>> = blocks
+            .par_iter()
+            .map(|b| {
+                let mut bins = HashMap::default();
+                for r in b.iter() {
+                    Self::bin_record(selector, &mut bins, &r);
+                }
+                bins
+            })
+            .collect();
+        for (part, b) in parts.into_iter().zip(&blocks) {
+            // Each class occurs once per part, so its sum runs over the parts in block order.
+            for (k, v) in part {
+                let bin = self.bins.entry(k).or_default();
+                bin.power += v.power;
+                bin.photons += v.photons;
+                bin.lum_sq += v.lum_sq;
+                for (a, c) in bin.position_sum.iter_mut().zip(v.position_sum) {
+                    *a += c;
+                }
+                bin.outer_power += v.outer_power;
+                bin.outer_photons += v.outer_photons;
+            }
+            self.emitted += b.emitted;
+        }
     }
 
     /// Sub-paths emitted over everything added.

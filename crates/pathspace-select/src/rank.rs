@@ -6,7 +6,7 @@ use crate::class::{Class, Grouping, Side};
 use crate::histogram::{Bin, Histogram};
 use pathspace_math::{Rgb, Vec3, luminance};
 use pathspace_paths::Names;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// Order of the ranking.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -80,7 +80,7 @@ pub fn rank(
     names: &Names,
     region: Option<u32>,
 ) -> Vec<Entry> {
-    let mut grouped: HashMap<Class, Bin> = HashMap::new();
+    let mut grouped: HashMap<Class, Bin> = HashMap::default();
     for (exact, bin) in h.bins() {
         let g = grouped
             .entry(Class::group(exact, options.grouping))

@@ -276,3 +276,19 @@ fn ranked_expressions_reselect_exactly_their_bins() {
     }
     assert_reselects(Side::Eye, sphere(-1.0, 0.7, -2.0, 0.5), Grouping::Runs);
 }
+
+#[test]
+fn parallel_and_sequential_histograms_agree() {
+    let selector = sphere(-0.75, 0.0, 0.04, 0.7);
+    // (f32 sums in another order: equal to about 1e-3.)
+    let sequential = histogram(Side::Light, selector.clone());
+    let mut parallel = Histogram::new(Side::Light, selector);
+    parallel.add_blocks(&fixture().photons);
+    assert_eq!(parallel.emitted(), sequential.emitted());
+    assert_eq!(parallel.bins().len(), sequential.bins().len());
+    for (k, b) in sequential.bins() {
+        let p = parallel.bins()[k];
+        assert_eq!((p.photons, p.outer_photons), (b.photons, b.outer_photons));
+        assert!((p.power - b.power).abs().max_element() <= 1e-3 * b.power.max_element().max(1e-6));
+    }
+}
