@@ -77,6 +77,9 @@ pub struct InspectArgs {
     /// Set a scene parameter (repeatable): NAME=VALUE.
     #[arg(short = 'D', value_parser = crate::render::parse_param)]
     pub define: Vec<(String, String)>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Which sub-paths are binned.
@@ -292,7 +295,13 @@ pub fn run(a: InspectArgs) -> Result<()> {
         ..SessionSettings::new(Estimator::Sppm)
     };
     let mut session = Session::new(rscene.clone(), camera.clone(), None, settings);
+    let bar = if a.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(a.iterations as u64)
+    };
     for it in 0..a.iterations {
+        bar.set_position(it as u64);
         if need_session {
             pool.install(|| session.iterate());
         }
@@ -310,6 +319,7 @@ pub fn run(a: InspectArgs) -> Result<()> {
             }
         }
     }
+    bar.finish_and_clear();
     if histogram.photons() == 0 {
         bail!(
             "nothing lands in the selection: no {} of {} traced reaches it; enlarge the region, \

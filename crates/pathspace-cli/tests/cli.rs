@@ -462,7 +462,7 @@ fn inspect(args: &[&str]) -> Output {
         .arg("inspect")
         .arg(workspace().join("scenes/caustic-box.xml"))
         .args(["--width", "64", "--height", "48", "--iterations", "2"])
-        .args(["--photons", "40000"])
+        .args(["--photons", "40000", "-q"])
         .args(args)
         .output()
         .unwrap()
