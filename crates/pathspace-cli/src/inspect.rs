@@ -9,7 +9,7 @@ use pathspace_render::{
 };
 use pathspace_select::{
     Entry, Grouping, Histogram, RankOptions, Ranking, Region, Selector, Side, StrokeRadius,
-    highlight, rank, scene_names, trace_importons,
+    highlight, rank, scene_names, stroke_region, trace_importons,
 };
 use serde_json::json;
 use std::path::PathBuf;
@@ -185,7 +185,7 @@ fn parse_region(spec: &str, scene: &RenderScene, camera: &PerspectiveCamera) -> 
                 bail!("--region stroke: the radius must be positive");
             }
             let points: Vec<Vec2> = v.chunks(2).map(|c| Vec2::new(c[0], c[1])).collect();
-            Region::stroke(scene, camera, &points, radius).with_context(|| {
+            stroke_region(scene, camera, &points, radius).with_context(|| {
                 format!(
                     "--region stroke: no eye ray along the stroke hits the scene (image is {}x{} pixels)",
                     camera.width(),

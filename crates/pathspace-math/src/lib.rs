@@ -1,11 +1,13 @@
 //! Mathematical foundation of pathspace: glam re-exports, rays, bounds, transforms, shading
-//! frames, RGB colour, a PCG32 random number generator and sampling warps with their pdfs.
+//! frames, RGB colour, a PCG32 random number generator, sampling warps with their pdfs, and
+//! regions of space.
 
 pub mod bounds;
 pub mod color;
 pub mod distribution;
 pub mod frame;
 pub mod ray;
+pub mod region;
 pub mod rng;
 pub mod sampling;
 pub mod transform;

@@ -15,4 +15,4 @@ pub use highlight::highlight;
 pub use histogram::{Bin, Histogram, Selector};
 pub use importons::trace_importons;
 pub use rank::{Entry, RankOptions, Ranking, rank};
-pub use region::{Region, StrokeRadius};
+pub use region::{Region, StrokeRadius, stroke_region};

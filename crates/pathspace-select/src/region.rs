@@ -1,36 +1,10 @@
-//! Regions of world space that select vertices: spheres, oriented boxes, and strokes (an
+//! Regions for selection: the geometric regions of `pathspace-math`, and strokes — an
 //! image-space polyline turned into surface points by eye rays; the region is the union of
-//! spheres around those points). Every region can be enlarged about its own centres, and the
-//! enlarged region contains the original (discrimination ranking compares the two).
+//! balls around those points.
 
-use pathspace_math::{Mat3, Vec2, Vec3};
+pub use pathspace_math::region::Region;
+use pathspace_math::{Vec2, Vec3};
 use pathspace_render::{PerspectiveCamera, RenderScene};
-
-/// A region of world space.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Region {
-    /// Ball of `radius` around `center`.
-    Sphere {
-        /// Centre.
-        center: Vec3,
-        /// Radius.
-        radius: f32,
-    },
-    /// Box with half extents `half` along the columns of `axes` (orthonormal) about `center`.
-    Box {
-        /// Centre.
-        center: Vec3,
-        /// Half extents.
-        half: Vec3,
-        /// Box axes as columns (world from box).
-        axes: Mat3,
-    },
-    /// Union of balls (a stroke's surface points and their radii).
-    Stroke {
-        /// (centre, radius) of each ball.
-        balls: Vec<(Vec3, f32)>,
-    },
-}
 
 /// Radius of a stroke: in pixels of the view it was drawn in, or in world units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,150 +15,38 @@ pub enum StrokeRadius {
     World(f32),
 }
 
-impl Region {
-    /// Whether `p` lies in the region.
-    #[inline]
-    pub fn contains(&self, p: Vec3) -> bool {
-        match self {
-            Region::Sphere { center, radius } => (p - *center).length_squared() <= radius * radius,
-            Region::Box { center, half, axes } => {
-                let local = axes.transpose() * (p - *center);
-                local.abs().cmple(*half).all()
-            }
-            Region::Stroke { balls } => balls
-                .iter()
-                .any(|(c, r)| (p - *c).length_squared() <= r * r),
-        }
+/// A stroke through raster points `points` (pixels of `camera`'s image): eye rays every half
+/// radius along the polyline give surface points. `None` when no ray hits anything.
+pub fn stroke_region(
+    scene: &RenderScene,
+    camera: &PerspectiveCamera,
+    points: &[Vec2],
+    radius: StrokeRadius,
+) -> Option<Region> {
+    let step_px = match radius {
+        StrokeRadius::Pixels(r) => (r / 2.0).max(0.25),
+        StrokeRadius::World(_) => 1.0,
+    };
+    let mut samples = vec![];
+    if let [p] = points {
+        samples.push(*p);
     }
-
-    /// The region scaled by `factor` ≥ 1 about its centre (about each ball's centre for a
-    /// stroke), so that it contains the original.
-    pub fn enlarged(&self, factor: f32) -> Region {
-        let f = factor.max(1.0);
-        match self {
-            Region::Sphere { center, radius } => Region::Sphere {
-                center: *center,
-                radius: radius * f,
-            },
-            Region::Box { center, half, axes } => Region::Box {
-                center: *center,
-                half: *half * f,
-                axes: *axes,
-            },
-            Region::Stroke { balls } => Region::Stroke {
-                balls: balls.iter().map(|&(c, r)| (c, r * f)).collect(),
-            },
-        }
+    for w in points.windows(2) {
+        let n = ((w[1] - w[0]).length() / step_px).ceil().max(1.0) as usize;
+        samples.extend((0..=n).map(|i| w[0].lerp(w[1], i as f32 / n as f32)));
     }
-
-    /// The region's centre (of a stroke: the mean of its ball centres).
-    pub fn center(&self) -> Vec3 {
-        match self {
-            Region::Sphere { center, .. } | Region::Box { center, .. } => *center,
-            Region::Stroke { balls } => {
-                balls.iter().map(|b| b.0).sum::<Vec3>() / balls.len().max(1) as f32
-            }
-        }
-    }
-
-    /// A box rotated by Euler angles in degrees (about x, then y, then z, as Mitsuba's
-    /// `rotate` elements applied in that order).
-    pub fn oriented_box(center: Vec3, half: Vec3, degrees: Vec3) -> Region {
-        let r = Mat3::from_rotation_z(degrees.z.to_radians())
-            * Mat3::from_rotation_y(degrees.y.to_radians())
-            * Mat3::from_rotation_x(degrees.x.to_radians());
-        Region::Box {
-            center,
-            half: half.abs(),
-            axes: r,
-        }
-    }
-
-    /// A stroke through raster points `points` (pixels of `camera`'s image): eye rays every
-    /// half radius along the polyline give surface points. `None` when no ray hits anything.
-    pub fn stroke(
-        scene: &RenderScene,
-        camera: &PerspectiveCamera,
-        points: &[Vec2],
-        radius: StrokeRadius,
-    ) -> Option<Region> {
-        let step_px = match radius {
-            StrokeRadius::Pixels(r) => (r / 2.0).max(0.25),
-            StrokeRadius::World(_) => 1.0,
-        };
-        let mut samples = vec![];
-        if let [p] = points {
-            samples.push(*p);
-        }
-        for w in points.windows(2) {
-            let n = ((w[1] - w[0]).length() / step_px).ceil().max(1.0) as usize;
-            samples.extend((0..=n).map(|i| w[0].lerp(w[1], i as f32 / n as f32)));
-        }
-        let balls: Vec<(Vec3, f32)> = samples
-            .iter()
-            .filter_map(|&raster| {
-                let si = scene.intersect(&camera.generate_ray(raster))?;
-                let r = match radius {
-                    StrokeRadius::Pixels(px) => {
-                        px * camera.pixel_angle() * (si.p - camera.position()).length()
-                    }
-                    StrokeRadius::World(r) => r,
-                };
-                Some((si.p, r))
-            })
-            .collect();
-        (!balls.is_empty()).then_some(Region::Stroke { balls })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn enlarged_regions_contain_the_original() {
-        let regions = [
-            Region::Sphere {
-                center: Vec3::ONE,
-                radius: 0.5,
-            },
-            Region::oriented_box(
-                Vec3::ZERO,
-                Vec3::new(1.0, 0.2, 0.5),
-                Vec3::new(10.0, 45.0, 0.0),
-            ),
-            Region::Stroke {
-                balls: vec![(Vec3::ZERO, 0.1), (Vec3::X, 0.3)],
-            },
-        ];
-        let mut rng = pathspace_math::Pcg32::new(1, 2);
-        for r in &regions {
-            let big = r.enlarged(1.5);
-            let (mut inside, mut only_big) = (0, 0);
-            for _ in 0..20_000 {
-                let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 4.0 - 2.0;
-                if r.contains(p) {
-                    inside += 1;
-                    assert!(
-                        big.contains(p),
-                        "{r:?}: {p} in the region, not in the enlarged one"
-                    );
-                } else if big.contains(p) {
-                    only_big += 1;
+    let balls: Vec<(Vec3, f32)> = samples
+        .iter()
+        .filter_map(|&raster| {
+            let si = scene.intersect(&camera.generate_ray(raster))?;
+            let r = match radius {
+                StrokeRadius::Pixels(px) => {
+                    px * camera.pixel_angle() * (si.p - camera.position()).length()
                 }
-            }
-            assert!(inside > 20 && only_big > 20, "{r:?}: {inside} {only_big}");
-        }
-    }
-
-    #[test]
-    fn boxes_are_oriented() {
-        let b = Region::oriented_box(
-            Vec3::ZERO,
-            Vec3::new(1.0, 0.1, 0.1),
-            Vec3::new(0.0, 0.0, 90.0),
-        );
-        assert!(b.contains(Vec3::new(0.0, 0.9, 0.0)));
-        assert!(!b.contains(Vec3::new(0.9, 0.0, 0.0)));
-    }
+                StrokeRadius::World(r) => r,
+            };
+            Some((si.p, r))
+        })
+        .collect();
+    (!balls.is_empty()).then_some(Region::Stroke { balls })
 }

@@ -1,0 +1,8 @@
+//! Integration tests of rendering, in one binary (each test binary is a full LTO link).
+
+mod analytic;
+mod caustics;
+mod layers;
+mod records;
+mod reference;
+mod session;
