@@ -58,6 +58,12 @@ pub struct RenderArgs {
     /// SPPM: estimate direct light by next-event estimation in the eye pass.
     #[arg(long)]
     pub nee: bool,
+    /// An edit document (`*.edits.json`) to render with (SPPM applies light-side retargets).
+    #[arg(long)]
+    pub edits: Option<PathBuf>,
+    /// Frame time in seconds at which the edits' keyframes are evaluated.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub time: f32,
     /// SPPM: memory for the path records of recent photon passes, in MiB (0 = none).
     #[arg(long, default_value_t = 256)]
     pub records_mib: u32,
@@ -213,7 +219,37 @@ pub fn run(a: RenderArgs) -> Result<()> {
         records: (a.records_mib as usize) << 20,
         ..SessionSettings::new(estimator)
     };
+    let edits = match &a.edits {
+        None => None,
+        Some(file) => {
+            if estimator != Estimator::Sppm {
+                bail!("--edits: edits are rendered by --integrator sppm for now");
+            }
+            let objects: Vec<String> = rscene
+                .scene
+                .objects
+                .iter()
+                .map(|o| o.name.clone())
+                .collect();
+            let doc = pathspace_edit::EditDocument::load(file, &objects)?;
+            let origin = |name: &str| {
+                rscene
+                    .scene
+                    .find_object(name)
+                    .and_then(|id| rscene.scene.object_center(id))
+            };
+            let frame =
+                pathspace_edit::FrameEdits::compile(&doc, a.time, &origin).map_err(|mut e| {
+                    e.file = Some(file.clone());
+                    e
+                })?;
+            Some(Arc::new(frame))
+        }
+    };
     let mut session = Session::new(rscene, camera, layers.clone(), settings);
+    if edits.is_some() {
+        session.set_edits(edits);
+    }
 
     let cancel = session.cancel_flag();
     // --time-limit: a watcher stops the render like Ctrl-C, but the run counts as complete.

@@ -570,3 +570,42 @@ fn inspect_explains_what_it_cannot_answer() {
         assert!(stderr(&o).contains(expect), "{args:?}: {}", stderr(&o));
     }
 }
+
+#[test]
+fn edits_documents_render_with_sppm_and_bad_ones_write_nothing() {
+    let dir = temp_dir("edits");
+    let render = |edits: &Path, out: &Path, integrator: &str| {
+        bin()
+            .arg("render")
+            .arg(workspace().join("scenes/caustic-box.xml"))
+            .args([
+                "--spp", "2", "--width", "32", "--height", "24", "-q", "--time", "1",
+            ])
+            .args(["--integrator", integrator, "--edits"])
+            .arg(edits)
+            .arg("-o")
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let example = workspace().join("docs/examples/caustic-box.edits.json");
+    let o = render(&example, &dir.join("ok.exr"), "sppm");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bad = dir.join("bad.edits.json");
+    std::fs::write(
+        &bad,
+        r#"{"version": 1, "edits": [{"type": "color", "filter": "L X E", "hue": "warm"}]}"#,
+    )
+    .unwrap();
+    let o = render(&bad, &dir.join("bad.exr"), "sppm");
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("bad.edits.json: edits[0].hue: expected a number"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("bad.exr").exists());
+    let o = render(&example, &dir.join("pt.exr"), "pt");
+    assert!(!o.status.success() && stderr(&o).contains("--integrator sppm"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -636,9 +636,7 @@ impl EditDocument {
         };
         let object_ref = |at: At| -> Result<String> {
             let n = string(at)?;
-            if objects.contains(&n)
-                || n.parse::<usize>().is_ok_and(|i| i < objects.len())
-            {
+            if objects.contains(&n) || n.parse::<usize>().is_ok_and(|i| i < objects.len()) {
                 Ok(n)
             } else {
                 let near: Vec<&String> = objects

@@ -19,6 +19,7 @@ use crate::integrator::sppm::{PathRecords, Sppm, SppmSettings};
 use crate::layers::{Layers, MAX_LAYERS};
 use crate::render::{LightJob, RenderJob, light_images, render_film, splat_light_paths};
 use crate::scene::RenderScene;
+use pathspace_edit::FrameEdits;
 use pathspace_math::Rgb;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -125,6 +126,7 @@ pub struct Session {
     scene: Arc<RenderScene>,
     camera: PerspectiveCamera,
     layers: Option<Arc<Layers>>,
+    edits: Option<Arc<FrameEdits>>,
     settings: SessionSettings,
     state: State,
     stats: SessionStats,
@@ -139,11 +141,12 @@ impl Session {
         layers: Option<Arc<Layers>>,
         settings: SessionSettings,
     ) -> Self {
-        let state = Self::fresh_state(&scene, &camera, &layers, &settings);
+        let state = Self::fresh_state(&scene, &camera, &layers, &None, &settings);
         Self {
             scene,
             camera,
             layers,
+            edits: None,
             settings,
             state,
             stats: SessionStats::default(),
@@ -166,6 +169,7 @@ impl Session {
         scene: &Arc<RenderScene>,
         camera: &PerspectiveCamera,
         layers: &Option<Arc<Layers>>,
+        edits: &Option<Arc<FrameEdits>>,
         s: &SessionSettings,
     ) -> State {
         let (w, h) = (camera.width(), camera.height());
@@ -190,20 +194,29 @@ impl Session {
                     direct_nee: s.direct_nee,
                     records: s.records,
                 };
-                State::Sppm(Box::new(Sppm::new(
-                    scene.clone(),
-                    camera.clone(),
-                    settings,
-                    s.seed,
-                    layers.clone(),
-                )))
+                State::Sppm(Box::new(
+                    Sppm::new(
+                        scene.clone(),
+                        camera.clone(),
+                        settings,
+                        s.seed,
+                        layers.clone(),
+                    )
+                    .with_edits(edits.clone()),
+                ))
             }
         }
     }
 
     /// Drop everything accumulated and start a new generation.
     pub fn restart(&mut self) {
-        self.state = Self::fresh_state(&self.scene, &self.camera, &self.layers, &self.settings);
+        self.state = Self::fresh_state(
+            &self.scene,
+            &self.camera,
+            &self.layers,
+            &self.edits,
+            &self.settings,
+        );
         self.stats = SessionStats {
             generation: self.stats.generation + 1,
             ..SessionStats::default()
@@ -227,6 +240,13 @@ impl Session {
     /// Change the per-class layers (restarts).
     pub fn set_layers(&mut self, layers: Option<Arc<Layers>>) {
         self.layers = layers;
+        self.restart();
+    }
+
+    /// Change the edit stack (restarts). SPPM applies light-side retargets in its photon
+    /// pass; the path tracer and the light tracer do not apply edits yet.
+    pub fn set_edits(&mut self, edits: Option<Arc<FrameEdits>>) {
+        self.edits = edits;
         self.restart();
     }
 

@@ -25,7 +25,7 @@ pub use shape::{Shape, ShapeInstance};
 pub use texture::{Bitmap, Texture};
 pub use track::Track;
 
-use pathspace_math::Bounds3;
+use pathspace_math::{Bounds3, Vec3};
 
 /// A complete scene as loaded from a file.
 #[derive(Clone, Debug, Default)]
@@ -52,6 +52,25 @@ impl Scene {
         self.shapes
             .iter()
             .fold(Bounds3::EMPTY, |b, s| b.union(s.shape.bounds()))
+    }
+
+    /// Centre of an object's geometry (its bounds), the anchor of edits relative to it;
+    /// for a light without geometry, its position. `None` for unknown objects.
+    pub fn object_center(&self, id: ObjectId) -> Option<Vec3> {
+        let b = self
+            .shapes
+            .iter()
+            .filter(|s| s.object == id)
+            .fold(Bounds3::EMPTY, |b, s| b.union(s.shape.bounds()));
+        if !b.is_empty() {
+            return Some((b.min + b.max) * 0.5);
+        }
+        let light = self.lights.iter().find(|l| l.object == id)?;
+        Some(match &light.kind {
+            LightKind::Point { position, .. } => *position,
+            LightKind::Spot { to_world, .. } => to_world.point(Vec3::ZERO),
+            _ => Vec3::ZERO,
+        })
     }
 
     /// Object id for a name or a decimal id, if it exists.

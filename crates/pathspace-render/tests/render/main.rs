@@ -2,6 +2,7 @@
 
 mod analytic;
 mod caustics;
+mod edits;
 mod layers;
 mod records;
 mod reference;

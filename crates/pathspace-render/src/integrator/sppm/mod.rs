@@ -23,6 +23,7 @@ use crate::camera::PerspectiveCamera;
 use crate::image_io::RgbImage;
 use crate::layers::{Layers, MAX_LAYERS};
 use crate::scene::RenderScene;
+use pathspace_edit::FrameEdits;
 use pathspace_math::{Frame, PI, Rgb, Vec3};
 use pathspace_paths::{Direction, MatchState, Token};
 use pathspace_scene::ObjectId;
@@ -144,6 +145,8 @@ pub struct Sppm {
     records: Option<PathRecords>,
     /// Deposit storage kept between iterations.
     deposit_pool: Vec<photon::DepositChunk>,
+    /// The edit stack at this frame (light-side retargets act in the photon pass).
+    edits: Option<Arc<FrameEdits>>,
     iterations: u32,
     timings: SppmTimings,
 }
@@ -182,9 +185,16 @@ impl Sppm {
             layer_tau: vec![Rgb::ZERO; npix * stride],
             records: (settings.records > 0).then(|| PathRecords::new(settings.records)),
             deposit_pool: vec![],
+            edits: None,
             iterations: 0,
             timings: SppmTimings::default(),
         }
+    }
+
+    /// Render with an edit stack (before the first iteration).
+    pub fn with_edits(mut self, edits: Option<Arc<FrameEdits>>) -> Self {
+        self.edits = edits;
+        self
     }
 
     /// Iterations done.

@@ -6,8 +6,10 @@ use super::grid::HashGrid;
 use super::records::RecordBlock;
 use super::{Sppm, SppmSettings};
 use crate::bsdf::Mode;
+use crate::interaction::SurfaceInteraction;
 use crate::layers::{Layers, light_token, scatter_token};
 use crate::scene::RenderScene;
+use pathspace_edit::{FrameEdit, FrameEdits, RetargetMode, Side as EditSide};
 use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Pcg32, Ray, Rgb, Vec3};
 use pathspace_paths::{Direction, Event, Kind, MAX_PATH, MatchState, PathPrefix, Token};
@@ -71,6 +73,7 @@ pub fn trace_photon(
     scene: &RenderScene,
     s: &SppmSettings,
     layers: Option<&Layers>,
+    edits: Option<&FrameEdits>,
     rng: &mut Pcg32,
     path: &mut PhotonPath,
     deposit: &mut impl FnMut(&Photon),
@@ -101,11 +104,28 @@ pub fn trace_photon(
     } else {
         spawn_ray(e.p, e.n, e.d)
     };
+    let mut edit_state = edits.map(|f| {
+        f.filters.step(
+            Direction::FromLight,
+            f.filters.start(Direction::FromLight),
+            light,
+        )
+    });
+    // The vertex the current segment starts from (retargeting re-aims it).
+    let (mut prev_p, mut prev_n) = (e.p, e.n);
     // Segments from the light to the current vertex.
     let mut depth = 1u32;
     let mut eta = 1.0f32;
     let mut throughput = Rgb::ONE;
-    while let Some(si) = scene.intersect(&ray) {
+    while let Some(mut si) = scene.intersect(&ray) {
+        if let (Some(f), Some(st)) = (edits, edit_state)
+            && let Some(moved) = retarget(scene, f, st, &si, prev_p, prev_n)
+        {
+            match moved {
+                Some(hit) => si = hit,
+                None => break,
+            }
+        }
         let bsdf = scene.bsdf(&si);
         let vertex = path.prefix.len();
         let recorded = path.push(Token::new(Kind::D, Event::None, si.object.0), si.p, power);
@@ -137,6 +157,16 @@ pub fn trace_photon(
         if let (Some(l), Some(st)) = (layers, &mut state) {
             *st = l.set.step(Direction::FromLight, *st, token);
         }
+        if let (Some(f), Some(st)) = (edits, &mut edit_state) {
+            *st = f.filters.step_at(
+                Direction::FromLight,
+                *st,
+                token,
+                si.p.to_array(),
+                &|r, p| f.in_region(r, p),
+            );
+        }
+        (prev_p, prev_n) = (si.p, si.ng);
         power *= bs.weight;
         throughput *= bs.weight;
         eta *= bs.eta;
@@ -154,6 +184,74 @@ pub fn trace_photon(
             break;
         }
     }
+}
+
+/// Light-side retargeting (paper §5.1, DESIGN.md): if the vertex `si` completes the filter of
+/// a light-side retarget edit (the first such edit in stack order; in mode `region` only inside
+/// its source region), the segment from the previous vertex is re-aimed at y = T(x) and
+/// re-traced: the photon lands at the first hit, so occluders catch it, and keeps its
+/// throughput. `None`: no edit applies; `Some(None)`: the re-aimed photon left the scene.
+/// The vertex is tested with the kind its BSDF would give (D for diffuse or glossy surfaces,
+/// S for purely specular ones) and no event, since its lobe is sampled only afterwards.
+fn retarget(
+    scene: &RenderScene,
+    f: &FrameEdits,
+    state: MatchState,
+    si: &SurfaceInteraction,
+    prev_p: Vec3,
+    prev_n: Vec3,
+) -> Option<Option<SurfaceInteraction>> {
+    let kind = if scene.bsdf(si).has_smooth() {
+        Kind::D
+    } else {
+        Kind::S
+    };
+    let probe = Token::new(kind, Event::None, si.object.0);
+    let s = f.filters.step_at(
+        Direction::FromLight,
+        state,
+        probe,
+        si.p.to_array(),
+        &|r, p| f.in_region(r, p),
+    );
+    let mut done = f.filters.completed(Direction::FromLight, s);
+    while done != 0 {
+        let i = done.trailing_zeros() as usize;
+        done &= done - 1;
+        let Some((
+            _,
+            FrameEdit::Retarget {
+                side: EditSide::Light,
+                mode,
+                region,
+                transform,
+                ..
+            },
+        )) = f.edits.get(i)
+        else {
+            continue;
+        };
+        if *mode == RetargetMode::Region && !region.is_some_and(|r| f.regions[r].contains(si.p)) {
+            continue;
+        }
+        let target = transform.transform_point3(si.p);
+        // An identity map leaves the vertex (and the image) exactly as it was.
+        if target == si.p {
+            return None;
+        }
+        let d = target - prev_p;
+        if d.length_squared() == 0.0 {
+            return Some(None);
+        }
+        let d = d.normalize();
+        let ray = if prev_n == Vec3::ZERO {
+            Ray::new(prev_p, d)
+        } else {
+            spawn_ray(prev_p, prev_n, d)
+        };
+        return Some(scene.intersect(&ray));
+    }
+    None
 }
 
 /// Deposits of one range of photons, in photon order: pixel and flux, and with layers, per
@@ -235,6 +333,7 @@ impl Sppm {
         let (scene, settings, it, seed) =
             (&*self.scene, &self.settings, self.iterations, self.seed);
         let layers = self.layers.as_deref();
+        let edits = self.edits.as_deref();
         let points: Vec<(Vec3, f32)> = self
             .vps
             .par_iter()
@@ -317,7 +416,15 @@ impl Sppm {
                             out.lobes.push(per_lobe);
                         }
                     };
-                    trace_photon(scene, settings, layers, &mut rng, &mut path, &mut deposit);
+                    trace_photon(
+                        scene,
+                        settings,
+                        layers,
+                        edits,
+                        &mut rng,
+                        &mut path,
+                        &mut deposit,
+                    );
                     if record {
                         let n = path.prefix.len();
                         block.push_path(
