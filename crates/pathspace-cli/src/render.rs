@@ -123,12 +123,9 @@ fn compile_layers(
         patterns.push(parsed.map_err(|e| anyhow::anyhow!("--layer {name}={expr}: {e}"))?);
         layer_names.push(name.clone());
     }
-    let set = pathspace_paths::FilterSet::compile(&patterns)
-        .map_err(|e| anyhow::anyhow!("--layer: {e}"))?;
-    Ok(Some(Layers {
-        names: layer_names,
-        set,
-    }))
+    Ok(Some(
+        Layers::new(layer_names, patterns).map_err(|e| anyhow::anyhow!("--layer: {e}"))?,
+    ))
 }
 
 /// Parse a positive number of seconds.
@@ -199,6 +196,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
         .context("cannot start worker threads")?;
     let t0 = Instant::now();
     let layers = compile_layers(&a.layers, &scene)?.map(Arc::new);
+    let n_layers = layers.as_ref().map_or(0, |l| l.len());
     let rscene = Arc::new(pool.install(|| RenderScene::new(scene)));
     let build_s = t0.elapsed().as_secs_f64();
     let camera = PerspectiveCamera::new(&rscene.scene.camera, width, height, 0.0);
@@ -222,9 +220,6 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let edits = match &a.edits {
         None => None,
         Some(file) => {
-            if estimator != Estimator::Sppm {
-                bail!("--edits: edits are rendered by --integrator sppm for now");
-            }
             let objects: Vec<String> = rscene
                 .scene
                 .objects
@@ -243,12 +238,34 @@ pub fn run(a: RenderArgs) -> Result<()> {
                     e.file = Some(file.clone());
                     e
                 })?;
+            let moves = frame
+                .edits
+                .iter()
+                .any(|(_, e)| !matches!(e, pathspace_edit::FrameEdit::Color(_)));
+            if moves && estimator != Estimator::Sppm {
+                bail!(
+                    "--edits: retarget and proxy edits are rendered by --integrator sppm for now"
+                );
+            }
+            let colors = frame
+                .edits
+                .iter()
+                .filter(|(_, e)| matches!(e, pathspace_edit::FrameEdit::Color(_)))
+                .count();
+            if colors + n_layers > MAX_LAYERS {
+                bail!(
+                    "--edits: at most {MAX_LAYERS} layers and colour edits together, got {}",
+                    colors + n_layers
+                );
+            }
             Some(Arc::new(frame))
         }
     };
     let mut session = Session::new(rscene, camera, layers.clone(), settings);
     if edits.is_some() {
-        session.set_edits(edits);
+        session
+            .set_edits(edits)
+            .map_err(|e| anyhow::anyhow!("--edits: {e}"))?;
     }
 
     let cancel = session.cancel_flag();

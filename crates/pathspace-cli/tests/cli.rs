@@ -607,5 +607,16 @@ fn edits_documents_render_with_sppm_and_bad_ones_write_nothing() {
     assert!(!dir.join("bad.exr").exists());
     let o = render(&example, &dir.join("pt.exr"), "pt");
     assert!(!o.status.success() && stderr(&o).contains("--integrator sppm"));
+    // Colour edits alone render with every integrator.
+    let colour = dir.join("colour.edits.json");
+    std::fs::write(
+        &colour,
+        r#"{"version": 1, "edits": [{"type": "color", "filter": "L S+ X E", "scale": [2, 1, 1]}]}"#,
+    )
+    .unwrap();
+    for integrator in ["pt", "lt", "sppm"] {
+        let o = render(&colour, &dir.join(format!("{integrator}.exr")), integrator);
+        assert!(o.status.success(), "{integrator}: {}", stderr(&o));
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

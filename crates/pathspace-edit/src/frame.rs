@@ -9,7 +9,7 @@ use crate::document::{
 };
 use pathspace_math::region::Region;
 use pathspace_math::{Mat3, Mat4, Rgb, Vec3, luminance};
-use pathspace_paths::FilterSet;
+use pathspace_paths::{FilterSet, Pattern};
 
 /// A colour change: scale, offset, hue rotation and saturation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,6 +28,10 @@ impl ColorOp {
     /// Apply to a contribution: scale and offset, then saturation about the luminance, then a
     /// hue rotation about the grey axis (which keeps grey grey).
     pub fn apply(&self, c: Rgb) -> Rgb {
+        if c == Rgb::ZERO {
+            // No matching light here: nothing to colour (an offset does not create light).
+            return c;
+        }
         let mut c = c * self.scale + self.offset;
         let y = luminance(c);
         c = Rgb::splat(y) + (c - Rgb::splat(y)) * self.saturation;
@@ -79,6 +83,8 @@ pub struct FrameEdits {
     pub filters: FilterSet,
     /// Enabled edits in stack order: (name, edit).
     pub edits: Vec<(String, FrameEdit)>,
+    /// Their filters' patterns, parallel to `edits`.
+    pub patterns: Vec<Pattern>,
 }
 
 /// The affine map of tracks at `t` about `anchor`: x ↦ anchor + translate + R S (x − anchor).
@@ -184,6 +190,7 @@ impl FrameEdits {
             regions,
             filters,
             edits,
+            patterns,
         })
     }
 

@@ -2,7 +2,7 @@
 //! bookkeeping (4 layers) on and off, and light-tracer photons/s.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use pathspace_paths::{FilterSet, Names};
+use pathspace_paths::Names;
 use pathspace_render::{
     Layers, LightJob, LightTracer, PathSettings, PerspectiveCamera, RenderScene, Sppm,
     SppmSettings, render_light_paths,
@@ -28,10 +28,7 @@ fn sppm(c: &mut Criterion) {
         .iter()
         .map(|e| pathspace_paths::parse(e, &names).unwrap())
         .collect();
-    let layers = Layers {
-        names: exprs.iter().map(|e| e.to_string()).collect(),
-        set: FilterSet::compile(&patterns).unwrap(),
-    };
+    let layers = Layers::new(exprs.iter().map(|e| e.to_string()).collect(), patterns).unwrap();
     let settings = SppmSettings::new(PathSettings::from_mitsuba(12, 5), 50_000);
     let (scene, layers) = (Arc::new(scene), Arc::new(layers));
     let mut g = c.benchmark_group("sppm/caustic-box-256");

@@ -23,10 +23,13 @@ fn main() {
         .map(|e| pathspace_paths::parse(e, &names).unwrap())
         .collect();
     let layers = std::env::args().nth(2).filter(|a| a == "l").map(|_| {
-        Arc::new(pathspace_render::Layers {
-            names: exprs.iter().map(|e| e.to_string()).collect(),
-            set: pathspace_paths::FilterSet::compile(&pats).unwrap(),
-        })
+        Arc::new(
+            pathspace_render::Layers::new(
+                exprs.iter().map(|e| e.to_string()).collect(),
+                pats.clone(),
+            )
+            .unwrap(),
+        )
     });
     let mut sppm = Sppm::new(scene, camera, s, 1, layers);
     let mut sum = [0.0f64; 4];

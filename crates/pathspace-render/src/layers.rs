@@ -6,7 +6,9 @@
 
 use crate::bsdf::Lobe;
 use pathspace_math::{Rgb, Vec3};
-use pathspace_paths::{Direction, Event, FilterSet, Kind, MatchState, NO_OBJECT, Token};
+use pathspace_paths::{
+    Direction, Event, FilterSet, Kind, MatchState, NO_OBJECT, Pattern, PatternError, Token,
+};
 use pathspace_scene::{LobeKind, ObjectId};
 
 /// Most layers one render can write.
@@ -22,9 +24,20 @@ pub struct Layers {
     pub names: Vec<String>,
     /// The expressions, compiled together.
     pub set: FilterSet,
+    /// The expressions (so that more layers can be compiled with them).
+    pub patterns: Vec<Pattern>,
 }
 
 impl Layers {
+    /// Compile named expressions into layers.
+    pub fn new(names: Vec<String>, patterns: Vec<Pattern>) -> Result<Self, PatternError> {
+        Ok(Self {
+            set: FilterSet::compile(&patterns)?,
+            names,
+            patterns,
+        })
+    }
+
     /// Number of layers.
     pub fn len(&self) -> usize {
         self.names.len()

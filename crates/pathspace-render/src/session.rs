@@ -19,8 +19,9 @@ use crate::integrator::sppm::{PathRecords, Sppm, SppmSettings};
 use crate::layers::{Layers, MAX_LAYERS};
 use crate::render::{LightJob, RenderJob, light_images, render_film, splat_light_paths};
 use crate::scene::RenderScene;
-use pathspace_edit::FrameEdits;
+use pathspace_edit::{ColorOp, FrameEdit, FrameEdits};
 use pathspace_math::Rgb;
+use pathspace_paths::PatternError;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -127,6 +128,10 @@ pub struct Session {
     camera: PerspectiveCamera,
     layers: Option<Arc<Layers>>,
     edits: Option<Arc<FrameEdits>>,
+    /// The user's layers plus one per colour edit (what the estimator classifies into).
+    classes: Option<Arc<Layers>>,
+    /// Colour edits, applied to the extra layers after the user's.
+    colors: Vec<ColorOp>,
     settings: SessionSettings,
     state: State,
     stats: SessionStats,
@@ -145,6 +150,8 @@ impl Session {
         Self {
             scene,
             camera,
+            classes: layers.clone(),
+            colors: vec![],
             layers,
             edits: None,
             settings,
@@ -213,7 +220,7 @@ impl Session {
         self.state = Self::fresh_state(
             &self.scene,
             &self.camera,
-            &self.layers,
+            &self.classes,
             &self.edits,
             &self.settings,
         );
@@ -238,16 +245,45 @@ impl Session {
     }
 
     /// Change the per-class layers (restarts).
-    pub fn set_layers(&mut self, layers: Option<Arc<Layers>>) {
+    pub fn set_layers(&mut self, layers: Option<Arc<Layers>>) -> Result<(), PatternError> {
         self.layers = layers;
+        self.rebuild_classes()?;
         self.restart();
+        Ok(())
     }
 
-    /// Change the edit stack (restarts). SPPM applies light-side retargets in its photon
-    /// pass; the path tracer and the light tracer do not apply edits yet.
-    pub fn set_edits(&mut self, edits: Option<Arc<FrameEdits>>) {
+    /// Change the edit stack (restarts). Colour edits apply in every estimator: their paths
+    /// are classified like layers and recoloured in the image. SPPM applies light-side
+    /// retargets in its photon pass; the path tracer and the light tracer do not retarget yet.
+    pub fn set_edits(&mut self, edits: Option<Arc<FrameEdits>>) -> Result<(), PatternError> {
         self.edits = edits;
+        self.rebuild_classes()?;
         self.restart();
+        Ok(())
+    }
+
+    /// User layers plus one layer per colour edit.
+    fn rebuild_classes(&mut self) -> Result<(), PatternError> {
+        self.colors.clear();
+        let (mut names, mut patterns) = self
+            .layers
+            .as_ref()
+            .map_or((vec![], vec![]), |l| (l.names.clone(), l.patterns.clone()));
+        if let Some(e) = &self.edits {
+            for ((name, edit), pattern) in e.edits.iter().zip(&e.patterns) {
+                if let FrameEdit::Color(op) = edit {
+                    names.push(format!("colour edit '{name}'"));
+                    patterns.push(pattern.clone());
+                    self.colors.push(*op);
+                }
+            }
+        }
+        self.classes = if self.colors.is_empty() {
+            self.layers.clone()
+        } else {
+            Some(Arc::new(Layers::new(names, patterns)?))
+        };
+        Ok(())
     }
 
     /// The settings.
@@ -309,7 +345,7 @@ impl Session {
         let t0 = Instant::now();
         let photons = self.photons();
         let (scene, camera) = (&*self.scene, &self.camera);
-        let layers = self.layers.as_deref();
+        let layers = self.classes.as_deref();
         let cancel = &*self.cancel;
         let (done, samples, invalid) = match &mut self.state {
             State::Path(film) => {
@@ -369,9 +405,10 @@ impl Session {
         done
     }
 
+    /// Beauty, then every class layer (user layers, then colour edits), unedited.
     fn all_images(&self) -> Vec<RgbImage> {
         let (w, h) = (self.camera.width(), self.camera.height());
-        let nl = Self::n_layers(&self.layers);
+        let nl = Self::n_layers(&self.classes);
         match &self.state {
             State::Path(film) => std::iter::once(film.image())
                 .chain((0..nl).map(|k| film.layer(k)))
@@ -383,8 +420,11 @@ impl Session {
         }
     }
 
-    /// The current estimate.
+    /// The current estimate, with the colour edits applied.
     pub fn image(&self) -> RgbImage {
+        if !self.colors.is_empty() {
+            return self.images().0;
+        }
         match &self.state {
             State::Path(film) => film.image(),
             State::Sppm(s) => s.image(),
@@ -395,7 +435,15 @@ impl Session {
     /// The current estimate and each named layer's.
     pub fn images(&self) -> (RgbImage, Vec<(String, RgbImage)>) {
         let mut all = self.all_images();
-        let beauty = all.remove(0);
+        let mut beauty = all.remove(0);
+        let n_user = Self::n_layers(&self.layers);
+        // Each colour edit replaces its paths' light by the recoloured light, in stack order.
+        for (op, layer) in self.colors.iter().zip(&all[n_user.min(all.len())..]) {
+            for (b, l) in beauty.pixels.iter_mut().zip(&layer.pixels) {
+                *b += op.apply(*l) - *l;
+            }
+        }
+        all.truncate(n_user);
         let names = self.layers.iter().flat_map(|l| l.names.iter().cloned());
         (beauty, names.zip(all).collect())
     }

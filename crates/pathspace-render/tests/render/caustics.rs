@@ -14,7 +14,7 @@
 //! blocks.
 
 use pathspace_math::luminance;
-use pathspace_paths::{FilterSet, Names};
+use pathspace_paths::Names;
 use pathspace_render::{
     Estimator, Layers, PathSettings, PerspectiveCamera, RenderScene, RgbImage, Session,
     SessionSettings,
@@ -37,10 +37,7 @@ fn caustic_layer(estimator: Estimator, seed: u64, iterations: u32, photons: u64)
         vec![],
     );
     let pattern = pathspace_paths::parse("L S+ D E", &names).unwrap();
-    let layers = Layers {
-        names: vec!["caustics".into()],
-        set: FilterSet::compile(&[pattern]).unwrap(),
-    };
+    let layers = Layers::new(vec!["caustics".into()], vec![pattern]).unwrap();
     let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
     let settings = SessionSettings {
         path: PathSettings::from_mitsuba(12, 5),

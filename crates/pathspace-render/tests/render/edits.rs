@@ -150,3 +150,51 @@ fn an_occluder_between_the_light_and_the_target_catches_the_moved_light() {
         count(&before)
     );
 }
+
+/// A colour edit replaces its paths' light by the recoloured light, in every estimator: with
+/// scale 0 on the caustic class the edited image is the beauty image minus the caustic layer.
+#[test]
+fn colour_edits_recolour_their_class_in_every_estimator() {
+    use pathspace_render::{Estimator, Layers, Session, SessionSettings};
+    let scene = scene();
+    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
+    let doc = EditDocument::parse(
+        r#"{"version": 1, "edits": [{"type": "color", "filter": "L S+ X E", "scale": 0}]}"#,
+        &objects,
+    )
+    .unwrap();
+    let edits = Arc::new(FrameEdits::compile(&doc, 0.0, &|_| None).unwrap());
+    let camera = PerspectiveCamera::new(&scene.scene.camera, 48, 36, 0.0);
+    let layer = Layers::new(vec!["caustic".into()], vec![edits.patterns[0].clone()]).unwrap();
+    for estimator in [Estimator::Path, Estimator::Light, Estimator::Sppm] {
+        let settings = SessionSettings {
+            path: PathSettings::from_mitsuba(12, 5),
+            photons: 20_000,
+            records: 0,
+            ..SessionSettings::new(estimator)
+        };
+        let mut edited = Session::new(scene.clone(), camera.clone(), None, settings);
+        edited.set_edits(Some(edits.clone())).unwrap();
+        let mut plain = Session::new(
+            scene.clone(),
+            camera.clone(),
+            Some(Arc::new(layer.clone())),
+            settings,
+        );
+        for _ in 0..3 {
+            edited.iterate();
+            plain.iterate();
+        }
+        let (beauty, layers) = plain.images();
+        let e = edited.image();
+        let mut removed = 0.0;
+        for ((b, l), x) in beauty.pixels.iter().zip(&layers[0].1.pixels).zip(&e.pixels) {
+            assert!((*b - *l - *x).abs().max_element() <= 1e-5 * b.max_element().max(1e-3));
+            removed += luminance(*l);
+        }
+        assert!(
+            estimator == Estimator::Path || removed > 0.0,
+            "{estimator:?}: no caustic to remove"
+        );
+    }
+}

@@ -3,7 +3,7 @@
 //! caustic, not the direct light.
 
 use pathspace_math::{Rgb, luminance};
-use pathspace_paths::{FilterSet, Names};
+use pathspace_paths::Names;
 use pathspace_render::{
     Film, Layers, LightJob, LightTracer, PathSettings, PathTracer, PerspectiveCamera, PixelFilter,
     RenderJob, RenderScene, RgbImage, render_film, render_light_paths,
@@ -26,10 +26,7 @@ fn layers(scene: &RenderScene, exprs: &[&str]) -> Layers {
         .iter()
         .map(|e| pathspace_paths::parse(e, &names).unwrap())
         .collect();
-    Layers {
-        names: exprs.iter().map(|e| e.to_string()).collect(),
-        set: FilterSet::compile(&patterns).unwrap(),
-    }
+    Layers::new(exprs.iter().map(|e| e.to_string()).collect(), patterns).unwrap()
 }
 
 const W: u32 = 64;
