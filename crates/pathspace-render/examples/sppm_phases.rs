@@ -31,7 +31,26 @@ fn main() {
             .unwrap(),
         )
     });
-    let mut sppm = Sppm::new(scene, camera, s, 1, layers);
+    let n_edits: usize = std::env::args().nth(3).map_or(0, |a| a.parse().unwrap());
+    let filters = [
+        "L_key_spot X_floor@Q",
+        "L_fill_light X_floor@Q",
+        "L_key_spot S^T_glass_sphere+ X_floor@Q",
+        "L_key_spot S^T_glass_bunny+ X_floor@Q",
+    ];
+    let edits: Vec<String> = filters[..n_edits]
+        .iter()
+        .map(|f| format!(r#"{{"type": "retarget", "region": "Q", "filter": "{f}", "transform": {{"translate": [0.1, 0, 0]}}}}"#))
+        .collect();
+    let doc = format!(
+        r#"{{"version": 1, "regions": {{"Q": {{"type": "sphere", "center": [0, 0, 0], "radius": 1.5}}}}, "edits": [{}]}}"#,
+        edits.join(",")
+    );
+    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
+    let doc = pathspace_edit::EditDocument::parse(&doc, &objects).unwrap();
+    let frame = pathspace_edit::FrameEdits::compile(&doc, 0.0, &|_| None).unwrap();
+    let mut sppm =
+        Sppm::new(scene, camera, s, 1, layers).with_edits((n_edits > 0).then(|| Arc::new(frame)));
     let mut sum = [0.0f64; 4];
     let n: usize = std::env::var("N").map_or(30, |v| v.parse().unwrap());
     for i in 0..n + 2 {
