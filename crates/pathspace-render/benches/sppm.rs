@@ -103,36 +103,6 @@ fn sppm(c: &mut Criterion) {
             render_light_paths(&job, &AtomicBool::new(false), &|_| {})
         })
     });
-    // Active light-side retarget edits (issue 6's target: 4 edits cost under 15%).
-    let filters = [
-        "L_key_spot X_floor@Q",
-        "L_fill_light X_floor@Q",
-        "L_key_spot S^T_glass_sphere+ X_floor@Q",
-        "L_key_spot S^T_glass_bunny+ X_floor@Q",
-    ];
-    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
-    for n in [1, 4] {
-        let edits: Vec<String> = filters[..n]
-            .iter()
-            .map(|f| {
-                format!(
-                    r#"{{"type": "retarget", "region": "Q", "filter": "{f}", "transform": {{"translate": [0.1, 0, 0]}}}}"#
-                )
-            })
-            .collect();
-        let doc = format!(
-            r#"{{"version": 1, "regions": {{"Q": {{"type": "sphere", "center": [0, 0, 0], "radius": 1.5}}}}, "edits": [{}]}}"#,
-            edits.join(",")
-        );
-        let doc = pathspace_edit::EditDocument::parse(&doc, &objects).expect("the document parses");
-        let frame = pathspace_edit::FrameEdits::compile(&doc, 0.0, &|_| None).expect("it compiles");
-        let mut s = Sppm::new(scene.clone(), camera.clone(), settings, 1, None)
-            .with_edits(Some(Arc::new(frame)));
-        s.iterate();
-        g.bench_function(format!("iteration_with_{n}_retargets"), |b| {
-            b.iter(|| s.iterate())
-        });
-    }
     g.finish();
 }
 
