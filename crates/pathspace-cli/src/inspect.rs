@@ -18,8 +18,9 @@ use std::sync::Arc;
 /// Arguments of `pathspace inspect`.
 #[derive(clap::Args, Debug)]
 pub struct InspectArgs {
-    /// Scene file (Mitsuba 3 XML).
-    pub scene: PathBuf,
+    /// Scene, size, seed, threads, parameters.
+    #[command(flatten)]
+    pub view: crate::view::ViewArgs,
     /// The region: `sphere:X,Y,Z,R`, `box:CX,CY,CZ,HX,HY,HZ[,RXdeg,RYdeg,RZdeg]` or
     /// `stroke:U1,V1,U2,V2,...;RADIUS` (pixel coordinates; RADIUS in pixels, or world units
     /// with a `w` suffix).
@@ -62,21 +63,6 @@ pub struct InspectArgs {
     /// Highlight image (.png or .exr).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
-    /// Image width (default: the scene's film).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=65536))]
-    pub width: Option<u32>,
-    /// Image height (default: the scene's film).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=65536))]
-    pub height: Option<u32>,
-    /// Seed of the random streams.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
-    pub threads: Option<u32>,
-    /// Set a scene parameter (repeatable): NAME=VALUE.
-    #[arg(short = 'D', value_parser = crate::render::parse_param)]
-    pub define: Vec<(String, String)>,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -230,7 +216,7 @@ pub fn run(a: InspectArgs) -> Result<()> {
     if !(a.enlarge > 1.0 && a.enlarge.is_finite()) {
         bail!("--enlarge must be a number above 1");
     }
-    let scene = pathspace_scene::io::load_mitsuba(&a.scene, &a.define)?;
+    let scene = a.view.load()?;
     let names = scene_names(&scene, &["P"]);
     let objects: Option<Vec<u32>> = a
         .objects
@@ -259,19 +245,12 @@ pub fn run(a: InspectArgs) -> Result<()> {
                 .collect::<Result<Vec<u32>>>()
         })
         .transpose()?;
-    let film = scene.settings.film;
-    let (width, height) = (
-        a.width.unwrap_or(film.width),
-        a.height.unwrap_or(film.height),
-    );
+    let (width, height) = a.view.size(&scene);
     let path = PathSettings::from_mitsuba(
         scene.settings.integrator.max_depth,
         scene.settings.integrator.rr_depth,
     );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0) as usize)
-        .build()
-        .context("cannot start worker threads")?;
+    let pool = a.view.pool()?;
     let rscene = Arc::new(pool.install(|| RenderScene::new(scene)));
     let camera = PerspectiveCamera::new(&rscene.scene.camera, width, height, 0.0);
     let selector = match (&a.region, objects) {
@@ -289,7 +268,7 @@ pub fn run(a: InspectArgs) -> Result<()> {
     let need_session = side == Side::Light || a.highlight.is_some();
     let settings = SessionSettings {
         path,
-        seed: a.seed,
+        seed: a.view.seed,
         photons: a.photons.unwrap_or(0),
         records: if side == Side::Light { 256 << 20 } else { 0 },
         ..SessionSettings::new(Estimator::Sppm)
@@ -311,7 +290,8 @@ pub fn run(a: InspectArgs) -> Result<()> {
                 pool.install(|| histogram.add_blocks(records.filter(|b| b.iteration == it)));
             }
             Side::Eye => {
-                let block = pool.install(|| trace_importons(&rscene, &camera, 1, 8, a.seed, it));
+                let block =
+                    pool.install(|| trace_importons(&rscene, &camera, 1, 8, a.view.seed, it));
                 histogram.add_block(&block);
                 if a.highlight.is_some() {
                     importons.push(block);
@@ -349,7 +329,7 @@ pub fn run(a: InspectArgs) -> Result<()> {
     let shown = &entries[..entries.len().min(a.top)];
     if a.json {
         let doc = json!({
-            "scene": a.scene.display().to_string(),
+            "scene": a.view.scene.display().to_string(),
             "side": if side == Side::Light { "light" } else { "eye" },
             "ranking": if options.ranking == Ranking::Contribution { "contribution" } else { "discrimination" },
             "region": a.region,

@@ -5,6 +5,7 @@ mod expr;
 mod info;
 mod inspect;
 mod render;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

@@ -14,8 +14,9 @@ use std::time::Instant;
 /// Arguments of `pathspace render`.
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {
-    /// Scene file (Mitsuba 3 XML).
-    pub scene: PathBuf,
+    /// Scene, size, seed, threads, parameters.
+    #[command(flatten)]
+    pub view: crate::view::ViewArgs,
     /// Samples per pixel (default: the scene's sampler); for light tracing, light paths per
     /// pixel; for SPPM, iterations. Each iteration adds one of them.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
@@ -23,21 +24,6 @@ pub struct RenderArgs {
     /// Longest path in segments, -1 = unlimited (default: the scene's integrator).
     #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(i32).range(-1..))]
     pub max_depth: Option<i32>,
-    /// Image width (default: the scene's film).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=65536))]
-    pub width: Option<u32>,
-    /// Image height (default: the scene's film).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=65536))]
-    pub height: Option<u32>,
-    /// Seed of the random streams; the image is a pure function of scene, settings and seed.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
-    pub threads: Option<u32>,
-    /// Set a scene parameter, like Mitsuba's -D (repeatable): NAME=VALUE.
-    #[arg(short = 'D', value_parser = parse_param)]
-    pub define: Vec<(String, String)>,
     /// Estimator: `pt` path tracing, `lt` light tracing (then --spp counts light paths per pixel).
     #[arg(long, value_enum, default_value_t = Integrator::Pt)]
     pub integrator: Integrator,
@@ -169,12 +155,9 @@ pub fn run(a: RenderArgs) -> Result<()> {
     {
         bail!("{}: the output folder does not exist", dir.display());
     }
-    let scene = pathspace_scene::io::load_mitsuba(&a.scene, &a.define)?;
+    let scene = a.view.load()?;
     let film_settings = scene.settings.film;
-    let (width, height) = (
-        a.width.unwrap_or(film_settings.width),
-        a.height.unwrap_or(film_settings.height),
-    );
+    let (width, height) = a.view.size(&scene);
     let spp = a.spp.unwrap_or(scene.settings.spp);
     let max_depth = a.max_depth.unwrap_or(scene.settings.integrator.max_depth);
     let settings = PathSettings::from_mitsuba(max_depth, scene.settings.integrator.rr_depth);
@@ -190,10 +173,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
             p.display()
         );
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0) as usize)
-        .build()
-        .context("cannot start worker threads")?;
+    let pool = a.view.pool()?;
     let t0 = Instant::now();
     let layers = compile_layers(&a.layers, &scene)?.map(Arc::new);
     let n_layers = layers.as_ref().map_or(0, |l| l.len());
@@ -209,7 +189,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let iterations = a.iterations.unwrap_or(spp);
     let settings = SessionSettings {
         path: settings,
-        seed: a.seed,
+        seed: a.view.seed,
         filter: film_settings.filter.into(),
         photons: a.photons.unwrap_or(npix),
         radius: a.radius,

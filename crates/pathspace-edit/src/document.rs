@@ -412,6 +412,18 @@ fn transform(at: At) -> Result<TransformTracks> {
     })
 }
 
+/// The `transform` field of an edit, which must be present.
+fn required_transform(m: &Map<String, Value>, path: &str) -> Result<TransformTracks> {
+    let tp = join(path, "transform");
+    match m.get("transform") {
+        Some(v) => transform(At { v, path: &tp }),
+        None => err(
+            &tp,
+            "missing: {\"translate\": [x, y, z], \"rotate\": [..], \"scale\": ..}",
+        ),
+    }
+}
+
 fn region(at: At, name: &str) -> Result<NamedRegion> {
     let m = object(at, &["type", "center", "radius", "half", "rotate"])?;
     let mut b = String::new();
@@ -705,16 +717,7 @@ impl EditDocument {
                 if anchor == Anchor::Region && region.is_none() {
                     return err(&ap, "the anchor \"region\" needs a source region");
                 }
-                let tp = join(at.path, "transform");
-                let transform = match m.get("transform") {
-                    Some(v) => transform(At { v, path: &tp })?,
-                    None => {
-                        return err(
-                            &tp,
-                            "missing: {\"translate\": [x, y, z], \"rotate\": [..], \"scale\": ..}",
-                        );
-                    }
-                };
+                let transform = required_transform(m, at.path)?;
                 let bend = match m.get("bend") {
                     None => None,
                     Some(v) => {
@@ -773,16 +776,7 @@ impl EditDocument {
                     Some(v) => object_ref(At { v, path: &op })?,
                     None => return err(&op, "missing: the name of the object the proxy copies"),
                 };
-                let tp = join(at.path, "transform");
-                let transform = match m.get("transform") {
-                    Some(v) => transform(At { v, path: &tp })?,
-                    None => {
-                        return err(
-                            &tp,
-                            "missing: {\"translate\": [x, y, z], \"rotate\": [..], \"scale\": ..}",
-                        );
-                    }
-                };
+                let transform = required_transform(m, at.path)?;
                 EditKind::Proxy { object, transform }
             }
         };
