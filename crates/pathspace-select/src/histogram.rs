@@ -49,6 +49,20 @@ pub struct Bin {
     pub outer_photons: u64,
 }
 
+impl Bin {
+    /// Add another bin's sums.
+    pub fn merge(&mut self, other: &Bin) {
+        self.power += other.power;
+        self.photons += other.photons;
+        self.lum_sq += other.lum_sq;
+        for (a, b) in self.position_sum.iter_mut().zip(other.position_sum) {
+            *a += b;
+        }
+        self.outer_power += other.outer_power;
+        self.outer_photons += other.outer_photons;
+    }
+}
+
 /// Binned records of one side.
 #[derive(Clone, Debug)]
 pub struct Histogram {
@@ -160,15 +174,7 @@ impl Histogram {
         for (part, b) in parts.into_iter().zip(&blocks) {
             // Each class occurs once per part, so its sum runs over the parts in block order.
             for (k, v) in part {
-                let bin = self.bins.entry(k).or_default();
-                bin.power += v.power;
-                bin.photons += v.photons;
-                bin.lum_sq += v.lum_sq;
-                for (a, c) in bin.position_sum.iter_mut().zip(v.position_sum) {
-                    *a += c;
-                }
-                bin.outer_power += v.outer_power;
-                bin.outer_photons += v.outer_photons;
+                self.bins.entry(k).or_default().merge(&v);
             }
             self.emitted += b.emitted;
         }

@@ -82,17 +82,10 @@ pub fn rank(
 ) -> Vec<Entry> {
     let mut grouped: HashMap<Class, Bin> = HashMap::default();
     for (exact, bin) in h.bins() {
-        let g = grouped
+        grouped
             .entry(Class::group(exact, options.grouping))
-            .or_default();
-        g.power += bin.power;
-        g.photons += bin.photons;
-        g.lum_sq += bin.lum_sq;
-        for (a, b) in g.position_sum.iter_mut().zip(bin.position_sum) {
-            *a += b;
-        }
-        g.outer_power += bin.outer_power;
-        g.outer_photons += bin.outer_photons;
+            .or_default()
+            .merge(bin);
     }
     let n = h.emitted().max(1) as f64;
     let total = luminance(h.flux()) as f64;

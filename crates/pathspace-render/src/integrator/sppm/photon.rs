@@ -118,15 +118,18 @@ pub fn trace_photon(
     let mut eta = 1.0f32;
     let mut throughput = Rgb::ONE;
     while let Some(mut si) = scene.intersect(&ray) {
+        let mut bsdf = scene.bsdf(&si);
         if let (Some(f), Some(st)) = (edits, edit_state)
-            && let Some(moved) = retarget(scene, f, st, &si, prev_p, prev_n)
+            && let Some(moved) = retarget(scene, f, st, &si, bsdf.has_smooth(), prev_p, prev_n)
         {
             match moved {
-                Some(hit) => si = hit,
+                Some(hit) => {
+                    si = hit;
+                    bsdf = scene.bsdf(&si);
+                }
                 None => break,
             }
         }
-        let bsdf = scene.bsdf(&si);
         let vertex = path.prefix.len();
         let recorded = path.push(Token::new(Kind::D, Event::None, si.object.0), si.p, power);
         if bsdf.has_smooth() && (!s.direct_nee || depth > 1) {
@@ -198,14 +201,11 @@ fn retarget(
     f: &FrameEdits,
     state: MatchState,
     si: &SurfaceInteraction,
+    smooth: bool,
     prev_p: Vec3,
     prev_n: Vec3,
 ) -> Option<Option<SurfaceInteraction>> {
-    let kind = if scene.bsdf(si).has_smooth() {
-        Kind::D
-    } else {
-        Kind::S
-    };
+    let kind = if smooth { Kind::D } else { Kind::S };
     let probe = Token::new(kind, Event::None, si.object.0);
     let s = f.filters.step_at(
         Direction::FromLight,
