@@ -2,13 +2,14 @@
 
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
+use pathspace_edit::{FrameEdit, FrameEdits};
 use pathspace_render::{
     Estimator, Layers, MAX_LAYERS, PathSettings, PerspectiveCamera, RenderScene, Session,
     SessionSettings, write_image,
 };
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 /// Arguments of `pathspace render`.
@@ -48,8 +49,18 @@ pub struct RenderArgs {
     #[arg(long)]
     pub edits: Option<PathBuf>,
     /// Frame time in seconds at which the edits' keyframes are evaluated.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, conflicts_with_all = ["frame", "frames"])]
     pub time: f32,
+    /// Render frame N of the sequence: time N / --fps, and frame N's own seed stream.
+    #[arg(long, conflicts_with = "frames")]
+    pub frame: Option<u32>,
+    /// Render frames A through B (inclusive) to the output name, whose run of '#' becomes
+    /// the zero-padded frame number (e.g. -o out_####.exr).
+    #[arg(long, value_parser = parse_frames)]
+    pub frames: Option<(u32, u32)>,
+    /// Frames per second of --frame and --frames.
+    #[arg(long, default_value_t = 24.0, value_parser = parse_fps)]
+    pub fps: f64,
     /// SPPM: memory for the path records of recent photon passes, in MiB (0 = none).
     #[arg(long, default_value_t = 256)]
     pub records_mib: u32,
@@ -122,6 +133,52 @@ fn parse_seconds(s: &str) -> Result<f64, String> {
             "expected a positive number of seconds, found '{s}'"
         )),
     }
+}
+
+/// Parse a frame range `A..B` (inclusive).
+fn parse_frames(s: &str) -> Result<(u32, u32), String> {
+    let err = || format!("expected a frame range A..B (inclusive), found '{s}'");
+    let (a, b) = s.split_once("..").ok_or_else(err)?;
+    let (a, b): (u32, u32) = (a.parse().map_err(|_| err())?, b.parse().map_err(|_| err())?);
+    if a > b {
+        return Err(format!(
+            "the frame range {s} is empty (A must not exceed B)"
+        ));
+    }
+    Ok((a, b))
+}
+
+/// Parse frames per second.
+fn parse_fps(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("expected a positive frame rate, found '{s}'")),
+    }
+}
+
+/// The output name of `frame`: the last run of '#' in `pattern` replaced by the frame number,
+/// zero-padded to the run's length.
+fn frame_path(pattern: &std::path::Path, frame: u32) -> Option<PathBuf> {
+    let name = pattern.file_name()?.to_str()?;
+    let end = name.rfind('#')? + 1;
+    let start = name[..end].trim_end_matches('#').len();
+    let numbered = format!(
+        "{}{:0width$}{}",
+        &name[..start],
+        frame,
+        &name[end..],
+        width = end - start
+    );
+    Some(pattern.with_file_name(numbered))
+}
+
+/// Seed of frame `n`'s random streams: every frame gets its own, and the same one whichever
+/// frames are rendered together (SplitMix64 of seed and frame).
+fn frame_seed(seed: u64, n: u32) -> u64 {
+    let mut z = seed ^ (n as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
 }
 
 /// Parse `NAME=VALUE`.
@@ -197,7 +254,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
         records: (a.records_mib as usize) << 20,
         ..SessionSettings::new(estimator)
     };
-    let edits = match &a.edits {
+    let doc = match &a.edits {
         None => None,
         Some(file) => {
             let objects: Vec<String> = rscene
@@ -206,61 +263,44 @@ pub fn run(a: RenderArgs) -> Result<()> {
                 .iter()
                 .map(|o| o.name.clone())
                 .collect();
-            let doc = pathspace_edit::EditDocument::load(file, &objects)?;
-            let origin = |name: &str| {
-                rscene
-                    .scene
-                    .find_object(name)
-                    .and_then(|id| rscene.scene.object_center(id))
-            };
-            let frame =
-                pathspace_edit::FrameEdits::compile(&doc, a.time, &origin).map_err(|mut e| {
-                    e.file = Some(file.clone());
-                    e
-                })?;
-            let moves = frame
-                .edits
-                .iter()
-                .any(|(_, e)| !matches!(e, pathspace_edit::FrameEdit::Color(_)));
-            if moves && estimator != Estimator::Sppm {
-                bail!(
-                    "--edits: retarget and proxy edits are rendered by --integrator sppm for now"
-                );
-            }
-            let colors = frame
-                .edits
-                .iter()
-                .filter(|(_, e)| matches!(e, pathspace_edit::FrameEdit::Color(_)))
-                .count();
-            if colors + n_layers > MAX_LAYERS {
-                bail!(
-                    "--edits: at most {MAX_LAYERS} layers and colour edits together, got {}",
-                    colors + n_layers
-                );
-            }
-            Some(Arc::new(frame))
+            Some(pathspace_edit::EditDocument::load(file, &objects)?)
         }
     };
-    let mut session = Session::new(rscene, camera, layers.clone(), settings);
-    if edits.is_some() {
-        session
-            .set_edits(edits)
-            .map_err(|e| anyhow::anyhow!("--edits: {e}"))?;
+    let compile = |time: f32| -> Result<Option<Arc<FrameEdits>>> {
+        let (Some(doc), Some(file)) = (&doc, &a.edits) else {
+            return Ok(None);
+        };
+        let origin = |name: &str| {
+            rscene
+                .scene
+                .find_object(name)
+                .and_then(|id| rscene.scene.object_center(id))
+        };
+        let frame = FrameEdits::compile(doc, time, &origin).map_err(|mut e| {
+            e.file = Some(file.clone());
+            e
+        })?;
+        check_edits(&frame, estimator, n_layers)?;
+        Ok(Some(Arc::new(frame)))
+    };
+    let frames = frames(&a)?;
+    // Every frame's edits compile before anything renders.
+    let mut edits = Vec::with_capacity(frames.len());
+    for f in &frames {
+        edits.push(compile(f.time)?);
     }
+    let mut session = Session::new(
+        rscene,
+        camera,
+        layers.clone(),
+        SessionSettings {
+            seed: frames[0].seed,
+            ..settings
+        },
+    );
 
     let cancel = session.cancel_flag();
-    // --time-limit: a watcher stops the render like Ctrl-C, but the run counts as complete.
     let interrupted = Arc::new(AtomicBool::new(false));
-    if let Some(limit) = a.time_limit {
-        let (c, i) = (cancel.clone(), interrupted.clone());
-        std::thread::spawn(move || {
-            std::thread::sleep(std::time::Duration::from_secs_f64(limit));
-            if !c.load(Ordering::SeqCst) {
-                i.store(false, Ordering::SeqCst);
-                c.store(true, Ordering::SeqCst);
-            }
-        });
-    }
     {
         let (c, i) = (cancel.clone(), interrupted.clone());
         let _ = ctrlc::set_handler(move || {
@@ -270,10 +310,134 @@ pub fn run(a: RenderArgs) -> Result<()> {
             }
         });
     }
+    // --time-limit: a watcher stops the frame like Ctrl-C, but the frame counts as complete.
+    let current = Arc::new(AtomicU64::new(0));
+    for (k, (frame, edits)) in frames.iter().zip(edits).enumerate() {
+        session.set_settings(SessionSettings {
+            seed: frame.seed,
+            ..settings
+        });
+        if edits.is_some() || a.edits.is_some() {
+            session
+                .set_edits(edits)
+                .map_err(|e| anyhow::anyhow!("--edits: {e}"))?;
+        }
+        current.store(k as u64, Ordering::SeqCst);
+        if let Some(limit) = a.time_limit {
+            let (c, now) = (cancel.clone(), current.clone());
+            std::thread::spawn(move || {
+                std::thread::sleep(std::time::Duration::from_secs_f64(limit));
+                if now.load(Ordering::SeqCst) == k as u64 {
+                    c.store(true, Ordering::SeqCst);
+                }
+            });
+        }
+        let label = frame.number.map(|n| format!("frame {n}: "));
+        render_frame(
+            &a,
+            &mut session,
+            &pool,
+            frame,
+            label.as_deref().unwrap_or(""),
+            iterations,
+            build_s,
+            &interrupted,
+        )?;
+        current.store(u64::MAX, Ordering::SeqCst);
+        if interrupted.load(Ordering::SeqCst) {
+            bail!(
+                "interrupted; wrote the image rendered so far ({:.1} per pixel or iterations)",
+                session.per_pixel()
+            );
+        }
+        session.resume();
+    }
+    Ok(())
+}
+
+/// One image of a render: its number in the sequence, edit time, seed and output file.
+struct Frame {
+    number: Option<u32>,
+    time: f32,
+    seed: u64,
+    output: PathBuf,
+}
+
+/// The frames the arguments ask for.
+fn frames(a: &RenderArgs) -> Result<Vec<Frame>> {
+    let one = |n: u32, output: PathBuf| Frame {
+        number: Some(n),
+        time: (n as f64 / a.fps) as f32,
+        seed: frame_seed(a.view.seed, n),
+        output,
+    };
+    Ok(match (a.frames, a.frame) {
+        (Some((first, last)), _) => (first..=last)
+            .map(|n| frame_path(&a.output, n).map(|o| one(n, o)))
+            .collect::<Option<Vec<_>>>()
+            .ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{}: with --frames the output name needs a run of '#' for the frame number (e.g. out_####.exr)",
+                    a.output.display()
+                )
+            })?,
+        (None, Some(n)) => vec![one(n, frame_path(&a.output, n).unwrap_or(a.output.clone()))],
+        (None, None) => vec![Frame {
+            number: None,
+            time: a.time,
+            seed: a.view.seed,
+            output: a.output.clone(),
+        }],
+    })
+}
+
+/// Reject edits the estimator cannot render.
+fn check_edits(frame: &FrameEdits, estimator: Estimator, n_layers: usize) -> Result<()> {
+    for (name, e) in &frame.edits {
+        match e {
+            FrameEdit::Proxy { .. } => {
+                bail!("--edits: '{name}': proxy edits are not rendered yet")
+            }
+            FrameEdit::Retarget {
+                side: pathspace_edit::Side::Eye,
+                ..
+            } if estimator == Estimator::Light => bail!(
+                "--edits: '{name}': eye-side retargets are rendered by --integrator pt or sppm (a light tracer builds no eye paths)"
+            ),
+            _ => {}
+        }
+    }
+    let colors = (frame.edits.iter())
+        .filter(|(_, e)| matches!(e, FrameEdit::Color(_)))
+        .count();
+    let needed = n_layers + (1usize << colors.min(16)) - 1;
+    if needed > MAX_LAYERS {
+        bail!(
+            "--edits: {n_layers} layers and {colors} overlapping colour edits need {needed} layers (at most {MAX_LAYERS})"
+        );
+    }
+    Ok(())
+}
+
+/// Render one frame with progress, and write it (also when stopped early).
+#[allow(clippy::too_many_arguments)]
+fn render_frame(
+    a: &RenderArgs,
+    session: &mut Session,
+    pool: &rayon::ThreadPool,
+    frame: &Frame,
+    label: &str,
+    iterations: u32,
+    build_s: f64,
+    interrupted: &AtomicBool,
+) -> Result<()> {
+    let estimator = session.settings().estimator;
+    let camera = session.camera();
+    let (width, height) = (camera.width(), camera.height());
     // Work per iteration, in the units the progress bar counts.
     let per_iteration = match estimator {
-        Estimator::Path => npix,
-        Estimator::Light | Estimator::Sppm => settings.photons,
+        Estimator::Path => width as u64 * height as u64,
+        Estimator::Light | Estimator::Sppm => session.settings().photons,
     };
     let bar = if a.quiet {
         ProgressBar::hidden()
@@ -293,7 +457,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
         pool.install(|| session.iterate_with(&|d| bar.set_position(base + d.min(per_iteration))));
         let st = session.stats();
         bar.set_message(format!(
-            "{} it, {:.0} ms/it",
+            "{label}{} it, {:.0} ms/it",
             st.iterations,
             st.last_iteration.as_secs_f64() * 1e3
         ));
@@ -309,21 +473,21 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let stats = session.stats();
     let cancelled = stats.iterations < iterations;
     let (image, named) = session.images();
+    let output = &frame.output;
     if !named.is_empty()
-        && !a
-            .output
+        && !output
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
     {
         tracing::warn!(
             "layers are written only to EXR files; {} gets the beauty pass",
-            a.output.display()
+            output.display()
         );
     }
     if let Some(p) = &a.preview {
         write_image(p, &image, &[]).context("cannot write the preview")?;
     }
-    write_image(&a.output, &image, &named).with_context(|| "cannot write the image".to_string())?;
+    write_image(output, &image, &named).with_context(|| "cannot write the image".to_string())?;
     let per_pixel = session.per_pixel();
     let unit = match estimator {
         Estimator::Path => "samples",
@@ -339,8 +503,8 @@ pub fn run(a: RenderArgs) -> Result<()> {
         )
     });
     eprintln!(
-        "{}: {}x{} at {:.1} {}{} in {:.2} s (scene setup {:.2} s), {:.3} M {unit}/s, {:.1} ms per iteration{}{}",
-        a.output.display(),
+        "{label}{}: {}x{} at {:.1} {}{} in {:.2} s (scene setup {:.2} s), {:.3} M {unit}/s, {:.1} ms per iteration{}{}",
+        output.display(),
         width,
         height,
         per_pixel,
@@ -365,10 +529,5 @@ pub fn run(a: RenderArgs) -> Result<()> {
             String::new()
         }
     );
-    if cancelled && interrupted.load(Ordering::SeqCst) {
-        bail!(
-            "interrupted; wrote the image rendered so far ({per_pixel:.1} per pixel or iterations)"
-        );
-    }
     Ok(())
 }

@@ -572,7 +572,7 @@ fn inspect_explains_what_it_cannot_answer() {
 }
 
 #[test]
-fn edits_documents_render_with_sppm_and_bad_ones_write_nothing() {
+fn edits_documents_render_and_bad_ones_write_nothing() {
     let dir = temp_dir("edits");
     let render = |edits: &Path, out: &Path, integrator: &str| {
         bin()
@@ -605,8 +605,26 @@ fn edits_documents_render_with_sppm_and_bad_ones_write_nothing() {
         stderr(&o)
     );
     assert!(!dir.join("bad.exr").exists());
-    let o = render(&example, &dir.join("pt.exr"), "pt");
-    assert!(!o.status.success() && stderr(&o).contains("--integrator sppm"));
+    // Light-side retargets render with the path tracer too (the moved paths by light
+    // tracing beside it); the example's eye-side edit is disabled, so also with lt.
+    for integrator in ["pt", "lt"] {
+        let o = render(
+            &example,
+            &dir.join(format!("moved-{integrator}.exr")),
+            integrator,
+        );
+        assert!(o.status.success(), "{integrator}: {}", stderr(&o));
+    }
+    let eye = dir.join("eye.edits.json");
+    std::fs::write(
+        &eye,
+        r#"{"version": 1, "edits": [{"type": "retarget", "side": "eye", "mode": "all",
+            "anchor": [0, 0, 0], "filter": "X S^R_mirror E", "transform": {"rotate": [0, 5, 0]}}]}"#,
+    )
+    .unwrap();
+    let o = render(&eye, &dir.join("eye-lt.exr"), "lt");
+    assert!(!o.status.success() && stderr(&o).contains("--integrator pt or sppm"));
+    assert!(!dir.join("eye-lt.exr").exists());
     // Colour edits alone render with every integrator.
     let colour = dir.join("colour.edits.json");
     std::fs::write(
@@ -618,5 +636,53 @@ fn edits_documents_render_with_sppm_and_bad_ones_write_nothing() {
         let o = render(&colour, &dir.join(format!("{integrator}.exr")), integrator);
         assert!(o.status.success(), "{integrator}: {}", stderr(&o));
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `--frames A..B` renders every frame to its numbered file; a frame rendered alone
+/// (`--frame N`) is the same file, and frames differ (own seed, own edit time).
+#[test]
+fn frame_sequences_render_each_frame_reproducibly() {
+    let dir = temp_dir("frames");
+    let render = |extra: &[&str], out: &Path| {
+        bin()
+            .arg("render")
+            .arg(workspace().join("scenes/caustic-box.xml"))
+            .args(["--spp", "2", "--width", "32", "--height", "24", "-q"])
+            .args(["--integrator", "sppm", "--fps", "2", "--edits"])
+            .arg(workspace().join("docs/examples/caustic-box.edits.json"))
+            .args(extra)
+            .arg("-o")
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let o = render(&["--frames", "1..3"], &dir.join("shot_###.exr"));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let names: Vec<String> = (1..=3).map(|n| format!("shot_{n:03}.exr")).collect();
+    for n in &names {
+        assert!(dir.join(n).exists(), "{n} missing");
+    }
+    assert!(!dir.join("shot_000.exr").exists() && !dir.join("shot_004.exr").exists());
+    let o = render(&["--frame", "2"], &dir.join("alone.exr"));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let read = |n: &str| std::fs::read(dir.join(n)).unwrap();
+    assert!(
+        read("alone.exr") == read(&names[1]),
+        "frame 2 alone differs from frame 2 of the sequence"
+    );
+    assert!(read(&names[0]) != read(&names[1]));
+    let o = render(&["--frames", "1..3"], &dir.join("plain.exr"));
+    assert!(
+        !o.status.success() && stderr(&o).contains("run of '#'"),
+        "{}",
+        stderr(&o)
+    );
+    let o = render(&["--frames", "3..1"], &dir.join("x_#.exr"));
+    assert!(
+        !o.status.success() && stderr(&o).contains("empty"),
+        "{}",
+        stderr(&o)
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

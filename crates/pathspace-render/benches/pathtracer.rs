@@ -24,9 +24,7 @@ fn pathtracer(c: &mut Criterion) {
     let scene = cornell_box();
     let (w, h, spp) = (256u32, 256u32, 4u32);
     let camera = PerspectiveCamera::new(&scene.scene.camera, w, h, 0.0);
-    let pt = PathTracer {
-        settings: PathSettings::from_mitsuba(8, 5),
-    };
+    let pt = PathTracer::new(PathSettings::from_mitsuba(8, 5));
     let mut g = c.benchmark_group("pathtracer/cbox-256");
     g.sample_size(10);
     g.throughput(Throughput::Elements((w * h * spp) as u64));

@@ -99,6 +99,7 @@ fn sppm(c: &mut Criterion) {
                 photons,
                 seed: 1,
                 layers: None,
+                edits: None,
             };
             render_light_paths(&job, &AtomicBool::new(false), &|_| {})
         })

@@ -26,6 +26,9 @@ pub struct Layers {
     pub set: FilterSet,
     /// The expressions (so that more layers can be compiled with them).
     pub patterns: Vec<Pattern>,
+    /// Expressions from this index on form a partition: their layers hold each combination
+    /// of them a path matches (see [`Layers::partitioned`]).
+    split: usize,
 }
 
 impl Layers {
@@ -33,9 +36,56 @@ impl Layers {
     pub fn new(names: Vec<String>, patterns: Vec<Pattern>) -> Result<Self, PatternError> {
         Ok(Self {
             set: FilterSet::compile(&patterns)?,
+            split: patterns.len(),
             names,
             patterns,
         })
+    }
+
+    /// Layers `names` for `patterns`, then one layer per non-empty combination of the
+    /// `partitioned` expressions: a path matching exactly the set c of them (bit i = the i-th)
+    /// goes to layer `names.len() + c − 1`, so overlapping classes stay apart (what colour edits
+    /// need to compose in stack order).
+    pub fn partitioned(
+        mut names: Vec<String>,
+        mut patterns: Vec<Pattern>,
+        partitioned: Vec<(String, Pattern)>,
+    ) -> Result<Self, PatternError> {
+        let split = patterns.len();
+        let k = partitioned.len();
+        if split + (1 << k) - 1 > MAX_LAYERS {
+            return Err(PatternError::TooComplex(format!(
+                "{split} layers and {k} colour edits need {} layers (at most {MAX_LAYERS})",
+                split + (1 << k) - 1
+            )));
+        }
+        for c in 1..1usize << k {
+            let parts: Vec<&str> = (0..k)
+                .filter(|i| c >> i & 1 == 1)
+                .map(|i| partitioned[i].0.as_str())
+                .collect();
+            names.push(parts.join(" & "));
+        }
+        patterns.extend(partitioned.into_iter().map(|(_, p)| p));
+        Ok(Self {
+            set: FilterSet::compile(&patterns)?,
+            names,
+            patterns,
+            split,
+        })
+    }
+
+    /// Output layers (bit i = layer i) of a path whose expressions matched are `matched`.
+    #[inline]
+    pub fn slots(&self, matched: u64) -> u64 {
+        if self.split >= 64 {
+            return matched;
+        }
+        let own = matched & ((1u64 << self.split) - 1);
+        match matched >> self.split {
+            0 => own,
+            c => own | 1 << (self.split as u64 + c - 1),
+        }
     }
 
     /// Number of layers.
@@ -51,7 +101,7 @@ impl Layers {
     /// Add `value` to every layer that the path state `s` matches.
     #[inline]
     pub fn add(&self, dir: Direction, s: MatchState, value: Rgb, out: &mut LayerValues) {
-        let mut m = self.set.matched(dir, s);
+        let mut m = self.slots(self.set.matched(dir, s));
         while m != 0 {
             let i = m.trailing_zeros() as usize;
             m &= m - 1;

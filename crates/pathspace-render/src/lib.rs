@@ -10,6 +10,7 @@ pub mod interaction;
 pub mod layers;
 pub mod light;
 pub mod render;
+pub mod retarget;
 pub mod scene;
 pub mod session;
 

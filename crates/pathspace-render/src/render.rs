@@ -124,6 +124,8 @@ pub struct LightJob<'a> {
     pub seed: u64,
     /// Per-class layers.
     pub layers: Option<&'a crate::layers::Layers>,
+    /// Light-side retargets to apply.
+    pub edits: Option<crate::integrator::light::LightEdits<'a>>,
 }
 
 /// Fixed number of splat buffers: photon ranges map to buffers independently of the thread
@@ -167,6 +169,7 @@ pub fn splat_light_paths(
                         job.camera,
                         &mut rng,
                         job.layers,
+                        job.edits.as_ref(),
                         &mut |p, v, layers| {
                             if v.is_finite() && layers[..nl].iter().all(|l| l.is_finite()) {
                                 let (x, y) = ((p.x as u32).min(w - 1), (p.y as u32).min(h - 1));

@@ -13,13 +13,14 @@ use crate::camera::PerspectiveCamera;
 use crate::film::{Film, PixelFilter};
 use crate::image_io::RgbImage;
 use crate::integrator::PathSettings;
-use crate::integrator::light::LightTracer;
-use crate::integrator::path::PathTracer;
+use crate::integrator::light::{LightEdits, LightTracer};
+use crate::integrator::path::{PathEdits, PathTracer};
 use crate::integrator::sppm::{PathRecords, Sppm, SppmSettings};
 use crate::layers::{Layers, MAX_LAYERS};
 use crate::render::{LightJob, RenderJob, light_images, render_film, splat_light_paths};
+use crate::retarget::Retargets;
 use crate::scene::RenderScene;
-use pathspace_edit::{ColorOp, FrameEdit, FrameEdits};
+use pathspace_edit::{ColorOp, FrameEdit, FrameEdits, Side};
 use pathspace_math::Rgb;
 use pathspace_paths::PatternError;
 use std::sync::Arc;
@@ -110,17 +111,58 @@ impl SessionStats {
     }
 }
 
+/// Light-tracing splat sums (beauty, then layers, per pixel), paths traced, and batches
+/// started (a cancelled batch is not redone).
+struct Splats {
+    sums: Vec<Rgb>,
+    traced: u64,
+    batches: u64,
+}
+
+impl Splats {
+    fn new(pixels: usize, channels: usize) -> Self {
+        Self {
+            sums: vec![Rgb::ZERO; pixels * channels],
+            traced: 0,
+            batches: 0,
+        }
+    }
+
+    /// Trace the next batch of `job.photons` paths; whether it completed, and paths traced.
+    fn batch(
+        &mut self,
+        job: &LightJob,
+        cancel: &AtomicBool,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> (bool, u64) {
+        let n = splat_light_paths(
+            job,
+            self.batches * job.photons,
+            &mut self.sums,
+            cancel,
+            progress,
+        );
+        self.batches += 1;
+        self.traced += n;
+        (n == job.photons, n)
+    }
+
+    fn images(&self, channels: usize, w: u32, h: u32) -> Vec<RgbImage> {
+        light_images(&self.sums, channels, w, h, self.traced)
+    }
+}
+
 /// Accumulated state of each estimator.
 enum State {
-    Path(Film),
-    /// Splat sums, paths traced, and batches started (a cancelled batch is not redone).
-    Light {
-        sums: Vec<Rgb>,
-        traced: u64,
-        batches: u64,
-    },
+    /// The path tracer's film, and with light-side retargets the light tracer's splats of the
+    /// paths they move.
+    Path(Film, Option<Splats>),
+    Light(Splats),
     Sppm(Box<Sppm>),
 }
+
+/// Distinguishes the light paths that complete a path-traced render from the pixel streams.
+const MOVED_STREAM: u64 = 0x11d7_a7ed_0000_0001;
 
 /// A progressive render: call [`Session::iterate`] until satisfied, read [`Session::image`].
 pub struct Session {
@@ -181,13 +223,16 @@ impl Session {
     ) -> State {
         let (w, h) = (camera.width(), camera.height());
         let nl = Self::n_layers(layers);
+        let npix = (w * h) as usize;
+        let light_edits = edits
+            .as_deref()
+            .is_some_and(|e| Retargets::new(e, Side::Light).is_some());
         match s.estimator {
-            Estimator::Path => State::Path(Film::with_layers(w, h, nl)),
-            Estimator::Light => State::Light {
-                sums: vec![Rgb::ZERO; (w * h) as usize * (1 + nl)],
-                traced: 0,
-                batches: 0,
-            },
+            Estimator::Path => State::Path(
+                Film::with_layers(w, h, nl),
+                light_edits.then(|| Splats::new(npix, 1 + nl)),
+            ),
+            Estimator::Light => State::Light(Splats::new(npix, 1 + nl)),
             Estimator::Sppm => {
                 let photons = match s.photons {
                     0 => camera.pixel_count() as u64,
@@ -253,8 +298,10 @@ impl Session {
     }
 
     /// Change the edit stack (restarts). Colour edits apply in every estimator: their paths
-    /// are classified like layers and recoloured in the image. SPPM applies light-side
-    /// retargets in its photon pass; the path tracer and the light tracer do not retarget yet.
+    /// are classified like layers and recoloured in the image. Light-side retargets: SPPM
+    /// applies them in its photon pass, the light tracer as it traces, and the path tracer
+    /// leaves the paths they move to a light tracer run beside it (paper §5.1.1). Eye-side
+    /// retargets: SPPM's eye pass and the path tracer (the light tracer builds no eye paths).
     pub fn set_edits(&mut self, edits: Option<Arc<FrameEdits>>) -> Result<(), PatternError> {
         self.edits = edits;
         self.rebuild_classes()?;
@@ -262,18 +309,18 @@ impl Session {
         Ok(())
     }
 
-    /// User layers plus one layer per colour edit.
+    /// User layers plus one layer per combination of colour edits a path can match.
     fn rebuild_classes(&mut self) -> Result<(), PatternError> {
         self.colors.clear();
-        let (mut names, mut patterns) = self
+        let (names, patterns) = self
             .layers
             .as_ref()
             .map_or((vec![], vec![]), |l| (l.names.clone(), l.patterns.clone()));
+        let mut colour = vec![];
         if let Some(e) = &self.edits {
             for ((name, edit), pattern) in e.edits.iter().zip(&e.patterns) {
                 if let FrameEdit::Color(op) = edit {
-                    names.push(format!("colour edit '{name}'"));
-                    patterns.push(pattern.clone());
+                    colour.push((format!("colour edit '{name}'"), pattern.clone()));
                     self.colors.push(*op);
                 }
             }
@@ -281,7 +328,7 @@ impl Session {
         self.classes = if self.colors.is_empty() {
             self.layers.clone()
         } else {
-            Some(Arc::new(Layers::new(names, patterns)?))
+            Some(Arc::new(Layers::partitioned(names, patterns, colour)?))
         };
         Ok(())
     }
@@ -347,10 +394,27 @@ impl Session {
         let (scene, camera) = (&*self.scene, &self.camera);
         let layers = self.classes.as_deref();
         let cancel = &*self.cancel;
+        let path_edits = self.edits.as_deref().map(PathEdits::of).unwrap_or_default();
+        let tracer = LightTracer {
+            settings: self.settings.path,
+        };
+        let light_job = |seed, only_moved| LightJob {
+            scene,
+            camera,
+            tracer: &tracer,
+            photons,
+            seed,
+            layers,
+            edits: path_edits.light.map(|retargets| LightEdits {
+                retargets,
+                only_moved,
+            }),
+        };
         let (done, samples, invalid) = match &mut self.state {
-            State::Path(film) => {
+            State::Path(film, moved) => {
                 let integrator = PathTracer {
                     settings: self.settings.path,
+                    edits: path_edits,
                 };
                 let before = film.min_spp();
                 let job = RenderJob {
@@ -363,28 +427,19 @@ impl Session {
                     layers,
                 };
                 let stats = render_film(&job, film, cancel, progress);
-                (!stats.cancelled, stats.samples, stats.invalid)
+                let mut done = !stats.cancelled;
+                if let Some(m) = moved
+                    && done
+                {
+                    let job = light_job(self.settings.seed ^ MOVED_STREAM, true);
+                    done = m.batch(&job, cancel, &|_| {}).0;
+                }
+                (done, stats.samples, stats.invalid)
             }
-            State::Light {
-                sums,
-                traced,
-                batches,
-            } => {
-                let tracer = LightTracer {
-                    settings: self.settings.path,
-                };
-                let job = LightJob {
-                    scene,
-                    camera,
-                    tracer: &tracer,
-                    photons,
-                    seed: self.settings.seed,
-                    layers,
-                };
-                let n = splat_light_paths(&job, *batches * photons, sums, cancel, progress);
-                *batches += 1;
-                *traced += n;
-                (n == photons, n, 0)
+            State::Light(splats) => {
+                let (done, n) =
+                    splats.batch(&light_job(self.settings.seed, false), cancel, progress);
+                (done, n, 0)
             }
             State::Sppm(sppm) => {
                 let done = sppm.try_iterate(cancel);
@@ -410,10 +465,21 @@ impl Session {
         let (w, h) = (self.camera.width(), self.camera.height());
         let nl = Self::n_layers(&self.classes);
         match &self.state {
-            State::Path(film) => std::iter::once(film.image())
-                .chain((0..nl).map(|k| film.layer(k)))
-                .collect(),
-            State::Light { sums, traced, .. } => light_images(sums, 1 + nl, w, h, *traced),
+            State::Path(film, moved) => {
+                let mut images: Vec<RgbImage> = std::iter::once(film.image())
+                    .chain((0..nl).map(|k| film.layer(k)))
+                    .collect();
+                if let Some(m) = moved {
+                    for (img, add) in images.iter_mut().zip(m.images(1 + nl, w, h)) {
+                        img.pixels
+                            .iter_mut()
+                            .zip(&add.pixels)
+                            .for_each(|(a, b)| *a += *b);
+                    }
+                }
+                images
+            }
+            State::Light(splats) => splats.images(1 + nl, w, h),
             State::Sppm(s) => std::iter::once(s.image())
                 .chain((0..nl).map(|k| s.layer(k)))
                 .collect(),
@@ -422,13 +488,11 @@ impl Session {
 
     /// The current estimate, with the colour edits applied.
     pub fn image(&self) -> RgbImage {
-        if !self.colors.is_empty() {
-            return self.images().0;
-        }
         match &self.state {
-            State::Path(film) => film.image(),
+            _ if !self.colors.is_empty() => self.images().0,
+            State::Path(film, None) => film.image(),
             State::Sppm(s) => s.image(),
-            State::Light { .. } => self.all_images().swap_remove(0),
+            State::Path(..) | State::Light(..) => self.all_images().swap_remove(0),
         }
     }
 
@@ -437,10 +501,15 @@ impl Session {
         let mut all = self.all_images();
         let mut beauty = all.remove(0);
         let n_user = Self::n_layers(&self.layers);
-        // Each colour edit replaces its paths' light by the recoloured light, in stack order.
-        for (op, layer) in self.colors.iter().zip(&all[n_user.min(all.len())..]) {
+        // The light of the paths matching exactly the colour edits in c is replaced by that
+        // light recoloured by each of them, in stack order.
+        for (c, layer) in (1usize..).zip(all.get(n_user..).unwrap_or_default()) {
+            let ops: Vec<&ColorOp> = (self.colors.iter().enumerate())
+                .filter(|(i, _)| c >> i & 1 == 1)
+                .map(|(_, op)| op)
+                .collect();
             for (b, l) in beauty.pixels.iter_mut().zip(&layer.pixels) {
-                *b += op.apply(*l) - *l;
+                *b += ops.iter().fold(*l, |v, op| op.apply(v)) - *l;
             }
         }
         all.truncate(n_user);
@@ -452,8 +521,8 @@ impl Session {
     /// pixel for light tracing, iterations for SPPM.
     pub fn per_pixel(&self) -> f64 {
         match &self.state {
-            State::Path(film) => film.min_spp() as f64,
-            State::Light { traced, .. } => *traced as f64 / self.camera.pixel_count() as f64,
+            State::Path(film, _) => film.min_spp() as f64,
+            State::Light(s) => s.traced as f64 / self.camera.pixel_count() as f64,
             State::Sppm(s) => s.iterations() as f64,
         }
     }

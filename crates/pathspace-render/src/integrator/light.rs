@@ -7,7 +7,9 @@
 use super::PathSettings;
 use crate::bsdf::Mode;
 use crate::camera::PerspectiveCamera;
+use crate::interaction::SurfaceInteraction;
 use crate::layers::{EYE, LayerValues, Layers, MAX_LAYERS, light_token, scatter_token};
+use crate::retarget::{Retargeted, Retargets};
 use crate::scene::RenderScene;
 use pathspace_math::ray::{spawn_ray, spawn_ray_to};
 use pathspace_math::{Pcg32, Ray, Rgb, Vec2, Vec3};
@@ -20,16 +22,27 @@ pub struct LightTracer {
     pub settings: PathSettings,
 }
 
+/// Light-side retargets applied while tracing, optionally splatting only moved paths.
+#[derive(Clone, Copy)]
+pub struct LightEdits<'a> {
+    /// The retarget edits.
+    pub retargets: Retargets<'a>,
+    /// Splat only paths that some edit moved (the path tracer renders the rest, §5.1.1).
+    pub only_moved: bool,
+}
+
 impl LightTracer {
     /// Trace one light path; `splat(raster, value, layer values)` receives each camera
     /// connection. A splat of value v, times pixel count / photon count, estimates a
-    /// box-filtered pixel. With `layers`, the light-side class is stepped vertex by vertex.
+    /// box-filtered pixel. With `layers`, the light-side class is stepped vertex by vertex;
+    /// with `edits`, light-side retargets move vertices as in SPPM's photon pass.
     pub fn trace(
         &self,
         scene: &RenderScene,
         camera: &PerspectiveCamera,
         rng: &mut Pcg32,
         layers: Option<&Layers>,
+        edits: Option<&LightEdits>,
         splat: &mut impl FnMut(Vec2, Rgb, &LayerValues),
     ) {
         let lights = &scene.lights;
@@ -68,8 +81,12 @@ impl LightTracer {
             }
             out
         };
+        let retargets = edits.map(|e| &e.retargets);
+        let only_moved = edits.is_some_and(|e| e.only_moved);
+        let mut edit_state = retargets.map(|r| r.start(light_token(lights.objects[li])));
         // Emission seen directly: the light's own point connected to the camera.
         if !e.infinite
+            && !only_moved
             && let Some(c) = camera.connect(e.p)
         {
             let le = e.positional * (light.le_towards(e.n, c.wi) / pmf);
@@ -87,12 +104,34 @@ impl LightTracer {
             spawn_ray(e.p, e.n, e.d)
         };
         let mut depth = 1u32; // segments so far
-        while let Some(si) = scene.intersect(&ray) {
+        let (mut prev_p, mut prev_n) = (e.p, e.n);
+        let mut moved = false;
+        while let Some(mut si) = scene.intersect(&ray) {
+            let mut bsdf = scene.bsdf(&si);
+            if let (Some(r), Some(st)) = (retargets, edit_state) {
+                let smooth_at = |h: &SurfaceInteraction| scene.bsdf(h).has_smooth();
+                match r.apply(
+                    scene,
+                    st,
+                    &si,
+                    bsdf.has_smooth(),
+                    (prev_p, prev_n),
+                    &smooth_at,
+                ) {
+                    Retargeted::Unchanged => {}
+                    Retargeted::Moved(hit) => {
+                        si = hit;
+                        bsdf = scene.bsdf(&si);
+                        moved = true;
+                    }
+                    Retargeted::Lost => break,
+                }
+            }
             // Connect to the camera: one more segment.
             if self.settings.max_depth.is_none_or(|m| depth < m)
+                && (moved || !only_moved)
                 && let Some(c) = camera.connect(si.p)
             {
-                let bsdf = scene.bsdf(&si);
                 let (wo, wi) = (si.to_local(si.wo), si.to_local(c.wi));
                 let lobes = bsdf.eval_lobes(wo, wi, Mode::Importance);
                 let scale = power
@@ -116,20 +155,20 @@ impl LightTracer {
             if self.settings.max_depth.is_some_and(|m| depth + 2 > m) {
                 break;
             }
-            let bsdf = scene.bsdf(&si);
             let wo = si.to_local(si.wo);
             let (u1, u2) = (rng.next_f32(), rng.next_2d());
             let Some(bs) = bsdf.sample(wo, u1, u2, Mode::Importance) else {
                 break;
             };
             let wi = si.to_world(bs.wi);
+            let token = scatter_token(bs.lobe, si.wo, wi, si.ng, si.object);
             if let (Some(l), Some(s)) = (layers, &mut state) {
-                *s = l.set.step(
-                    Direction::FromLight,
-                    *s,
-                    scatter_token(bs.lobe, si.wo, wi, si.ng, si.object),
-                );
+                *s = l.set.step(Direction::FromLight, *s, token);
             }
+            if let (Some(r), Some(s)) = (retargets, &mut edit_state) {
+                *s = r.step(*s, token, si.p);
+            }
+            (prev_p, prev_n) = (si.p, si.ng);
             throughput *= bs.weight * shading_correction(si.wo, wi, si.frame.n, si.ng);
             eta *= bs.eta;
             ray = spawn_ray(si.p, si.ng, wi);

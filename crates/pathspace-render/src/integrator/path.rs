@@ -3,22 +3,69 @@
 //! last extension ray still collects emission, Russian roulette from `rr_depth` with
 //! q = min(max(throughput) · η², 0.95). With layers, the eye-side path class is stepped through
 //! the layers' automaton vertex by vertex, and every contribution is filed under its class.
+//!
+//! Edits (paper §5.1.1): eye-side retargets move vertices as the camera path is built, in the
+//! direction they are defined. Light-side retargets cannot be applied from the eye, so every
+//! path that one of them would move is left out here and rendered by the light tracer (see
+//! [`crate::session`]); the two estimators then partition path space.
 
 use super::direct::{emission_weight, sample_direct};
 use super::{PathSettings, PixelIntegrator};
 use crate::bsdf::Mode;
 use crate::camera::PerspectiveCamera;
+use crate::interaction::SurfaceInteraction;
 use crate::layers::{EYE, LayerValues, Layers, light_token, scatter_token};
+use crate::retarget::{Retargeted, Retargets, probe};
 use crate::scene::RenderScene;
+use arrayvec::ArrayVec;
+use pathspace_edit::{FrameEdits, Side};
 use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Pcg32, Ray, Rgb, Vec2, Vec3};
-use pathspace_paths::{Direction, MatchState};
+use pathspace_paths::{Direction, MAX_PATH, MatchState, Token};
 
 /// The path tracer.
 #[derive(Clone, Copy, Debug)]
-pub struct PathTracer {
+pub struct PathTracer<'a> {
     /// Depth limits.
     pub settings: PathSettings,
+    /// Retarget edits of the frame.
+    pub edits: PathEdits<'a>,
+}
+
+/// The retargets a path tracer consults.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PathEdits<'a> {
+    /// Eye-side retargets, applied while the camera path is built.
+    pub eye: Option<Retargets<'a>>,
+    /// Light-side retargets: paths they would move are excluded (the light tracer has them).
+    pub light: Option<Retargets<'a>>,
+}
+
+impl<'a> PathEdits<'a> {
+    /// The retargets of a frame's edits.
+    pub fn of(edits: &'a FrameEdits) -> Self {
+        Self {
+            eye: Retargets::new(edits, Side::Eye),
+            light: Retargets::new(edits, Side::Light),
+        }
+    }
+}
+
+/// A camera-path vertex as a light-side filter sees it: probe token, the token of the lobe
+/// the path scattered by, and the position.
+#[derive(Clone, Copy)]
+struct Vertex {
+    probe: Token,
+    token: Token,
+    p: Vec3,
+}
+
+/// Whether a light-side retarget would move a vertex of the path that reaches light `light`
+/// through `last` (probe, token of the lobe used there, position) and then the camera path's
+/// earlier vertices.
+fn moved_by(r: &Retargets, light: Token, last: Option<Vertex>, path: &[Vertex]) -> bool {
+    let vertices = last.iter().chain(path.iter().rev());
+    r.touches_path(light, vertices.map(|v| (v.probe, v.token, v.p)))
 }
 
 /// Where the previous bounce was, for MIS on emission found by BSDF sampling.
@@ -38,13 +85,21 @@ struct Classifier<'a> {
 impl Classifier<'_> {
     /// File `value`, carried by the path so far closed with `last`, under its layers.
     #[inline]
-    fn add(&self, last: pathspace_paths::Token, value: Rgb, out: &mut LayerValues) {
+    fn add(&self, last: Token, value: Rgb, out: &mut LayerValues) {
         let s = self.layers.set.step(Direction::FromEye, self.state, last);
         self.layers.add(Direction::FromEye, s, value, out);
     }
 }
 
-impl PathTracer {
+impl PathTracer<'_> {
+    /// A path tracer without edits.
+    pub fn new(settings: PathSettings) -> Self {
+        Self {
+            settings,
+            edits: PathEdits::default(),
+        }
+    }
+
     /// Radiance along `ray` (pbrt's `Li`); with `layers`, also its split by path class.
     pub fn li(
         &self,
@@ -65,8 +120,14 @@ impl PathTracer {
         let mut eta = 1.0f32;
         let mut prev: Option<PrevVertex> = None;
         let mut depth = 0u32;
+        let (eye_edits, light_edits) = (self.edits.eye, self.edits.light);
+        let mut eye_state = eye_edits.map(|r| r.start(EYE));
+        // Where the current segment starts (an eye-side retarget re-aims it).
+        let (mut from_p, mut from_n) = (ray.o, Vec3::ZERO);
+        // The camera path's vertices, for the light-side exclusion test.
+        let mut path: ArrayVec<Vertex, MAX_PATH> = ArrayVec::new();
         loop {
-            let Some(si) = scene.intersect(&ray) else {
+            let Some(mut si) = scene.intersect(&ray) else {
                 for &li in &scene.lights.environment {
                     let le = scene.lights.lights[li as usize].le_environment(ray.d);
                     let w = match prev {
@@ -80,15 +141,45 @@ impl PathTracer {
                         ),
                         _ => 1.0,
                     };
+                    let light = light_token(scene.lights.objects[li as usize]);
+                    if light_edits.is_some_and(|r| moved_by(&r, light, None, &path)) {
+                        continue;
+                    }
                     let c = throughput * le * w;
                     result += c;
                     if let Some(cl) = &class {
-                        cl.add(light_token(scene.lights.objects[li as usize]), c, out);
+                        cl.add(light, c, out);
                     }
                 }
                 break;
             };
-            if let Some((light, le)) = scene.emitted(&si) {
+            let mut bsdf = scene.bsdf(&si);
+            if let (Some(r), Some(st)) = (eye_edits, eye_state) {
+                let smooth_at = |h: &SurfaceInteraction| scene.bsdf(h).has_smooth();
+                match r.apply(
+                    scene,
+                    st,
+                    &si,
+                    bsdf.has_smooth(),
+                    (from_p, from_n),
+                    &smooth_at,
+                ) {
+                    Retargeted::Unchanged => {}
+                    Retargeted::Moved(hit) => {
+                        si = hit;
+                        bsdf = scene.bsdf(&si);
+                        // Only this direction reaches the moved vertex: no MIS with light
+                        // sampling for emission found there.
+                        if let Some(pv) = &mut prev {
+                            pv.delta = true;
+                        }
+                    }
+                    Retargeted::Lost => break,
+                }
+            }
+            if let Some((light, le)) = scene.emitted(&si)
+                && !light_edits.is_some_and(|r| moved_by(&r, light_token(si.object), None, &path))
+            {
                 let w = match prev {
                     Some(pv) if !pv.delta => {
                         emission_weight(scene, light, pv.p, pv.bsdf_pdf, si.p, si.frame.n)
@@ -104,26 +195,32 @@ impl PathTracer {
             if self.settings.max_depth.is_some_and(|m| depth + 1 >= m) {
                 break;
             }
-            let bsdf = scene.bsdf(&si);
             let wo = si.to_local(si.wo);
-            if bsdf.has_smooth()
+            let smooth = bsdf.has_smooth();
+            if smooth
                 && !scene.lights.is_empty()
                 && let Some(d) = sample_direct(scene, &si, &bsdf, wo, rng)
             {
-                result += throughput * d.total();
-                if let Some(cl) = &class {
-                    let light = light_token(scene.lights.objects[d.light]);
-                    for (lobe, f) in d.f.values.iter().filter_map(|(l, f)| l.map(|l| (l, *f))) {
-                        let s = cl.layers.set.step(
-                            Direction::FromEye,
-                            cl.state,
-                            scatter_token(lobe, si.wo, d.wi, si.ng, si.object),
-                        );
+                let light = light_token(scene.lights.objects[d.light]);
+                for (lobe, f) in d.f.values.iter().filter_map(|(l, f)| l.map(|l| (l, *f))) {
+                    let token = scatter_token(lobe, si.wo, d.wi, si.ng, si.object);
+                    let here = Vertex {
+                        probe: probe(si.object, smooth),
+                        token,
+                        p: si.p,
+                    };
+                    if light_edits.is_some_and(|r| moved_by(&r, light, Some(here), &path)) {
+                        continue;
+                    }
+                    let c = throughput * f * d.li;
+                    result += c;
+                    if let Some(cl) = &class {
+                        let s = cl.layers.set.step(Direction::FromEye, cl.state, token);
                         Classifier {
                             layers: cl.layers,
                             state: s,
                         }
-                        .add(light, throughput * f * d.li, out);
+                        .add(light, c, out);
                     }
                 }
             }
@@ -133,13 +230,26 @@ impl PathTracer {
                 break;
             };
             let wi = si.to_world(bs.wi);
+            let token = scatter_token(bs.lobe, si.wo, wi, si.ng, si.object);
             if let Some(cl) = &mut class {
-                cl.state = cl.layers.set.step(
-                    Direction::FromEye,
-                    cl.state,
-                    scatter_token(bs.lobe, si.wo, wi, si.ng, si.object),
-                );
+                cl.state = cl.layers.set.step(Direction::FromEye, cl.state, token);
             }
+            if let (Some(r), Some(st)) = (eye_edits, &mut eye_state) {
+                *st = r.step(*st, token, si.p);
+            }
+            if light_edits.is_some() {
+                // Longer paths cannot be classified; Russian roulette makes them vanishingly
+                // rare.
+                if path.is_full() {
+                    break;
+                }
+                path.push(Vertex {
+                    probe: probe(si.object, smooth),
+                    token,
+                    p: si.p,
+                });
+            }
+            (from_p, from_n) = (si.p, si.ng);
             throughput *= bs.weight;
             eta *= bs.eta;
             prev = Some(PrevVertex {
@@ -165,7 +275,7 @@ impl PathTracer {
     }
 }
 
-impl PixelIntegrator for PathTracer {
+impl PixelIntegrator for PathTracer<'_> {
     fn sample(
         &self,
         scene: &RenderScene,

@@ -16,9 +16,7 @@ fn scene(xml: &str) -> RenderScene {
 fn estimate(s: &RenderScene, max_depth: i32, p: Vec2, n: u32) -> (f64, f64) {
     let f = s.scene.settings.film;
     let camera = PerspectiveCamera::new(&s.scene.camera, f.width, f.height, 0.0);
-    let pt = PathTracer {
-        settings: PathSettings::from_mitsuba(max_depth, 5),
-    };
+    let pt = PathTracer::new(PathSettings::from_mitsuba(max_depth, 5));
     let (mut sum, mut sum2) = (0.0f64, 0.0f64);
     for i in 0..n {
         let mut rng = Pcg32::for_sample(7, 0, i as u64);

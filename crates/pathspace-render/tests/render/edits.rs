@@ -198,3 +198,256 @@ fn colour_edits_recolour_their_class_in_every_estimator() {
         );
     }
 }
+
+/// A document from its text, compiled at `t`.
+fn compile(scene: &RenderScene, text: &str, t: f32) -> Arc<FrameEdits> {
+    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
+    let doc = EditDocument::parse(text, &objects).unwrap();
+    Arc::new(FrameEdits::compile(&doc, t, &|_| None).unwrap())
+}
+
+/// Retargets apply one after another in stack order (paper §5.3: they do not commute): A
+/// moves Q's light into region Q2 and B moves Q2's light on by d2. In the order A, B the light
+/// from Q ends at Q + d1 + d2; in the order B, A, B has already been tested when A moves it,
+/// so it stays at Q + d1.
+#[test]
+fn retargets_apply_in_stack_order() {
+    let scene = scene();
+    let (d1, d2) = (Vec3::new(0.4, 0.0, -0.1), Vec3::new(0.0, 0.0, 0.5));
+    let q2 = Q + d1;
+    let a = format!(
+        r#"{{"type": "retarget", "name": "A", "region": "Q", "filter": "L_key_spot X_floor@Q",
+             "transform": {{"translate": [{}, {}, {}]}}}}"#,
+        d1.x, d1.y, d1.z
+    );
+    let b = format!(
+        r#"{{"type": "retarget", "name": "B", "region": "Q2", "filter": "L_key_spot X_floor@Q2",
+             "transform": {{"translate": [{}, {}, {}]}}}}"#,
+        d2.x, d2.y, d2.z
+    );
+    let doc = |first: &str, second: &str| {
+        let text = format!(
+            r#"{{"version": 1,
+                "regions": {{"Q": {{"type": "sphere", "center": [{}, {}, {}], "radius": {R}}},
+                            "Q2": {{"type": "sphere", "center": [{}, {}, {}], "radius": 0.2}}}},
+                "edits": [{first}, {second}]}}"#,
+            Q.x, Q.y, Q.z, q2.x, q2.y, q2.z
+        );
+        compile(&scene, &text, 0.0)
+    };
+    let before = run(&scene, None);
+    let ab = run(&scene, Some(doc(&a, &b)));
+    let ba = run(&scene, Some(doc(&b, &a)));
+    let (f_q, _, _) = direct(&before, &scene, Q, R);
+    let near = |s: &Sppm, p: Vec3| direct(s, &scene, p, R * 1.05).0;
+    eprintln!(
+        "Q held {f_q:.4}; at Q+d1: A,B {:.4}, B,A {:.4}; at Q+d1+d2: A,B {:.4}, B,A {:.4}",
+        near(&ab, q2),
+        near(&ba, q2),
+        near(&ab, q2 + d2),
+        near(&ba, q2 + d2)
+    );
+    // B, A: Q's light rests at Q + d1 (Q2's own light has gone on to Q2 + d2).
+    assert!(
+        near(&ba, q2) > 0.9 * f_q,
+        "B, A left {} at Q + d1",
+        near(&ba, q2)
+    );
+    // A, B: nothing rests at Q + d1, and Q's light has arrived at Q + d1 + d2 as well.
+    assert!(
+        near(&ab, q2) < 0.02 * f_q,
+        "A, B left {} at Q + d1",
+        near(&ab, q2)
+    );
+    assert!(
+        near(&ab, q2 + d2) - near(&ba, q2 + d2) > 0.9 * f_q,
+        "A, B brought {} to Q + d1 + d2, B, A {}",
+        near(&ab, q2 + d2),
+        near(&ba, q2 + d2)
+    );
+    assert!(ab.image() != ba.image());
+}
+
+/// A bent segment is traced along its curve: with the control point on the straight segment
+/// the photons land where the straight retarget puts them; with the control point inside the
+/// glass sphere the curve runs into it and the sphere catches the light.
+#[test]
+fn bent_retargets_follow_their_curve() {
+    let scene = scene();
+    let d = Vec3::new(0.4, 0.0, -0.1);
+    let spot = Vec3::new(0.1, 2.9, 0.9);
+    let doc = |bend: &str| {
+        let text = format!(
+            r#"{{"version": 1,
+                "regions": {{"Q": {{"type": "sphere", "center": [{}, {}, {}], "radius": {R}}}}},
+                "edits": [{{"type": "retarget", "name": "move", "region": "Q",
+                            "filter": "{FILTER}", "transform": {{"translate": [{}, {}, {}]}}{bend}}}]}}"#,
+            Q.x, Q.y, Q.z, d.x, d.y, d.z
+        );
+        compile(&scene, &text, 0.0)
+    };
+    let on_line = (spot + Q + d) * 0.5;
+    let straight = run(&scene, Some(doc("")));
+    let along = run(
+        &scene,
+        Some(doc(&format!(
+            r#", "bend": {{"control": [{}, {}, {}], "segments": 8}}"#,
+            on_line.x, on_line.y, on_line.z
+        ))),
+    );
+    let through = run(
+        &scene,
+        Some(doc(
+            r#", "bend": {"control": [0.75, 0.5, -0.2], "segments": 8}"#,
+        )),
+    );
+    let (f_s, c_s, e_s) = direct(&straight, &scene, Q + d, R * 1.2);
+    let (f_a, c_a, e_a) = direct(&along, &scene, Q + d, R * 1.2);
+    let (f_t, _, _) = direct(&through, &scene, Q + d, R * 1.2);
+    eprintln!(
+        "at the target: straight {f_s:.4} at {c_s}, bent along {f_a:.4} at {c_a}, bent through the sphere {f_t:.4}"
+    );
+    // The control point lies on the segment only for the region's centre, so the curve
+    // bends slightly for the rest: same flux, nearly the same place.
+    assert!((f_a - f_s).abs() < 4.0 * (e_s * e_s + e_a * e_a).sqrt() + 0.02 * f_s);
+    assert!((c_a - c_s).length() < 0.02, "{c_a} vs {c_s}");
+    let (f_q, _, _) = direct(&run(&scene, None), &scene, Q, R);
+    assert!(
+        f_s - f_t > 0.8 * f_q,
+        "the sphere caught {} of {f_q}",
+        f_s - f_t
+    );
+}
+
+/// Keyframed parameters: a document rendered at time t is the document with every track
+/// replaced by its value at t (bit-identical images), and the values at the keys are the keys.
+#[test]
+fn keyframed_edits_render_their_interpolated_parameters() {
+    let scene = scene();
+    let d = Vec3::new(0.4, 0.0, -0.1);
+    let keyed = format!(
+        r#"{{"version": 1,
+            "regions": {{"Q": {{"type": "sphere", "center": [{}, {}, {}], "radius": {R}}}}},
+            "edits": [{{"type": "retarget", "name": "move", "region": "Q", "filter": "{FILTER}",
+                        "transform": {{"translate": {{"keys": [{{"t": 0, "v": [0, 0, 0]}},
+                                                              {{"t": 2, "v": [{}, {}, {}]}}],
+                                                     "interp": "smooth"}}}}}},
+                      {{"type": "color", "name": "tint", "filter": "L S+ X E",
+                        "scale": {{"keys": [{{"t": 0, "v": 1}}, {{"t": 2, "v": 3}}]}}}}]}}"#,
+        Q.x, Q.y, Q.z, d.x, d.y, d.z
+    );
+    let fixed = |v: Vec3, scale: f32| {
+        format!(
+            r#"{{"version": 1,
+                "regions": {{"Q": {{"type": "sphere", "center": [{}, {}, {}], "radius": {R}}}}},
+                "edits": [{{"type": "retarget", "name": "move", "region": "Q", "filter": "{FILTER}",
+                            "transform": {{"translate": [{}, {}, {}]}}}},
+                          {{"type": "color", "name": "tint", "filter": "L S+ X E", "scale": {scale}}}]}}"#,
+            Q.x, Q.y, Q.z, v.x, v.y, v.z
+        )
+    };
+    use pathspace_render::{Estimator, Session, SessionSettings};
+    let camera = PerspectiveCamera::new(&scene.scene.camera, 48, 36, 0.0);
+    let render = |e: Arc<FrameEdits>| {
+        let settings = SessionSettings {
+            path: PathSettings::from_mitsuba(12, 5),
+            photons: 20_000,
+            records: 0,
+            ..SessionSettings::new(Estimator::Sppm)
+        };
+        let mut s = Session::new(scene.clone(), camera.clone(), None, settings);
+        s.set_edits(Some(e)).unwrap();
+        for _ in 0..2 {
+            s.iterate();
+        }
+        s.image()
+    };
+    for t in [0.0f32, 0.7, 1.0, 2.0, 2.5] {
+        // Smoothstep for the translation, linear for the scale.
+        let u = (t / 2.0).clamp(0.0, 1.0);
+        let (v, scale) = (d * (u * u * (3.0 - 2.0 * u)), 1.0 + 2.0 * u);
+        let at_t = compile(&scene, &keyed, t);
+        let constant = compile(&scene, &fixed(v, scale), t);
+        use pathspace_edit::FrameEdit::{Color, Retarget};
+        let (Retarget { transform: a, .. }, Retarget { transform: b, .. }) =
+            (&at_t.edits[0].1, &constant.edits[0].1)
+        else {
+            unreachable!()
+        };
+        assert!(a.abs_diff_eq(*b, 1e-6), "t = {t}: {a} vs {b}");
+        assert!(
+            matches!((&at_t.edits[1].1, &constant.edits[1].1), (Color(x), Color(y)) if x == y),
+            "t = {t}: colour"
+        );
+        // Between keys the curve's value may differ from the printed one in the last bit.
+        if t != 0.7 {
+            assert!(render(at_t) == render(constant), "t = {t}: images differ");
+        }
+    }
+}
+
+/// Colour edits compose in stack order where their filters overlap: scale 0.5 on every path
+/// then offset 0.1 on what the mirror shows gives 0.5 c + 0.1 on the overlap, the other order
+/// 0.5 (c + 0.1); paths only the first matches are the same either way.
+#[test]
+fn overlapping_colour_edits_compose_in_stack_order() {
+    use pathspace_render::{Estimator, Layers, Session, SessionSettings};
+    let scene = scene();
+    let half = r#"{"type": "color", "name": "half", "filter": "L X* E", "scale": 0.5}"#;
+    let lift = r#"{"type": "color", "name": "lift", "filter": "L X* S^R_mirror E", "offset": 0.1}"#;
+    let doc = |a: &str, b: &str| {
+        compile(
+            &scene,
+            &format!(r#"{{"version": 1, "edits": [{a}, {b}]}}"#),
+            0.0,
+        )
+    };
+    let camera = PerspectiveCamera::new(&scene.scene.camera, 48, 36, 0.0);
+    let settings = SessionSettings {
+        path: PathSettings::from_mitsuba(12, 5),
+        ..SessionSettings::new(Estimator::Path)
+    };
+    let render = |edits: Option<Arc<FrameEdits>>, layers: Option<Arc<Layers>>| {
+        let mut s = Session::new(scene.clone(), camera.clone(), layers, settings);
+        s.set_edits(edits).unwrap();
+        for _ in 0..4 {
+            s.iterate();
+        }
+        s.images()
+    };
+    let lifted = doc(half, lift);
+    let layer = Layers::new(vec!["lift".into()], vec![lifted.patterns[1].clone()]).unwrap();
+    let (plain, layers) = render(None, Some(Arc::new(layer)));
+    let (ab, _) = render(Some(lifted), None);
+    let (ba, _) = render(Some(doc(lift, half)), None);
+    let mut overlap = 0;
+    for i in 0..plain.pixels.len() {
+        let (c, l) = (plain.pixels[i], layers[0].1.pixels[i]);
+        let expected = if l == pathspace_math::Rgb::ZERO {
+            ab.pixels[i] - ba.pixels[i]
+        } else {
+            overlap += 1;
+            // Half, then lift: 0.5 c + 0.1; lift, then half: 0.5 (c + 0.1) on the overlap.
+            let (x, y) = (
+                (c - l) * 0.5 + l * 0.5 + 0.1,
+                (c - l) * 0.5 + (l + 0.1) * 0.5,
+            );
+            assert!(
+                (ab.pixels[i] - x).abs().max_element() < 1e-5,
+                "{i}: {} vs {x}",
+                ab.pixels[i]
+            );
+            assert!(
+                (ba.pixels[i] - y).abs().max_element() < 1e-5,
+                "{i}: {} vs {y}",
+                ba.pixels[i]
+            );
+            pathspace_math::Rgb::splat(0.05)
+        };
+        assert!(
+            (ab.pixels[i] - ba.pixels[i] - expected).abs().max_element() < 1e-5,
+            "pixel {i}"
+        );
+    }
+    assert!(overlap > 50, "{overlap} pixels with light of both edits");
+}

@@ -34,9 +34,7 @@ const H: u32 = 48;
 
 fn render_pt(scene: &RenderScene, layers: &Layers, spp: u32) -> (RgbImage, Vec<RgbImage>) {
     let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
-    let pt = PathTracer {
-        settings: PathSettings::from_mitsuba(12, 5),
-    };
+    let pt = PathTracer::new(PathSettings::from_mitsuba(12, 5));
     let mut film = Film::with_layers(W, H, layers.len());
     let job = RenderJob {
         scene,
@@ -66,6 +64,7 @@ fn render_lt(scene: &RenderScene, layers: &Layers, per_pixel: u64) -> (RgbImage,
         photons: per_pixel * (W * H) as u64,
         seed: 3,
         layers: Some(layers),
+        edits: None,
     };
     let (img, li, _) = render_light_paths(&job, &AtomicBool::new(false), &|_| {});
     (img, li)

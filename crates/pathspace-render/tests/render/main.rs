@@ -2,6 +2,7 @@
 
 mod analytic;
 mod caustics;
+mod consistency;
 mod edits;
 mod layers;
 mod records;

@@ -31,9 +31,7 @@ fn render(scene: &RenderScene, spp: u32, seed: u64) -> RgbImage {
     let f = scene.scene.settings.film;
     let camera = PerspectiveCamera::new(&scene.scene.camera, f.width, f.height, 0.0);
     let i = &scene.scene.settings.integrator;
-    let pt = PathTracer {
-        settings: PathSettings::from_mitsuba(i.max_depth, i.rr_depth),
-    };
+    let pt = PathTracer::new(PathSettings::from_mitsuba(i.max_depth, i.rr_depth));
     let mut film = Film::new(f.width, f.height);
     let job = RenderJob {
         scene,
@@ -161,6 +159,7 @@ fn render_lt(scene: &RenderScene, paths_per_pixel: u64, seed: u64) -> RgbImage {
         photons,
         seed,
         layers: None,
+        edits: None,
     };
     render_light_paths(&job, &AtomicBool::new(false), &|_| {}).0
 }

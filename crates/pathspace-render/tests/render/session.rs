@@ -56,9 +56,7 @@ fn iterations_reproduce_the_one_shot_renders() {
     for _ in 0..6 {
         assert!(s.iterate());
     }
-    let pt = PathTracer {
-        settings: PathSettings::from_mitsuba(8, 5),
-    };
+    let pt = PathTracer::new(PathSettings::from_mitsuba(8, 5));
     let mut film = Film::new(W, H);
     let job = RenderJob {
         scene: &scene,
@@ -92,6 +90,7 @@ fn iterations_reproduce_the_one_shot_renders() {
         photons: 12_000,
         seed: 9,
         layers: None,
+        edits: None,
     };
     let (lt, _, _) = render_light_paths(&job, &AtomicBool::new(false), &|_| {});
     let d = max_rel_diff(&s.image(), &lt);

@@ -5,9 +5,12 @@
 use super::{MAX_SUFFIX, Sppm, VisiblePoint};
 use crate::bsdf::Mode;
 use crate::integrator::direct::sample_light;
+use crate::interaction::SurfaceInteraction;
 use crate::layers::{EYE, Layers, MAX_LAYERS, light_token, scatter_token};
+use crate::retarget::{Retargeted, Retargets};
+use pathspace_edit::Side;
 use pathspace_math::ray::spawn_ray;
-use pathspace_math::{Pcg32, Rgb, Vec2};
+use pathspace_math::{Pcg32, Rgb, Vec2, Vec3};
 use pathspace_paths::{Direction, MatchState, Token};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -32,6 +35,10 @@ impl Sppm {
     pub(super) fn eye_pass(&mut self, cancel: &AtomicBool) -> bool {
         let (scene, camera, settings) = (&*self.scene, &self.camera, self.settings);
         let layers = self.layers.as_deref();
+        let retargets = self
+            .edits
+            .as_deref()
+            .and_then(|f| Retargets::new(f, Side::Eye));
         let (w, it, seed, nl) = (camera.width(), self.iterations, self.seed, self.n_layers());
         let footprint = 2.0 * camera.pixel_angle();
         let stride = self.stride();
@@ -58,7 +65,22 @@ impl Sppm {
                 let mut tokens = [EYE; MAX_SUFFIX];
                 let mut len = 1usize;
                 let mut depth = 0u32;
-                while let Some(si) = scene.intersect(&ray) {
+                let mut edit_state = retargets.map(|r| r.start(EYE));
+                let (mut from_p, mut from_n) = (ray.o, Vec3::ZERO);
+                while let Some(mut si) = scene.intersect(&ray) {
+                    let mut bsdf = scene.bsdf(&si);
+                    if let (Some(r), Some(st)) = (retargets, edit_state) {
+                        let smooth_at = |h: &SurfaceInteraction| scene.bsdf(h).has_smooth();
+                        let from = (from_p, from_n);
+                        match r.apply(scene, st, &si, bsdf.has_smooth(), from, &smooth_at) {
+                            Retargeted::Unchanged => {}
+                            Retargeted::Moved(hit) => {
+                                si = hit;
+                                bsdf = scene.bsdf(&si);
+                            }
+                            Retargeted::Lost => break,
+                        }
+                    }
                     if let Some((_, le)) = scene.emitted(&si) {
                         *ld += beta * le;
                         if let Some(l) = layers {
@@ -69,7 +91,6 @@ impl Sppm {
                     if settings.path.max_depth.is_some_and(|m| depth + 1 >= m) {
                         break;
                     }
-                    let bsdf = scene.bsdf(&si);
                     let wo = si.to_local(si.wo);
                     if bsdf.has_smooth() {
                         if settings.direct_nee
@@ -116,6 +137,10 @@ impl Sppm {
                         break;
                     }
                     tokens[len] = scatter_token(bs.lobe, wi, si.wo, si.ng, si.object);
+                    if let (Some(r), Some(st)) = (retargets, &mut edit_state) {
+                        *st = r.step(*st, tokens[len], si.p);
+                    }
+                    (from_p, from_n) = (si.p, si.ng);
                     len += 1;
                     beta *= bs.weight;
                     ray = spawn_ray(si.p, si.ng, wi);

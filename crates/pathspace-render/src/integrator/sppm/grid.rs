@@ -4,6 +4,7 @@
 //! carry the point's position and squared radius, so that the range test of a photon touches
 //! only the cell's own contiguous memory.
 
+use arrayvec::ArrayVec;
 use pathspace_math::{Bounds3, Vec3};
 use rayon::prelude::*;
 
@@ -63,17 +64,26 @@ impl HashGrid {
             entries: vec![],
         };
         // (cell, point) pairs in point order, then a counting sort by cell: the grid is a
-        // function of the points alone, whatever the thread count.
+        // function of the points alone, whatever the thread count. A point's cells that hash
+        // alike are entered once (else a photon there would count twice for it).
         let pairs: Vec<(u32, u32)> = live
             .par_iter()
             .flat_map_iter(|&i| {
                 let (p, r) = points[i as usize];
                 let (lo, hi) = (g.cell_of(p - Vec3::splat(r)), g.cell_of(p + Vec3::splat(r)));
-                (lo[2]..=hi[2]).flat_map(move |z| {
+                let all = (lo[2]..=hi[2]).flat_map(move |z| {
                     (lo[1]..=hi[1]).flat_map(move |y| {
-                        (lo[0]..=hi[0]).map(move |x| (hash([x, y, z], size) as u32, i))
+                        (lo[0]..=hi[0]).map(move |x| hash([x, y, z], size) as u32)
                     })
-                })
+                });
+                // A ball no wider than a cell overlaps at most 3 cells per axis.
+                let mut cells: ArrayVec<u32, 27> = ArrayVec::new();
+                for h in all {
+                    if !cells.contains(&h) && cells.try_push(h).is_err() {
+                        break;
+                    }
+                }
+                cells.into_iter().map(move |h| (h, i))
             })
             .collect();
         for &(h, _) in &pairs {

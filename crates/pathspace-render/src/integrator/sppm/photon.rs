@@ -8,8 +8,9 @@ use super::{Sppm, SppmSettings};
 use crate::bsdf::Mode;
 use crate::interaction::SurfaceInteraction;
 use crate::layers::{Layers, light_token, scatter_token};
+use crate::retarget::{Retargeted, Retargets};
 use crate::scene::RenderScene;
-use pathspace_edit::{FrameEdit, FrameEdits, RetargetMode, Side as EditSide};
+use pathspace_edit::Side as EditSide;
 use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Pcg32, Ray, Rgb, Vec3};
 use pathspace_paths::{Direction, Event, Kind, MAX_PATH, MatchState, PathPrefix, Token};
@@ -73,7 +74,7 @@ pub fn trace_photon(
     scene: &RenderScene,
     s: &SppmSettings,
     layers: Option<&Layers>,
-    edits: Option<&FrameEdits>,
+    retargets: Option<&Retargets>,
     rng: &mut Pcg32,
     path: &mut PhotonPath,
     deposit: &mut impl FnMut(&Photon),
@@ -104,13 +105,7 @@ pub fn trace_photon(
     } else {
         spawn_ray(e.p, e.n, e.d)
     };
-    let mut edit_state = edits.map(|f| {
-        f.filters.step(
-            Direction::FromLight,
-            f.filters.start(Direction::FromLight),
-            light,
-        )
-    });
+    let mut edit_state = retargets.map(|r| r.start(light));
     // The vertex the current segment starts from (retargeting re-aims it).
     let (mut prev_p, mut prev_n) = (e.p, e.n);
     // Segments from the light to the current vertex.
@@ -119,15 +114,22 @@ pub fn trace_photon(
     let mut throughput = Rgb::ONE;
     while let Some(mut si) = scene.intersect(&ray) {
         let mut bsdf = scene.bsdf(&si);
-        if let (Some(f), Some(st)) = (edits, edit_state)
-            && let Some(moved) = retarget(scene, f, st, &si, bsdf.has_smooth(), prev_p, prev_n)
-        {
-            match moved {
-                Some(hit) => {
+        if let (Some(r), Some(st)) = (retargets, edit_state) {
+            let smooth_at = |h: &SurfaceInteraction| scene.bsdf(h).has_smooth();
+            match r.apply(
+                scene,
+                st,
+                &si,
+                bsdf.has_smooth(),
+                (prev_p, prev_n),
+                &smooth_at,
+            ) {
+                Retargeted::Unchanged => {}
+                Retargeted::Moved(hit) => {
                     si = hit;
                     bsdf = scene.bsdf(&si);
                 }
-                None => break,
+                Retargeted::Lost => break,
             }
         }
         let vertex = path.prefix.len();
@@ -160,14 +162,8 @@ pub fn trace_photon(
         if let (Some(l), Some(st)) = (layers, &mut state) {
             *st = l.set.step(Direction::FromLight, *st, token);
         }
-        if let (Some(f), Some(st)) = (edits, &mut edit_state) {
-            *st = f.filters.step_at(
-                Direction::FromLight,
-                *st,
-                token,
-                si.p.to_array(),
-                &|r, p| f.in_region(r, p),
-            );
+        if let (Some(r), Some(st)) = (retargets, &mut edit_state) {
+            *st = r.step(*st, token, si.p);
         }
         (prev_p, prev_n) = (si.p, si.ng);
         power *= bs.weight;
@@ -187,71 +183,6 @@ pub fn trace_photon(
             break;
         }
     }
-}
-
-/// Light-side retargeting (paper §5.1, DESIGN.md): if the vertex `si` completes the filter of
-/// a light-side retarget edit (the first such edit in stack order; in mode `region` only inside
-/// its source region), the segment from the previous vertex is re-aimed at y = T(x) and
-/// re-traced: the photon lands at the first hit, so occluders catch it, and keeps its
-/// throughput. `None`: no edit applies; `Some(None)`: the re-aimed photon left the scene.
-/// The vertex is tested with the kind its BSDF would give (D for diffuse or glossy surfaces,
-/// S for purely specular ones) and no event, since its lobe is sampled only afterwards.
-fn retarget(
-    scene: &RenderScene,
-    f: &FrameEdits,
-    state: MatchState,
-    si: &SurfaceInteraction,
-    smooth: bool,
-    prev_p: Vec3,
-    prev_n: Vec3,
-) -> Option<Option<SurfaceInteraction>> {
-    let kind = if smooth { Kind::D } else { Kind::S };
-    let probe = Token::new(kind, Event::None, si.object.0);
-    let s = f.filters.step_at(
-        Direction::FromLight,
-        state,
-        probe,
-        si.p.to_array(),
-        &|r, p| f.in_region(r, p),
-    );
-    let mut done = f.filters.completed(Direction::FromLight, s);
-    while done != 0 {
-        let i = done.trailing_zeros() as usize;
-        done &= done - 1;
-        let Some((
-            _,
-            FrameEdit::Retarget {
-                side: EditSide::Light,
-                mode,
-                region,
-                transform,
-                ..
-            },
-        )) = f.edits.get(i)
-        else {
-            continue;
-        };
-        if *mode == RetargetMode::Region && !region.is_some_and(|r| f.regions[r].contains(si.p)) {
-            continue;
-        }
-        let target = transform.transform_point3(si.p);
-        // An identity map leaves the vertex (and the image) exactly as it was.
-        if target == si.p {
-            return None;
-        }
-        let d = target - prev_p;
-        if d.length_squared() == 0.0 {
-            return Some(None);
-        }
-        let d = d.normalize();
-        let ray = if prev_n == Vec3::ZERO {
-            Ray::new(prev_p, d)
-        } else {
-            spawn_ray(prev_p, prev_n, d)
-        };
-        return Some(scene.intersect(&ray));
-    }
-    None
 }
 
 /// Deposits of one range of photons, in photon order: pixel and flux, and with layers, per
@@ -333,7 +264,10 @@ impl Sppm {
         let (scene, settings, it, seed) =
             (&*self.scene, &self.settings, self.iterations, self.seed);
         let layers = self.layers.as_deref();
-        let edits = self.edits.as_deref();
+        let retargets = self
+            .edits
+            .as_deref()
+            .and_then(|f| Retargets::new(f, EditSide::Light));
         let points: Vec<(Vec3, f32)> = self
             .vps
             .par_iter()
@@ -402,7 +336,8 @@ impl Sppm {
                                     Some(m) if m.token == t && m.suffix == suffix => m.mask,
                                     _ => {
                                         let end = vp.close(l, s, t);
-                                        let mask = l.set.matched(Direction::FromLight, end) as u16;
+                                        let mask = l.slots(l.set.matched(Direction::FromLight, end))
+                                            as u16;
                                         memo = Some(ClassMemo {
                                             token: t,
                                             suffix,
@@ -420,7 +355,7 @@ impl Sppm {
                         scene,
                         settings,
                         layers,
-                        edits,
+                        retargets.as_ref(),
                         &mut rng,
                         &mut path,
                         &mut deposit,
