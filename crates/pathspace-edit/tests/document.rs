@@ -241,3 +241,93 @@ fn colour_operations_keep_grey_grey_and_luminance_under_saturation() {
     assert!((scaled.apply(Rgb::ONE) - Rgb::new(2.1, 1.1, 0.6)).length() < 1e-6);
     let _ = Track::Constant(0.0f32);
 }
+
+/// The published JSON Schema (`docs/edits.schema.json`) and the loader accept the same fields:
+/// every property the schema lists for an edit type, a region or a transform is known to the
+/// loader, and every field the loader knows is in the schema.
+#[test]
+fn the_json_schema_lists_the_fields_the_loader_accepts() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/edits.schema.json");
+    let schema: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let defs = &schema["$defs"];
+    let props = |v: &serde_json::Value| -> Vec<String> {
+        v["properties"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .cloned()
+            .collect()
+    };
+    // A valid document of each edit type, to which one more field is added.
+    let bases = [
+        (
+            "retarget",
+            r#"{"type": "retarget", "filter": "L X@P", "region": "P", "transform": {}}"#,
+        ),
+        ("color", r#"{"type": "color", "filter": "L X E"}"#),
+        (
+            "proxy",
+            r#"{"type": "proxy", "filter": "L X E", "object": "floor", "transform": {}}"#,
+        ),
+    ];
+    let edits = defs["edit"]["oneOf"].as_array().unwrap();
+    assert_eq!(edits.len(), bases.len());
+    for (variant, (ty, base)) in edits.iter().zip(bases) {
+        assert_eq!(variant["properties"]["type"]["const"], ty);
+        let doc = |edit: &str| {
+            format!(
+                r#"{{"version": 1, "regions": {{"P": {{"type": "sphere", "center": [0, 0, 0], "radius": 1}}}},
+                    "edits": [{edit}]}}"#
+            )
+        };
+        EditDocument::parse(&doc(base), &objects()).unwrap();
+        for field in props(variant) {
+            let mut edit: serde_json::Value = serde_json::from_str(base).unwrap();
+            if edit.get(&field).is_none() {
+                edit[&field] = serde_json::json!(0);
+            }
+            let text = doc(&edit.to_string());
+            if let Err(e) = EditDocument::parse(&text, &objects()) {
+                assert!(
+                    !e.message.contains("unknown field"),
+                    "{ty}.{field} is in the schema but not known to the loader: {}",
+                    e.message
+                );
+            }
+        }
+        // And a field the schema does not list is unknown to the loader.
+        let mut edit: serde_json::Value = serde_json::from_str(base).unwrap();
+        edit["colour"] = serde_json::json!(1);
+        let e = EditDocument::parse(&doc(&edit.to_string()), &objects()).unwrap_err();
+        assert!(e.message.contains("unknown field"), "{}", e.message);
+    }
+    let transform = props(&defs["transform"]);
+    assert_eq!(
+        transform,
+        ["rotate", "scale", "translate"].map(String::from).to_vec()
+    );
+    let top = props(&schema);
+    assert_eq!(
+        top,
+        ["edits", "regions", "scene", "version"]
+            .map(String::from)
+            .to_vec()
+    );
+    // The example uses only what the schema lists.
+    let example: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(example()).unwrap()).unwrap();
+    for e in example["edits"].as_array().unwrap() {
+        let ty = e["type"].as_str().unwrap();
+        let variant = edits
+            .iter()
+            .find(|v| v["properties"]["type"]["const"] == ty)
+            .unwrap();
+        for k in e.as_object().unwrap().keys() {
+            assert!(
+                props(variant).contains(k),
+                "example field {ty}.{k} not in the schema"
+            );
+        }
+    }
+}
