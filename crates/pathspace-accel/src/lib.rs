@@ -40,9 +40,11 @@ pub struct Hit {
 /// Which representation of a group a ray should test.
 pub type RepChoice = Option<u16>;
 
-/// Ray queries over a whole scene.
+/// Ray queries over a whole scene. Cloning shares the bottom levels (geometry is never
+/// copied); the merged static level and the top level are copied.
+#[derive(Clone)]
 pub struct Accel {
-    blas: Vec<Blas>,
+    blas: std::sync::Arc<[Blas]>,
     merged: StaticLevel,
     top: TopLevel,
 }
@@ -50,7 +52,8 @@ pub struct Accel {
 impl Accel {
     /// Build the bottom levels of every shape and a top level with one group per shape.
     pub fn build(scene: &Scene) -> Self {
-        let blas: Vec<Blas> = scene.shapes.iter().map(|s| Blas::build(&s.shape)).collect();
+        let blas: std::sync::Arc<[Blas]> =
+            scene.shapes.iter().map(|s| Blas::build(&s.shape)).collect();
         let reps = scene
             .shapes
             .iter()

@@ -10,6 +10,7 @@ use crate::{GroupId, Hit};
 use pathspace_math::Ray;
 
 /// Merged triangles of the static groups.
+#[derive(Clone)]
 pub struct StaticLevel {
     /// Every mergeable triangle, whether currently merged or not (source for rebuilds).
     source: Vec<TriAccel>,

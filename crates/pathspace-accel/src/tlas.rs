@@ -26,6 +26,7 @@ pub struct Representation {
 }
 
 /// Top-level BVH over groups.
+#[derive(Clone)]
 pub struct TopLevel {
     groups: Vec<Vec<Representation>>,
     group_bounds: Vec<Bounds3>,

@@ -8,11 +8,13 @@ use crate::light::LightSet;
 use pathspace_accel::{Accel, Hit};
 use pathspace_math::{Frame, PI, Ray, Rgb, Vec2, Vec3};
 use pathspace_scene::{Scene, Shape};
+use std::sync::Arc;
 
-/// A scene ready for integrators.
+/// A scene ready for integrators. Clones share the scene model and the geometry.
+#[derive(Clone)]
 pub struct RenderScene {
     /// The scene model.
-    pub scene: Scene,
+    pub scene: Arc<Scene>,
     /// Ray queries.
     pub accel: Accel,
     /// Per-material constants, parallel to `scene.materials`.
@@ -33,7 +35,7 @@ impl RenderScene {
         let lights = LightSet::new(&scene);
         let (center, radius) = scene.bounds().bounding_sphere();
         Self {
-            scene,
+            scene: Arc::new(scene),
             accel,
             materials,
             lights,
