@@ -8,6 +8,7 @@ pub mod image_io;
 pub mod integrator;
 pub mod interaction;
 pub mod layers;
+pub mod proxy;
 pub mod light;
 pub mod render;
 pub mod retarget;

@@ -166,6 +166,9 @@ const MOVED_STREAM: u64 = 0x11d7_a7ed_0000_0001;
 
 /// A progressive render: call [`Session::iterate`] until satisfied, read [`Session::image`].
 pub struct Session {
+    /// The scene as loaded.
+    base: Arc<RenderScene>,
+    /// What is rendered: the base scene, or a copy with the edits' proxies.
     scene: Arc<RenderScene>,
     camera: PerspectiveCamera,
     layers: Option<Arc<Layers>>,
@@ -190,6 +193,7 @@ impl Session {
     ) -> Self {
         let state = Self::fresh_state(&scene, &camera, &layers, &None, &settings);
         Self {
+            base: scene.clone(),
             scene,
             camera,
             classes: layers.clone(),
@@ -302,9 +306,18 @@ impl Session {
     /// applies them in its photon pass, the light tracer as it traces, and the path tracer
     /// leaves the paths they move to a light tracer run beside it (paper §5.1.1). Eye-side
     /// retargets: SPPM's eye pass and the path tracer (the light tracer builds no eye paths).
-    pub fn set_edits(&mut self, edits: Option<Arc<FrameEdits>>) -> Result<(), PatternError> {
+    /// Proxy edits place proxies of their objects in a copy of the scene that shares its
+    /// geometry (only the top level of the BVH changes).
+    pub fn set_edits(&mut self, edits: Option<Arc<FrameEdits>>) -> Result<(), String> {
+        let proxied = edits
+            .as_deref()
+            .is_some_and(|e| e.edits.iter().any(|(_, e)| matches!(e, FrameEdit::Proxy { .. })));
+        self.scene = match &edits {
+            Some(e) if proxied => Arc::new(self.base.with_proxies(e)?),
+            _ => self.base.clone(),
+        };
         self.edits = edits;
-        self.rebuild_classes()?;
+        self.rebuild_classes().map_err(|e| e.to_string())?;
         self.restart();
         Ok(())
     }
@@ -405,8 +418,9 @@ impl Session {
             photons,
             seed,
             layers,
-            edits: path_edits.light.map(|retargets| LightEdits {
-                retargets,
+            edits: self.edits.as_deref().map(|frame| LightEdits {
+                frame,
+                retargets: path_edits.light,
                 only_moved,
             }),
         };

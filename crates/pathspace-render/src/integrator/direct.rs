@@ -31,7 +31,11 @@ impl DirectLight {
     }
 }
 
-/// Sample one light at `si` and test visibility, MIS-weighted against BSDF sampling.
+/// Visibility of a shadow ray (`true`: unblocked), with the path's random stream.
+pub type Visible<'a> = &'a mut dyn FnMut(&pathspace_math::Ray, &mut Pcg32) -> bool;
+
+/// Sample one light at `si` and test visibility with `visible`, MIS-weighted against BSDF
+/// sampling.
 #[inline]
 pub fn sample_direct(
     scene: &RenderScene,
@@ -39,8 +43,9 @@ pub fn sample_direct(
     bsdf: &Bsdf,
     wo: Vec3,
     rng: &mut Pcg32,
+    visible: Visible,
 ) -> Option<DirectLight> {
-    sample_light(scene, si, bsdf, wo, rng, true)
+    sample_light(scene, si, bsdf, wo, rng, true, visible)
 }
 
 /// Sample one light at `si`; `mis` weights against BSDF sampling (off when nothing else
@@ -53,6 +58,7 @@ pub fn sample_light(
     wo: Vec3,
     rng: &mut Pcg32,
     mis: bool,
+    visible: Visible,
 ) -> Option<DirectLight> {
     let lights = &scene.lights;
     let (li, pmf, _) = lights.select(rng.next_f32());
@@ -67,7 +73,7 @@ pub fn sample_light(
     if ls.infinite {
         shadow.t_max = f32::INFINITY;
     }
-    if scene.occluded(&shadow) {
+    if !visible(&shadow, rng) {
         return None;
     }
     let light_pdf = pmf * ls.pdf;

@@ -8,11 +8,13 @@ use super::PathSettings;
 use crate::bsdf::Mode;
 use crate::camera::PerspectiveCamera;
 use crate::interaction::SurfaceInteraction;
+use crate::proxy::ProxyPath;
 use crate::layers::{EYE, LayerValues, Layers, MAX_LAYERS, light_token, scatter_token};
 use crate::retarget::{Retargeted, Retargets};
 use crate::scene::RenderScene;
 use pathspace_math::ray::{spawn_ray, spawn_ray_to};
 use pathspace_math::{Pcg32, Ray, Rgb, Vec2, Vec3};
+use pathspace_edit::FrameEdits;
 use pathspace_paths::Direction;
 
 /// The light tracer.
@@ -22,11 +24,14 @@ pub struct LightTracer {
     pub settings: PathSettings,
 }
 
-/// Light-side retargets applied while tracing, optionally splatting only moved paths.
+/// The edits a light tracer applies: light-side retargets (optionally splatting only the
+/// paths they move) and proxies.
 #[derive(Clone, Copy)]
 pub struct LightEdits<'a> {
-    /// The retarget edits.
-    pub retargets: Retargets<'a>,
+    /// The frame's edits.
+    pub frame: &'a FrameEdits,
+    /// Its light-side retargets.
+    pub retargets: Option<Retargets<'a>>,
     /// Splat only paths that some edit moved (the path tracer renders the rest, §5.1.1).
     pub only_moved: bool,
 }
@@ -81,9 +86,13 @@ impl LightTracer {
             }
             out
         };
-        let retargets = edits.map(|e| &e.retargets);
+        let retargets = edits.and_then(|e| e.retargets.as_ref());
         let only_moved = edits.is_some_and(|e| e.only_moved);
-        let mut edit_state = retargets.map(|r| r.start(light_token(lights.objects[li])));
+        let first = light_token(lights.objects[li]);
+        let mut edit_state = retargets.map(|r| r.start(first));
+        // Proxy choices; the camera connections see originals only.
+        let frame = edits.map(|e| e.frame);
+        let mut linked = ProxyPath::start(scene, frame, Direction::FromLight, first);
         // Emission seen directly: the light's own point connected to the camera.
         if !e.infinite
             && !only_moved
@@ -106,7 +115,12 @@ impl LightTracer {
         let mut depth = 1u32; // segments so far
         let (mut prev_p, mut prev_n) = (e.p, e.n);
         let mut moved = false;
-        while let Some(mut si) = scene.intersect(&ray) {
+        loop {
+            let found = match &mut linked {
+                Some(l) => scene.intersect_path(&ray, &mut l.choices, rng),
+                None => scene.intersect(&ray),
+            };
+            let Some(mut si) = found else { break };
             let mut bsdf = scene.bsdf(&si);
             if let (Some(r), Some(st)) = (retargets, edit_state) {
                 let smooth_at = |h: &SurfaceInteraction| scene.bsdf(h).has_smooth();
@@ -141,15 +155,22 @@ impl LightTracer {
                     && !scene.occluded(&spawn_ray_to(si.p, si.ng, c.position))
                 {
                     let mut out = [Rgb::ZERO; MAX_LAYERS];
+                    let mut total = Rgb::ZERO;
                     for (lobe, f) in lobes.values.iter().filter_map(|(l, f)| l.map(|l| (l, *f))) {
-                        let part = classify(
-                            state,
-                            Some(scatter_token(lobe, si.wo, c.wi, si.ng, si.object)),
-                            scale * f,
-                        );
+                        let token = scatter_token(lobe, si.wo, c.wi, si.ng, si.object);
+                        let w = linked.map_or(1.0, |l| {
+                            l.weight(&l.choices, &[(token, Some(si.p)), (EYE, None)])
+                        });
+                        if w == 0.0 {
+                            continue;
+                        }
+                        let part = classify(state, Some(token), scale * f * w);
                         out.iter_mut().zip(part).for_each(|(o, p)| *o += p);
+                        total += scale * f * w;
                     }
-                    splat(c.raster, scale * lobes.total(), &out);
+                    if total != Rgb::ZERO {
+                        splat(c.raster, total, &out);
+                    }
                 }
             }
             if self.settings.max_depth.is_some_and(|m| depth + 2 > m) {
@@ -167,6 +188,12 @@ impl LightTracer {
             }
             if let (Some(r), Some(s)) = (retargets, &mut edit_state) {
                 *s = r.step(*s, token, si.p);
+            }
+            if let Some(l) = &mut linked {
+                l.step(token, si.p);
+                if l.doomed() {
+                    break;
+                }
             }
             (prev_p, prev_n) = (si.p, si.ng);
             throughput *= bs.weight * shading_correction(si.wo, wi, si.frame.n, si.ng);

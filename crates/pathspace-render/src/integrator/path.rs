@@ -14,6 +14,7 @@ use super::{PathSettings, PixelIntegrator};
 use crate::bsdf::Mode;
 use crate::camera::PerspectiveCamera;
 use crate::interaction::SurfaceInteraction;
+use crate::proxy::ProxyPath;
 use crate::layers::{EYE, LayerValues, Layers, light_token, scatter_token};
 use crate::retarget::{Retargeted, Retargets, probe};
 use crate::scene::RenderScene;
@@ -39,6 +40,8 @@ pub struct PathEdits<'a> {
     pub eye: Option<Retargets<'a>>,
     /// Light-side retargets: paths they would move are excluded (the light tracer has them).
     pub light: Option<Retargets<'a>>,
+    /// The frame's edits (their filters decide which proxies a path may see).
+    pub frame: Option<&'a FrameEdits>,
 }
 
 impl<'a> PathEdits<'a> {
@@ -47,6 +50,7 @@ impl<'a> PathEdits<'a> {
         Self {
             eye: Retargets::new(edits, Side::Eye),
             light: Retargets::new(edits, Side::Light),
+            frame: Some(edits),
         }
     }
 }
@@ -126,8 +130,14 @@ impl PathTracer<'_> {
         let (mut from_p, mut from_n) = (ray.o, Vec3::ZERO);
         // The camera path's vertices, for the light-side exclusion test.
         let mut path: ArrayVec<Vertex, MAX_PATH> = ArrayVec::new();
+        // Proxy choices; the primary ray sees originals only.
+        let mut linked = ProxyPath::start(scene, self.edits.frame, Direction::FromEye, EYE);
         loop {
-            let Some(mut si) = scene.intersect(&ray) else {
+            let found = match &mut linked {
+                Some(l) if depth > 0 => scene.intersect_path(&ray, &mut l.choices, rng),
+                _ => scene.intersect(&ray),
+            };
+            let Some(mut si) = found else {
                 for &li in &scene.lights.environment {
                     let le = scene.lights.lights[li as usize].le_environment(ray.d);
                     let w = match prev {
@@ -145,6 +155,7 @@ impl PathTracer<'_> {
                     if light_edits.is_some_and(|r| moved_by(&r, light, None, &path)) {
                         continue;
                     }
+                    let w = w * linked.map_or(1.0, |l| l.weight(&l.choices, &[(light, None)]));
                     let c = throughput * le * w;
                     result += c;
                     if let Some(cl) = &class {
@@ -186,6 +197,8 @@ impl PathTracer<'_> {
                     }
                     _ => 1.0,
                 };
+                let token = light_token(si.object);
+                let w = w * linked.map_or(1.0, |l| l.weight(&l.choices, &[(token, None)]));
                 let c = throughput * le * w;
                 result += c;
                 if let Some(cl) = &class {
@@ -197,10 +210,18 @@ impl PathTracer<'_> {
             }
             let wo = si.to_local(si.wo);
             let smooth = bsdf.has_smooth();
-            if smooth
-                && !scene.lights.is_empty()
-                && let Some(d) = sample_direct(scene, &si, &bsdf, wo, rng)
-            {
+            // The shadow ray is a segment of the path: it picks like the path, in a copy.
+            let mut nee = linked.map(|l| l.choices);
+            let direct = if smooth && !scene.lights.is_empty() {
+                let mut visible = |r: &Ray, rng: &mut Pcg32| match &mut nee {
+                    Some(c) => !scene.occluded_path(r, c, rng),
+                    None => !scene.occluded(r),
+                };
+                sample_direct(scene, &si, &bsdf, wo, rng, &mut visible)
+            } else {
+                None
+            };
+            if let Some(d) = direct {
                 let light = light_token(scene.lights.objects[d.light]);
                 for (lobe, f) in d.f.values.iter().filter_map(|(l, f)| l.map(|l| (l, *f))) {
                     let token = scatter_token(lobe, si.wo, d.wi, si.ng, si.object);
@@ -212,7 +233,14 @@ impl PathTracer<'_> {
                     if light_edits.is_some_and(|r| moved_by(&r, light, Some(here), &path)) {
                         continue;
                     }
-                    let c = throughput * f * d.li;
+                    let w = match (&linked, &nee) {
+                        (Some(l), Some(c)) => l.weight(c, &[(token, Some(si.p)), (light, None)]),
+                        _ => 1.0,
+                    };
+                    if w == 0.0 {
+                        continue;
+                    }
+                    let c = throughput * f * d.li * w;
                     result += c;
                     if let Some(cl) = &class {
                         let s = cl.layers.set.step(Direction::FromEye, cl.state, token);
@@ -236,6 +264,13 @@ impl PathTracer<'_> {
             }
             if let (Some(r), Some(st)) = (eye_edits, &mut eye_state) {
                 *st = r.step(*st, token, si.p);
+            }
+            if let Some(l) = &mut linked {
+                l.step(token, si.p);
+                // A proxy was picked whose filter this path can no longer match.
+                if l.doomed() {
+                    break;
+                }
             }
             if light_edits.is_some() {
                 // Longer paths cannot be classified; Russian roulette makes them vanishingly

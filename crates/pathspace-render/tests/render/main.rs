@@ -5,6 +5,7 @@ mod caustics;
 mod consistency;
 mod edits;
 mod layers;
+mod proxies;
 mod records;
 mod reference;
 mod session;

@@ -7,10 +7,11 @@ use crate::bsdf::Mode;
 use crate::integrator::direct::sample_light;
 use crate::interaction::SurfaceInteraction;
 use crate::layers::{EYE, Layers, MAX_LAYERS, light_token, scatter_token};
+use crate::proxy::{Choices, ProxyPath};
 use crate::retarget::{Retargeted, Retargets};
 use pathspace_edit::Side;
 use pathspace_math::ray::spawn_ray;
-use pathspace_math::{Pcg32, Rgb, Vec2, Vec3};
+use pathspace_math::{Pcg32, Ray, Rgb, Vec2, Vec3};
 use pathspace_paths::{Direction, MatchState, Token};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -35,10 +36,8 @@ impl Sppm {
     pub(super) fn eye_pass(&mut self, cancel: &AtomicBool) -> bool {
         let (scene, camera, settings) = (&*self.scene, &self.camera, self.settings);
         let layers = self.layers.as_deref();
-        let retargets = self
-            .edits
-            .as_deref()
-            .and_then(|f| Retargets::new(f, Side::Eye));
+        let frame = self.edits.as_deref();
+        let retargets = frame.and_then(|f| Retargets::new(f, Side::Eye));
         let (w, it, seed, nl) = (camera.width(), self.iterations, self.seed, self.n_layers());
         let footprint = 2.0 * camera.pixel_angle();
         let stride = self.stride();
@@ -67,7 +66,14 @@ impl Sppm {
                 let mut depth = 0u32;
                 let mut edit_state = retargets.map(|r| r.start(EYE));
                 let (mut from_p, mut from_n) = (ray.o, Vec3::ZERO);
-                while let Some(mut si) = scene.intersect(&ray) {
+                // Proxy choices; the primary ray sees originals only.
+                let mut linked = ProxyPath::start(scene, frame, Direction::FromEye, EYE);
+                loop {
+                    let found = match &mut linked {
+                        Some(l) if depth > 0 => scene.intersect_path(&ray, &mut l.choices, &mut rng),
+                        _ => scene.intersect(&ray),
+                    };
+                    let Some(mut si) = found else { break };
                     let mut bsdf = scene.bsdf(&si);
                     if let (Some(r), Some(st)) = (retargets, edit_state) {
                         let smooth_at = |h: &SurfaceInteraction| scene.bsdf(h).has_smooth();
@@ -82,10 +88,11 @@ impl Sppm {
                         }
                     }
                     if let Some((_, le)) = scene.emitted(&si) {
-                        *ld += beta * le;
+                        let first = [light_token(si.object)];
+                        let w = linked.map_or(1.0, |l| l.weight(&l.choices, &[(first[0], None)]));
+                        *ld += beta * le * w;
                         if let Some(l) = layers {
-                            let first = [light_token(si.object)];
-                            add_to_layers(l, &first, &tokens[..len], beta * le, ld_layer);
+                            add_to_layers(l, &first, &tokens[..len], beta * le * w, ld_layer);
                         }
                     }
                     if settings.path.max_depth.is_some_and(|m| depth + 1 >= m) {
@@ -93,19 +100,34 @@ impl Sppm {
                     }
                     let wo = si.to_local(si.wo);
                     if bsdf.has_smooth() {
-                        if settings.direct_nee
-                            && let Some(d) = sample_light(scene, &si, &bsdf, wo, &mut rng, false)
-                        {
-                            *ld += beta * d.total();
-                            if let Some(l) = layers {
-                                let light = light_token(scene.lights.objects[d.light]);
-                                for (lobe, f) in
-                                    d.f.values
-                                        .iter()
-                                        .filter_map(|(lb, f)| lb.map(|lb| (lb, *f)))
-                                {
-                                    let at = scatter_token(lobe, d.wi, si.wo, si.ng, si.object);
-                                    let value = beta * f * d.li;
+                        // The shadow ray is a segment of the path: it picks like the path.
+                        let mut nee = linked.map(|l| l.choices);
+                        let direct = if settings.direct_nee {
+                            let mut visible = |r: &Ray, rng: &mut Pcg32| match &mut nee {
+                                Some(c) => !scene.occluded_path(r, c, rng),
+                                None => !scene.occluded(r),
+                            };
+                            sample_light(scene, &si, &bsdf, wo, &mut rng, false, &mut visible)
+                        } else {
+                            None
+                        };
+                        if let Some(d) = direct {
+                            let light = light_token(scene.lights.objects[d.light]);
+                            for (lobe, f) in
+                                d.f.values
+                                    .iter()
+                                    .filter_map(|(lb, f)| lb.map(|lb| (lb, *f)))
+                            {
+                                let at = scatter_token(lobe, d.wi, si.wo, si.ng, si.object);
+                                let w = match (&linked, &nee) {
+                                    (Some(l), Some(c)) => {
+                                        l.weight(c, &[(at, Some(si.p)), (light, None)])
+                                    }
+                                    _ => 1.0,
+                                };
+                                let value = beta * f * d.li * w;
+                                *ld += value;
+                                if let Some(l) = layers {
                                     add_to_layers(l, &[light, at], &tokens[..len], value, ld_layer);
                                 }
                             }
@@ -125,6 +147,7 @@ impl Sppm {
                             eye_segments: depth + 1,
                             eye_tokens: tokens,
                             eye_len: len as u8,
+                            choices: linked.map_or(Choices::new(), |l| l.choices),
                         });
                         break;
                     }
@@ -139,6 +162,12 @@ impl Sppm {
                     tokens[len] = scatter_token(bs.lobe, wi, si.wo, si.ng, si.object);
                     if let (Some(r), Some(st)) = (retargets, &mut edit_state) {
                         *st = r.step(*st, tokens[len], si.p);
+                    }
+                    if let Some(l) = &mut linked {
+                        l.step(tokens[len], si.p);
+                        if l.doomed() {
+                            break;
+                        }
                     }
                     (from_p, from_n) = (si.p, si.ng);
                     len += 1;

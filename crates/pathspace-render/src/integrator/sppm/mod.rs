@@ -22,6 +22,7 @@ use crate::bsdf::Bsdf;
 use crate::camera::PerspectiveCamera;
 use crate::image_io::RgbImage;
 use crate::layers::{Layers, MAX_LAYERS};
+use crate::proxy::{Choices, ProxyPath};
 use crate::scene::RenderScene;
 use pathspace_edit::FrameEdits;
 use pathspace_math::{Frame, PI, Rgb, Vec3};
@@ -94,9 +95,25 @@ struct VisiblePoint {
     /// Eye-side tokens in eye order: E, then the specular vertices before the point.
     eye_tokens: [Token; MAX_SUFFIX],
     eye_len: u8,
+    /// The camera path's proxy choices.
+    choices: Choices,
 }
 
 impl VisiblePoint {
+    /// The weight of a photon's light sub-path `light` joined here through vertex token `t`:
+    /// 0 where the two sub-paths picked differently or the joined path is invalid.
+    #[inline]
+    fn proxy_weight(&self, light: &ProxyPath, t: Token) -> f32 {
+        let Some(joined) = light.choices.join(&self.choices) else {
+            return 0.0;
+        };
+        let mut tail = [(t, Some(self.p)); MAX_SUFFIX + 1];
+        for (slot, &e) in tail[1..].iter_mut().zip(self.suffix().iter().rev()) {
+            *slot = (e, None);
+        }
+        light.weight(&joined, &tail[..1 + self.suffix().len()])
+    }
+
     /// The eye-side tokens, eye first.
     #[inline]
     fn suffix(&self) -> &[Token] {

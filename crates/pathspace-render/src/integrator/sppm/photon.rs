@@ -8,9 +8,10 @@ use super::{Sppm, SppmSettings};
 use crate::bsdf::Mode;
 use crate::interaction::SurfaceInteraction;
 use crate::layers::{Layers, light_token, scatter_token};
+use crate::proxy::ProxyPath;
 use crate::retarget::{Retargeted, Retargets};
 use crate::scene::RenderScene;
-use pathspace_edit::Side as EditSide;
+use pathspace_edit::{FrameEdits, Side as EditSide};
 use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Pcg32, Ray, Rgb, Vec3};
 use pathspace_paths::{Direction, Event, Kind, MAX_PATH, MatchState, PathPrefix, Token};
@@ -19,7 +20,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// A photon at a vertex, as offered to the visible points.
-pub struct Photon {
+pub struct Photon<'a> {
     /// Where it is.
     pub p: Vec3,
     /// Unit direction back towards where it came from.
@@ -30,6 +31,8 @@ pub struct Photon {
     pub segments: u32,
     /// The layers' state after the vertices before this one.
     pub state: Option<MatchState>,
+    /// Proxy choices and edit-filter state of the light sub-path before this vertex.
+    pub linked: Option<ProxyPath<'a>>,
 }
 
 /// The light sub-path so far, inline: tokens, positions and powers of its vertices, and which
@@ -70,14 +73,16 @@ impl PhotonPath {
 
 /// Trace one photon, building its sub-path in `path`. `deposit` is called at every diffuse or
 /// glossy vertex.
-pub fn trace_photon(
-    scene: &RenderScene,
+#[allow(clippy::too_many_arguments)]
+pub fn trace_photon<'a>(
+    scene: &'a RenderScene,
     s: &SppmSettings,
     layers: Option<&Layers>,
     retargets: Option<&Retargets>,
+    frame: Option<&'a FrameEdits>,
     rng: &mut Pcg32,
     path: &mut PhotonPath,
-    deposit: &mut impl FnMut(&Photon),
+    deposit: &mut impl FnMut(&Photon<'a>),
 ) {
     path.prefix.clear();
     path.landed = 0;
@@ -106,13 +111,19 @@ pub fn trace_photon(
         spawn_ray(e.p, e.n, e.d)
     };
     let mut edit_state = retargets.map(|r| r.start(light));
+    let mut linked = ProxyPath::start(scene, frame, Direction::FromLight, light);
     // The vertex the current segment starts from (retargeting re-aims it).
     let (mut prev_p, mut prev_n) = (e.p, e.n);
     // Segments from the light to the current vertex.
     let mut depth = 1u32;
     let mut eta = 1.0f32;
     let mut throughput = Rgb::ONE;
-    while let Some(mut si) = scene.intersect(&ray) {
+    loop {
+        let found = match &mut linked {
+            Some(l) => scene.intersect_path(&ray, &mut l.choices, rng),
+            None => scene.intersect(&ray),
+        };
+        let Some(mut si) = found else { break };
         let mut bsdf = scene.bsdf(&si);
         if let (Some(r), Some(st)) = (retargets, edit_state) {
             let smooth_at = |h: &SurfaceInteraction| scene.bsdf(h).has_smooth();
@@ -141,6 +152,7 @@ pub fn trace_photon(
                 power,
                 segments: depth,
                 state,
+                linked,
             });
             if recorded {
                 path.landed |= 1 << vertex;
@@ -164,6 +176,12 @@ pub fn trace_photon(
         }
         if let (Some(r), Some(st)) = (retargets, &mut edit_state) {
             *st = r.step(*st, token, si.p);
+        }
+        if let Some(l) = &mut linked {
+            l.step(token, si.p);
+            if l.doomed() {
+                break;
+            }
         }
         (prev_p, prev_n) = (si.p, si.ng);
         power *= bs.weight;
@@ -264,10 +282,8 @@ impl Sppm {
         let (scene, settings, it, seed) =
             (&*self.scene, &self.settings, self.iterations, self.seed);
         let layers = self.layers.as_deref();
-        let retargets = self
-            .edits
-            .as_deref()
-            .and_then(|f| Retargets::new(f, EditSide::Light));
+        let edits = self.edits.as_deref();
+        let retargets = edits.and_then(|f| Retargets::new(f, EditSide::Light));
         let points: Vec<(Vec3, f32)> = self
             .vps
             .par_iter()
@@ -318,7 +334,21 @@ impl Sppm {
                             // BSDF values themselves: eval includes |cos θi|.
                             let inv_cos = 1.0 / wl.z.abs().max(1e-8);
                             let lobes = vp.bsdf.eval_lobes(vp.wo, wl, Mode::Radiance);
-                            let f = lobes.total() * inv_cos;
+                            let mut f = lobes.total() * inv_cos;
+                            // Proxies: each lobe's joined path is valid or not.
+                            let mut wlobe = [1.0f32; 2];
+                            if let Some(l) = &ph.linked {
+                                f = Rgb::ZERO;
+                                for (w, (lobe, fl)) in wlobe.iter_mut().zip(lobes.values) {
+                                    *w = lobe.map_or(0.0, |lobe| {
+                                        let t = scatter_token(
+                                            lobe, ph.wi, vp.wo_world, vp.ng, vp.object,
+                                        );
+                                        vp.proxy_weight(l, t)
+                                    });
+                                    f += fl * inv_cos * *w;
+                                }
+                            }
                             if f == Rgb::ZERO {
                                 continue;
                             }
@@ -328,7 +358,9 @@ impl Sppm {
                                 continue;
                             };
                             let mut per_lobe = [(0u16, Rgb::ZERO); 2];
-                            for (slot, (lobe, fl)) in per_lobe.iter_mut().zip(lobes.values) {
+                            for ((slot, (lobe, fl)), w) in
+                                per_lobe.iter_mut().zip(lobes.values).zip(wlobe)
+                            {
                                 let Some(lobe) = lobe else { continue };
                                 let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
                                 let suffix = vp.suffix();
@@ -346,7 +378,7 @@ impl Sppm {
                                         mask
                                     }
                                 };
-                                *slot = (mask, ph.power * fl * inv_cos);
+                                *slot = (mask, ph.power * fl * (inv_cos * w));
                             }
                             out.lobes.push(per_lobe);
                         }
@@ -356,6 +388,7 @@ impl Sppm {
                         settings,
                         layers,
                         retargets.as_ref(),
+                        edits,
                         &mut rng,
                         &mut path,
                         &mut deposit,

@@ -1,0 +1,291 @@
+//! Path-proxy linking (paper §5.2 and appendix A; DESIGN.md "Proxy link"): a proxy is an
+//! affine copy of an object, sharing its geometry, that takes part only in the light
+//! transport its filter selects.
+//!
+//! Every proxied object is a group of N + 1 representations (the original first) under one
+//! joint box in the top-level BVH. A path picks one representation per group, uniformly, the
+//! first time one of its rays reaches the group's box, and keeps it; its contribution is
+//! weighted by N + 1 per group so picked. The path is *valid* when, for every group it picked
+//! in, it used the proxy that owns it — the first proxy in stack order whose filter the full
+//! path matches — or the original when no proxy's filter matches. Invalid paths contribute
+//! nothing. Averaged over the choices this is exactly the edited world: each path class sees
+//! its own representation (an identity proxy changes nothing in expectation). Primary rays
+//! and camera connections see originals only, so proxies are never directly visible.
+
+use crate::scene::RenderScene;
+use pathspace_accel::{GroupId, Representation};
+use pathspace_edit::{FrameEdit, FrameEdits};
+use pathspace_math::{Pcg32, Transform, Vec3};
+use pathspace_paths::{Direction, MatchState, Token};
+
+/// Most groups one path can pick in (beyond, further groups see their original only).
+pub const MAX_CHOICES: usize = 8;
+
+/// Which edit owns each proxy representation of each group.
+#[derive(Clone, Debug, Default)]
+pub struct ProxyTable {
+    /// Per group: the edit index of its representations 1, 2, … (empty: no proxies).
+    owners: Vec<Vec<u8>>,
+    /// Bit i: edit i is a proxy edit.
+    mask: u64,
+}
+
+impl ProxyTable {
+    /// True when the scene has no proxies.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.mask == 0
+    }
+
+    /// Bit i set: edit i is a proxy edit.
+    pub fn mask(&self) -> u64 {
+        self.mask
+    }
+
+    /// The representation a path whose edit filters matched `matched` must use in `group`.
+    #[inline]
+    fn owner(&self, group: u32, matched: u64) -> u16 {
+        let owners = &self.owners[group as usize];
+        owners
+            .iter()
+            .position(|&e| matched >> e & 1 == 1)
+            .map_or(0, |k| k as u16 + 1)
+    }
+}
+
+/// One path's representation choices (inline, `Copy`) and its weight.
+#[derive(Clone, Copy, Debug)]
+pub struct Choices {
+    groups: [u32; MAX_CHOICES],
+    reps: [u16; MAX_CHOICES],
+    len: u8,
+    /// Product of N + 1 over the groups picked in.
+    pub weight: f32,
+}
+
+impl Default for Choices {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Choices {
+    /// No choices yet.
+    pub const fn new() -> Self {
+        Self {
+            groups: [0; MAX_CHOICES],
+            reps: [0; MAX_CHOICES],
+            len: 0,
+            weight: 1.0,
+        }
+    }
+
+    /// The picks so far: (group, representation).
+    pub fn iter(&self) -> impl Iterator<Item = (u32, u16)> + '_ {
+        self.groups[..self.len as usize]
+            .iter()
+            .copied()
+            .zip(self.reps[..self.len as usize].iter().copied())
+    }
+
+    /// The representation to test in group `g` with `reps` representations: the earlier pick,
+    /// or a new uniform one.
+    #[inline]
+    pub fn choose(&mut self, g: GroupId, reps: &[Representation], rng: &mut Pcg32) -> u16 {
+        if reps.len() == 1 {
+            return 0;
+        }
+        if let Some(i) = self.groups[..self.len as usize].iter().position(|&x| x == g.0) {
+            return self.reps[i];
+        }
+        if self.len as usize == MAX_CHOICES {
+            return 0;
+        }
+        let n = reps.len();
+        let r = ((rng.next_f32() * n as f32) as usize).min(n - 1) as u16;
+        self.groups[self.len as usize] = g.0;
+        self.reps[self.len as usize] = r;
+        self.len += 1;
+        self.weight *= n as f32;
+        r
+    }
+
+    /// Whether the full path, whose edit filters matched `matched`, used the representation
+    /// that owns it in every group it picked in.
+    #[inline]
+    pub fn valid(&self, table: &ProxyTable, matched: u64) -> bool {
+        self.iter().all(|(g, r)| table.owner(g, matched) == r)
+    }
+
+    /// Whether no completion of the path can be valid: it picked a proxy whose filter can no
+    /// longer match (`alive`: the filters that still can). Checked as soon as it is decided.
+    #[inline]
+    pub fn doomed(&self, table: &ProxyTable, alive: u64) -> bool {
+        self.iter().any(|(g, r)| {
+            r > 0 && alive >> table.owners[g as usize][r as usize - 1] & 1 == 0
+        })
+    }
+
+    /// Join two independently sampled sub-paths (SPPM's photon and eye paths): `None` where
+    /// they picked differently in a group, else the union with the product of the weights.
+    pub fn join(&self, other: &Choices) -> Option<Choices> {
+        let mut out = *self;
+        for (g, r) in other.iter() {
+            match self.iter().find(|&(h, _)| h == g) {
+                Some((_, s)) if s != r => return None,
+                Some(_) => {}
+                None if (out.len as usize) < MAX_CHOICES => {
+                    out.groups[out.len as usize] = g;
+                    out.reps[out.len as usize] = r;
+                    out.len += 1;
+                }
+                None => return None,
+            }
+        }
+        out.weight = self.weight * other.weight;
+        Some(out)
+    }
+}
+
+impl RenderScene {
+    /// A copy of this scene (sharing its geometry) in which every enabled proxy edit of `edits`
+    /// adds a representation of its object: the object's geometry placed by the edit's
+    /// transform. Only the top level changes.
+    pub fn with_proxies(&self, edits: &FrameEdits) -> Result<RenderScene, String> {
+        let mut out = self.clone();
+        let shapes = &self.scene.shapes;
+        let mut reps: Vec<Option<Vec<Representation>>> = vec![None; shapes.len()];
+        let mut table = ProxyTable {
+            owners: vec![vec![]; shapes.len()],
+            mask: 0,
+        };
+        for (i, (name, e)) in edits.edits.iter().enumerate() {
+            let FrameEdit::Proxy { object, transform } = e else {
+                continue;
+            };
+            let id = self
+                .scene
+                .find_object(object)
+                .ok_or_else(|| format!("proxy '{name}': unknown object '{object}'"))?;
+            let t = Transform::from_matrix(*transform)
+                .ok_or_else(|| format!("proxy '{name}': the transform cannot be inverted"))?;
+            let mut any = false;
+            for (g, _) in shapes.iter().enumerate().filter(|(_, s)| s.object == id) {
+                let list = reps[g]
+                    .get_or_insert_with(|| self.accel.top_level().group(GroupId(g as u32)).to_vec());
+                if list.len() > u8::MAX as usize {
+                    return Err(format!("proxy '{name}': too many proxies of '{object}'"));
+                }
+                let original = &list[0];
+                let to_world = match &original.to_world {
+                    None => t,
+                    Some(o) => t.compose(o),
+                };
+                list.push(Representation {
+                    to_world: Some(to_world),
+                    ..original.clone()
+                });
+                table.owners[g].push(i as u8);
+                any = true;
+            }
+            if !any {
+                return Err(format!("proxy '{name}': '{object}' has no geometry"));
+            }
+            table.mask |= 1 << i;
+        }
+        for (g, r) in reps.into_iter().enumerate() {
+            if let Some(r) = r {
+                out.accel.set_representations(GroupId(g as u32), r);
+            }
+        }
+        out.proxies = table;
+        Ok(out)
+    }
+}
+
+/// A sub-path's proxy state: its choices and where its vertices put the edit filters'
+/// automaton, read in the direction the sub-path is built.
+#[derive(Clone, Copy)]
+pub struct ProxyPath<'a> {
+    table: &'a ProxyTable,
+    frame: &'a FrameEdits,
+    dir: Direction,
+    state: MatchState,
+    /// The representation choices so far.
+    pub choices: Choices,
+}
+
+impl<'a> ProxyPath<'a> {
+    /// The state of a sub-path that starts with `first` (its light, or the eye); `None` when
+    /// the scene has no proxies.
+    pub fn start(
+        scene: &'a RenderScene,
+        frame: Option<&'a FrameEdits>,
+        dir: Direction,
+        first: Token,
+    ) -> Option<Self> {
+        let frame = frame.filter(|_| !scene.proxies.is_empty())?;
+        let f = &frame.filters;
+        Some(Self {
+            table: &scene.proxies,
+            frame,
+            dir,
+            state: f.step(dir, f.start(dir), first),
+            choices: Choices::new(),
+        })
+    }
+
+    /// Consume a vertex with token `t` at `p`.
+    #[inline]
+    pub fn step(&mut self, t: Token, p: Vec3) {
+        self.state = self.advance(self.state, t, Some(p));
+    }
+
+    #[inline]
+    fn advance(&self, s: MatchState, t: Token, p: Option<Vec3>) -> MatchState {
+        let f = self.frame;
+        match p {
+            Some(p) => f
+                .filters
+                .step_at(self.dir, s, t, p.to_array(), &|r, q| f.in_region(r, q)),
+            None => f.filters.step(self.dir, s, t),
+        }
+    }
+
+    /// Whether no completion of the sub-path can be valid any more.
+    #[inline]
+    pub fn doomed(&self) -> bool {
+        let alive = self.frame.filters.alive(self.dir, self.state);
+        self.choices.doomed(self.table, alive)
+    }
+
+    /// The weight of the full path that ends with `tail` (tokens with positions where regions
+    /// apply) and picked `choices`: their weight when valid, else 0.
+    #[inline]
+    pub fn weight(&self, choices: &Choices, tail: &[(Token, Option<Vec3>)]) -> f32 {
+        let s = tail
+            .iter()
+            .fold(self.state, |s, &(t, p)| self.advance(s, t, p));
+        let matched = self.frame.filters.matched(self.dir, s);
+        if choices.valid(self.table, matched) {
+            choices.weight
+        } else {
+            0.0
+        }
+    }
+
+    /// Edit-filter state after the vertices so far (light first for light sub-paths).
+    pub fn state(&self) -> MatchState {
+        self.state
+    }
+
+    /// The filters' automaton, for closing joined paths.
+    pub fn frame(&self) -> &'a FrameEdits {
+        self.frame
+    }
+
+    /// The proxy table.
+    pub fn table(&self) -> &'a ProxyTable {
+        self.table
+    }
+}
