@@ -395,9 +395,6 @@ fn frames(a: &RenderArgs) -> Result<Vec<Frame>> {
 fn check_edits(frame: &FrameEdits, estimator: Estimator, n_layers: usize) -> Result<()> {
     for (name, e) in &frame.edits {
         match e {
-            FrameEdit::Proxy { .. } => {
-                bail!("--edits: '{name}': proxy edits are not rendered yet")
-            }
             FrameEdit::Retarget {
                 side: pathspace_edit::Side::Eye,
                 ..

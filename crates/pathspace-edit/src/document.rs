@@ -583,7 +583,84 @@ impl EditDocument {
         }
     }
 
+    /// A light- or shadow-linking preset written out as the proxy edit it stands for.
+    fn preset(at: At, objects: &[String]) -> Result<Option<Value>> {
+        let ty = at.v.get("type").and_then(Value::as_str).unwrap_or("");
+        let own: &[&str] = match ty {
+            "light_link" | "shadow_link" => &["light", "object"],
+            "shadow_proxy" => &["object", "transform"],
+            _ => return Ok(None),
+        };
+        let allowed: Vec<&str> = ["type", "name", "enabled"]
+            .iter()
+            .chain(own)
+            .copied()
+            .collect();
+        let m = object(at, &allowed)?;
+        let name_of = |key: &str| -> Result<String> {
+            let p = join(at.path, key);
+            let n = match m.get(key) {
+                Some(v) => string(At { v, path: &p })?,
+                None => return err(&p, format!("missing: an object name ({ty} needs '{key}')")),
+            };
+            if objects.contains(&n) {
+                Ok(n)
+            } else {
+                err(&p, format!("unknown object '{n}'"))
+            }
+        };
+        let object_name = name_of("object")?;
+        let (filter, transform) = match ty {
+            // Paths whose first surface from the light is the object: the object is not lit
+            // by it (and still blocks it).
+            "light_link" => (
+                format!("L_{{{}}} X_{{{object_name}}}", name_of("light")?),
+                json!({"scale": 1e-4}),
+            ),
+            // Paths whose first surface from the light is anything else: for them the object
+            // is not there (it casts no shadow), while it is still lit.
+            "shadow_link" => (
+                format!("L_{{{}}} X_!{{{object_name}}}", name_of("light")?),
+                json!({"scale": 1e-4}),
+            ),
+            // Direct light on everything else, seen directly: the proxy casts the shadow.
+            _ => (
+                format!("L X_!{{{object_name}}} E"),
+                match m.get("transform") {
+                    Some(t) => t.clone(),
+                    None => {
+                        return err(
+                            &join(at.path, "transform"),
+                            "missing: where the shadow's proxy goes",
+                        );
+                    }
+                },
+            ),
+        };
+        let mut out = json!({"type": "proxy", "object": object_name, "filter": filter,
+                             "transform": transform});
+        for key in ["name", "enabled"] {
+            if let Some(v) = m.get(key) {
+                out[key] = v.clone();
+            }
+        }
+        if m.get("name").is_none() {
+            out["name"] = json!(format!("{ty} {object_name}"));
+        }
+        Ok(Some(out))
+    }
+
     fn edit(&self, at: At, names: &Names, objects: &[String]) -> Result<Edit> {
+        if let Some(expanded) = Self::preset(at, objects)? {
+            return self.edit(
+                At {
+                    v: &expanded,
+                    path: at.path,
+                },
+                names,
+                objects,
+            );
+        }
         const COMMON: [&str; 5] = ["type", "name", "enabled", "filter", "syntax"];
         let ty = match at.v.get("type") {
             Some(v) => string(At {
@@ -605,7 +682,7 @@ impl EditDocument {
                 return err(
                     &join(at.path, "type"),
                     format!(
-                        "unknown edit type '{other}' (expected \"retarget\", \"color\" or \"proxy\")"
+                        "unknown edit type '{other}' (expected \"retarget\", \"color\", \"proxy\", \"light_link\", \"shadow_link\" or \"shadow_proxy\")"
                     ),
                 );
             }

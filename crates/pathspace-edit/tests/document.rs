@@ -270,6 +270,18 @@ fn the_json_schema_lists_the_fields_the_loader_accepts() {
             "proxy",
             r#"{"type": "proxy", "filter": "L X E", "object": "floor", "transform": {}}"#,
         ),
+        (
+            "light_link",
+            r#"{"type": "light_link", "light": "key_spot", "object": "floor"}"#,
+        ),
+        (
+            "shadow_link",
+            r#"{"type": "shadow_link", "light": "key_spot", "object": "floor"}"#,
+        ),
+        (
+            "shadow_proxy",
+            r#"{"type": "shadow_proxy", "object": "floor", "transform": {}}"#,
+        ),
     ];
     let edits = defs["edit"]["oneOf"].as_array().unwrap();
     assert_eq!(edits.len(), bases.len());
@@ -330,4 +342,36 @@ fn the_json_schema_lists_the_fields_the_loader_accepts() {
             );
         }
     }
+}
+
+/// Light- and shadow-linking presets are proxy edits with the documented filters.
+#[test]
+fn linking_presets_expand_to_proxies_with_their_filters() {
+    let text = r#"{"version": 1, "edits": [
+        {"type": "light_link", "light": "key_spot", "object": "glass_bunny"},
+        {"type": "shadow_link", "light": "fill_light", "object": "glass_sphere", "name": "no shadow"},
+        {"type": "shadow_proxy", "object": "glass_bunny", "transform": {"translate": [0.3, 0, 0]}}]}"#;
+    let doc = EditDocument::parse(text, &objects()).unwrap();
+    let filters: Vec<&str> = doc.edits.iter().map(|e| e.filter.text.as_str()).collect();
+    assert_eq!(
+        filters,
+        [
+            "L_{key_spot} X_{glass_bunny}",
+            "L_{fill_light} X_!{glass_sphere}",
+            "L X_!{glass_bunny} E"
+        ]
+    );
+    assert!(
+        doc.edits
+            .iter()
+            .all(|e| matches!(e.kind, EditKind::Proxy { .. }))
+    );
+    assert_eq!(doc.edits[1].name, "no shadow");
+    let (loc, msg) = error_of(
+        r#"{"version": 1, "edits": [{"type": "shadow_link", "light": "sun", "object": "floor"}]}"#,
+    );
+    assert_eq!(
+        (loc, msg.as_str()),
+        (path("edits[0].light"), "unknown object 'sun'")
+    );
 }

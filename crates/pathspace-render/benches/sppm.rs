@@ -52,33 +52,49 @@ fn sppm(c: &mut Criterion) {
         s.iterate();
         g.bench_function(name, |b| b.iter(|| s.iterate()));
     }
-    // Active light-side retarget edits (issue 6's target: 4 edits cost under 15%).
-    let filters = [
+    // Active light-side retarget edits (issue 6's target: 4 edits cost under 15%), and
+    // proxies (issue 7's target: 4 proxies cost under 20%).
+    let retargets = [
         "L_key_spot X_floor@Q",
         "L_fill_light X_floor@Q",
         "L_key_spot S^T_glass_sphere+ X_floor@Q",
         "L_key_spot S^T_glass_bunny+ X_floor@Q",
-    ];
+    ]
+    .map(|f| {
+        format!(
+            r#"{{"type": "retarget", "region": "Q", "filter": "{f}", "transform": {{"translate": [0.1, 0, 0]}}}}"#
+        )
+    });
+    let proxies = [
+        ("glass_bunny", "L S^T_glass_bunny S^T_glass_bunny X_floor"),
+        ("glass_sphere", "L_key_spot S+ X_floor"),
+        ("mirror", "L X+ S^R_mirror E"),
+        ("back_wall", "L D_back_wall D_floor E"),
+    ]
+    .map(|(o, f)| {
+        format!(
+            r#"{{"type": "proxy", "object": "{o}", "filter": "{f}", "transform": {{"translate": [0.1, 0, 0.05]}}}}"#
+        )
+    });
     let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
-    for n in [1, 4] {
-        let edits: Vec<String> = filters[..n]
-            .iter()
-            .map(|f| {
-                format!(
-                    r#"{{"type": "retarget", "region": "Q", "filter": "{f}", "transform": {{"translate": [0.1, 0, 0]}}}}"#
-                )
-            })
-            .collect();
+    let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
+    for (kind, list, n) in [
+        ("retargets", &retargets, 1),
+        ("retargets", &retargets, 4),
+        ("proxies", &proxies, 1),
+        ("proxies", &proxies, 4),
+    ] {
         let doc = format!(
             r#"{{"version": 1, "regions": {{"Q": {{"type": "sphere", "center": [0, 0, 0], "radius": 1.5}}}}, "edits": [{}]}}"#,
-            edits.join(",")
+            list[..n].join(",")
         );
         let doc = pathspace_edit::EditDocument::parse(&doc, &objects).expect("the document parses");
-        let frame = pathspace_edit::FrameEdits::compile(&doc, 0.0, &|_| None).expect("it compiles");
-        let mut s = Sppm::new(scene.clone(), camera.clone(), settings, 1, None)
-            .with_edits(Some(Arc::new(frame)));
+        let frame = pathspace_edit::FrameEdits::compile(&doc, 0.0, &origin).expect("it compiles");
+        let edited = Arc::new(scene.with_proxies(&frame).expect("the proxies are placed"));
+        let mut s =
+            Sppm::new(edited, camera.clone(), settings, 1, None).with_edits(Some(Arc::new(frame)));
         s.iterate();
-        g.bench_function(format!("iteration_with_{n}_retargets"), |b| {
+        g.bench_function(format!("iteration_with_{n}_{kind}"), |b| {
             b.iter(|| s.iterate())
         });
     }

@@ -31,16 +31,30 @@ fn main() {
             .unwrap(),
         )
     });
-    let n_edits: usize = std::env::args().nth(3).map_or(0, |a| a.parse().unwrap());
+    // N retargets, or with a trailing "p" (e.g. "4p") N proxies.
+    let arg = std::env::args().nth(3).unwrap_or_default();
+    let proxies = arg.ends_with('p');
+    let n_edits: usize = arg.trim_end_matches('p').parse().unwrap_or(0);
     let filters = [
         "L_key_spot X_floor@Q",
         "L_fill_light X_floor@Q",
         "L_key_spot S^T_glass_sphere+ X_floor@Q",
         "L_key_spot S^T_glass_bunny+ X_floor@Q",
     ];
-    let edits: Vec<String> = filters[..n_edits]
-        .iter()
-        .map(|f| format!(r#"{{"type": "retarget", "region": "Q", "filter": "{f}", "transform": {{"translate": [0.1, 0, 0]}}}}"#))
+    let proxied = [
+        ("glass_bunny", "L S^T_glass_bunny S^T_glass_bunny X_floor"),
+        ("glass_sphere", "L_key_spot S+ X_floor"),
+        ("mirror", "L X+ S^R_mirror E"),
+        ("back_wall", "L D_back_wall D_floor E"),
+    ];
+    let edits: Vec<String> = (0..n_edits)
+        .map(|i| if proxies {
+            let (o, f) = proxied[i];
+            format!(r#"{{"type": "proxy", "object": "{o}", "filter": "{f}", "transform": {{"translate": [0.1, 0, 0.05]}}}}"#)
+        } else {
+            let f = filters[i];
+            format!(r#"{{"type": "retarget", "region": "Q", "filter": "{f}", "transform": {{"translate": [0.1, 0, 0]}}}}"#)
+        })
         .collect();
     let doc = format!(
         r#"{{"version": 1, "regions": {{"Q": {{"type": "sphere", "center": [0, 0, 0], "radius": 1.5}}}}, "edits": [{}]}}"#,
@@ -48,7 +62,9 @@ fn main() {
     );
     let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
     let doc = pathspace_edit::EditDocument::parse(&doc, &objects).unwrap();
-    let frame = pathspace_edit::FrameEdits::compile(&doc, 0.0, &|_| None).unwrap();
+    let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
+    let frame = pathspace_edit::FrameEdits::compile(&doc, 0.0, &origin).unwrap();
+    let scene = Arc::new(scene.with_proxies(&frame).unwrap());
     let mut sppm =
         Sppm::new(scene, camera, s, 1, layers).with_edits((n_edits > 0).then(|| Arc::new(frame)));
     let mut sum = [0.0f64; 4];

@@ -95,7 +95,10 @@ impl Choices {
         if reps.len() == 1 {
             return 0;
         }
-        if let Some(i) = self.groups[..self.len as usize].iter().position(|&x| x == g.0) {
+        if let Some(i) = self.groups[..self.len as usize]
+            .iter()
+            .position(|&x| x == g.0)
+        {
             return self.reps[i];
         }
         if self.len as usize == MAX_CHOICES {
@@ -121,9 +124,8 @@ impl Choices {
     /// longer match (`alive`: the filters that still can). Checked as soon as it is decided.
     #[inline]
     pub fn doomed(&self, table: &ProxyTable, alive: u64) -> bool {
-        self.iter().any(|(g, r)| {
-            r > 0 && alive >> table.owners[g as usize][r as usize - 1] & 1 == 0
-        })
+        self.iter()
+            .any(|(g, r)| r > 0 && alive >> table.owners[g as usize][r as usize - 1] & 1 == 0)
     }
 
     /// Join two independently sampled sub-paths (SPPM's photon and eye paths): `None` where
@@ -171,8 +173,9 @@ impl RenderScene {
                 .ok_or_else(|| format!("proxy '{name}': the transform cannot be inverted"))?;
             let mut any = false;
             for (g, _) in shapes.iter().enumerate().filter(|(_, s)| s.object == id) {
-                let list = reps[g]
-                    .get_or_insert_with(|| self.accel.top_level().group(GroupId(g as u32)).to_vec());
+                let list = reps[g].get_or_insert_with(|| {
+                    self.accel.top_level().group(GroupId(g as u32)).to_vec()
+                });
                 if list.len() > u8::MAX as usize {
                     return Err(format!("proxy '{name}': too many proxies of '{object}'"));
                 }

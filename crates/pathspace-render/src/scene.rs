@@ -5,8 +5,8 @@
 use crate::bsdf::{Bsdf, MaterialParams};
 use crate::interaction::SurfaceInteraction;
 use crate::light::LightSet;
-use pathspace_accel::{Accel, Hit};
 use crate::proxy::{Choices, ProxyTable};
+use pathspace_accel::{Accel, Hit};
 use pathspace_math::{Frame, PI, Pcg32, Ray, Rgb, Vec2, Vec3};
 use pathspace_scene::{Scene, Shape};
 use std::sync::Arc;

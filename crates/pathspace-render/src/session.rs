@@ -309,9 +309,11 @@ impl Session {
     /// Proxy edits place proxies of their objects in a copy of the scene that shares its
     /// geometry (only the top level of the BVH changes).
     pub fn set_edits(&mut self, edits: Option<Arc<FrameEdits>>) -> Result<(), String> {
-        let proxied = edits
-            .as_deref()
-            .is_some_and(|e| e.edits.iter().any(|(_, e)| matches!(e, FrameEdit::Proxy { .. })));
+        let proxied = edits.as_deref().is_some_and(|e| {
+            e.edits
+                .iter()
+                .any(|(_, e)| matches!(e, FrameEdit::Proxy { .. }))
+        });
         self.scene = match &edits {
             Some(e) if proxied => Arc::new(self.base.with_proxies(e)?),
             _ => self.base.clone(),

@@ -8,13 +8,13 @@ use super::PathSettings;
 use crate::bsdf::Mode;
 use crate::camera::PerspectiveCamera;
 use crate::interaction::SurfaceInteraction;
-use crate::proxy::ProxyPath;
 use crate::layers::{EYE, LayerValues, Layers, MAX_LAYERS, light_token, scatter_token};
+use crate::proxy::ProxyPath;
 use crate::retarget::{Retargeted, Retargets};
 use crate::scene::RenderScene;
+use pathspace_edit::FrameEdits;
 use pathspace_math::ray::{spawn_ray, spawn_ray_to};
 use pathspace_math::{Pcg32, Ray, Rgb, Vec2, Vec3};
-use pathspace_edit::FrameEdits;
 use pathspace_paths::Direction;
 
 /// The light tracer.

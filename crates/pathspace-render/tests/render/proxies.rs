@@ -20,7 +20,9 @@ const H: u32 = 36;
 const K: u64 = 6;
 
 fn scene(name: &str) -> Arc<RenderScene> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes")
+        .join(name);
     Arc::new(RenderScene::new(
         pathspace_scene::io::load_mitsuba(&path, &[]).unwrap(),
     ))
@@ -66,7 +68,11 @@ fn renders(
             for _ in 0..iterations {
                 assert!(s.iterate());
             }
-            s.image().pixels.iter().map(|p| luminance(*p) as f64).collect()
+            s.image()
+                .pixels
+                .iter()
+                .map(|p| luminance(*p) as f64)
+                .collect()
         })
         .collect()
 }
@@ -98,7 +104,10 @@ fn z_test(a: &[(f64, f64)], b: &[(f64, f64)]) -> (f64, f64) {
             beyond += 1;
         }
     }
-    (beyond as f64 / counted.max(1) as f64, diff / var.sqrt().max(1e-30))
+    (
+        beyond as f64 / counted.max(1) as f64,
+        diff / var.sqrt().max(1e-30),
+    )
 }
 
 #[test]
@@ -109,15 +118,211 @@ fn an_identity_proxy_changes_no_image_in_expectation() {
         "L S^T_glass_bunny S^T_glass_bunny X@P",
         "L X",
     ];
-    for (estimator, iterations) in [(Estimator::Path, 16), (Estimator::Light, 16), (Estimator::Sppm, 8)] {
+    for (estimator, iterations) in [
+        (Estimator::Path, 16),
+        (Estimator::Light, 16),
+        (Estimator::Sppm, 8),
+    ] {
         let plain = stats(&renders(&scene, None, estimator, iterations));
         for filter in filters {
             let edits = proxy(&scene, "glass_bunny", filter, Vec3::ZERO);
             let edited = stats(&renders(&scene, Some(edits), estimator, iterations));
             let (beyond, z) = z_test(&edited, &plain);
-            eprintln!("{estimator:?} '{filter}': {:.2}% of pixels beyond 4σ, image z {z:.2}", beyond * 100.0);
-            assert!(beyond < 0.01, "{estimator:?} '{filter}': {beyond} of pixels beyond 4σ");
+            eprintln!(
+                "{estimator:?} '{filter}': {:.2}% of pixels beyond 4σ, image z {z:.2}",
+                beyond * 100.0
+            );
+            assert!(
+                beyond < 0.01,
+                "{estimator:?} '{filter}': {beyond} of pixels beyond 4σ"
+            );
             assert!(z.abs() < 4.0, "{estimator:?} '{filter}': image z = {z}");
         }
+    }
+}
+
+/// Mean of `img` over pixels within `r` pixels of where `p` projects.
+fn patch(img: &[(f64, f64)], camera: &PerspectiveCamera, p: Vec3, r: f32) -> (f64, f64) {
+    let c = camera.connect(p).unwrap().raster;
+    let (mut m, mut v, mut n) = (0.0, 0.0, 0.0);
+    for (i, (mi, vi)) in img.iter().enumerate() {
+        let px =
+            pathspace_math::Vec2::new((i as u32 % W) as f32 + 0.5, (i as u32 / W) as f32 + 0.5);
+        if (px - c).length() <= r {
+            m += mi;
+            v += vi;
+            n += 1.0;
+        }
+    }
+    (m / n, v / (n * n))
+}
+
+/// A shadow-only proxy (`L D_floor E`: the floor's direct light sees the proxy, nothing else
+/// does) of the Cornell box's short box, moved sideways: the old shadow is lit like the floor
+/// with no shadow at all, a new shadow falls where the proxy stands, the box itself and all
+/// light but the floor's direct light are unchanged.
+#[test]
+fn a_shadow_only_proxy_moves_the_shadow_and_nothing_else() {
+    let scene = scene("cornell-box.xml");
+    let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
+    let filter = "L D_floor E";
+    let run = |d: Option<Vec3>| {
+        let edits = d.map(|d| proxy(&scene, "short_box", filter, d));
+        stats(&renders(&scene, edits, Estimator::Path, 16))
+    };
+    let plain = run(None);
+    let moved = run(Some(Vec3::new(-0.4, 0.0, 0.0)));
+    // The proxy far below the floor: the floor's direct light is never shadowed by the box.
+    let unshadowed = run(Some(Vec3::new(0.0, -10.0, 0.0)));
+    let z = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0) / (a.1 + b.1).sqrt();
+    // Beside the box, away from the light: in its shadow before, lit after.
+    let old_shadow = Vec3::new(0.8, -1.0, 0.55);
+    let r = 2.5;
+    let (before, after, open) = (
+        patch(&plain, &camera, old_shadow, r),
+        patch(&moved, &camera, old_shadow, r),
+        patch(&unshadowed, &camera, old_shadow, r),
+    );
+    eprintln!(
+        "old shadow: {:.4} → {:.4}, unshadowed {:.4}",
+        before.0, after.0, open.0
+    );
+    assert!(
+        after.0 > 1.1 * before.0,
+        "the old shadow stayed: {} → {}",
+        before.0,
+        after.0
+    );
+    assert!(
+        z(after, open).abs() < 4.0,
+        "lit {} vs unshadowed {}",
+        after.0,
+        open.0
+    );
+    // Where the proxy stands: the floor there loses its direct light.
+    let new_shadow = Vec3::new(-0.1, -1.0, 0.55);
+    let (b, a) = (
+        patch(&plain, &camera, new_shadow, r),
+        patch(&moved, &camera, new_shadow, r),
+    );
+    eprintln!("new shadow: {:.4} → {:.4}", b.0, a.0);
+    assert!(a.0 < 0.7 * b.0, "no new shadow: {} → {}", b.0, a.0);
+    // Everything but the floor (the box itself included) is unchanged: a per-pixel z-test.
+    let floor = scene.scene.find_object("floor").unwrap();
+    let off_floor: Vec<usize> = (0..(W * H) as usize)
+        .filter(|&i| {
+            let raster =
+                pathspace_math::Vec2::new((i as u32 % W) as f32 + 0.5, (i as u32 / W) as f32 + 0.5);
+            scene
+                .intersect(&camera.generate_ray(raster))
+                .is_some_and(|si| si.object != floor)
+        })
+        .collect();
+    let pick = |s: &[(f64, f64)]| off_floor.iter().map(|&i| s[i]).collect::<Vec<_>>();
+    let (beyond, z_all) = z_test(&pick(&moved), &pick(&plain));
+    eprintln!(
+        "off the floor: {:.2}% beyond 4σ, z {z_all:.2}",
+        beyond * 100.0
+    );
+    assert!(beyond < 0.01 && z_all.abs() < 4.0, "{beyond}, {z_all}");
+    let short = scene.scene.find_object("short_box").unwrap();
+    let on_box: Vec<usize> = off_floor
+        .iter()
+        .copied()
+        .filter(|&i| {
+            let raster =
+                pathspace_math::Vec2::new((i as u32 % W) as f32 + 0.5, (i as u32 / W) as f32 + 0.5);
+            scene
+                .intersect(&camera.generate_ray(raster))
+                .is_some_and(|si| si.object == short)
+        })
+        .collect();
+    assert!(on_box.len() > 20, "{} box pixels", on_box.len());
+    let mean = |s: &[(f64, f64)]| {
+        let n = on_box.len() as f64;
+        on_box.iter().fold((0.0, 0.0), |(m, v), &i| {
+            (m + s[i].0 / n, v + s[i].1 / (n * n))
+        })
+    };
+    let zb = z(mean(&moved), mean(&plain));
+    eprintln!(
+        "the box: {:.4} vs {:.4}, z {zb:.2}",
+        mean(&moved).0,
+        mean(&plain).0
+    );
+    assert!(zb.abs() < 4.0);
+}
+
+/// The three estimators render the same proxy-edited Cornell box (the short box's shadow moved
+/// by a shadow-only proxy, and a proxy of the tall box seen only by light that has bounced off
+/// the red wall): block by block, within the noise measured from two seeds each, plus an
+/// allowance for SPPM's kernel bias.
+#[test]
+fn path_tracing_light_tracing_and_sppm_agree_on_a_proxy_edited_scene() {
+    let scene = scene("cornell-box.xml");
+    let text = r#"{"version": 1, "edits": [
+        {"type": "proxy", "name": "shadow", "object": "short_box", "filter": "L D_floor E",
+         "transform": {"translate": [-0.4, 0, 0]}},
+        {"type": "proxy", "name": "red bounce", "object": "tall_box", "filter": "L D_red_wall X+ E",
+         "transform": {"translate": [0.3, 0, 0.2], "rotate": [0, 30, 0]}}]}"#;
+    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
+    let doc = EditDocument::parse(text, &objects).unwrap();
+    let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
+    let edits = Arc::new(FrameEdits::compile(&doc, 0.0, &origin).unwrap());
+    const B: u32 = 12;
+    let blocks = |img: &[f64]| -> Vec<f64> {
+        let mut out = vec![0.0; ((W / B) * (H / B)) as usize];
+        for (i, v) in img.iter().enumerate() {
+            let (x, y) = (i as u32 % W / B, i as u32 / W / B);
+            out[(y * (W / B) + x) as usize] += v / (B * B) as f64;
+        }
+        out
+    };
+    let run = |estimator, iterations| -> Vec<Vec<f64>> {
+        let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
+        [1u64, 2]
+            .iter()
+            .map(|&seed| {
+                let settings = SessionSettings {
+                    path: PathSettings::from_mitsuba(8, 5),
+                    seed,
+                    photons: 20_000,
+                    records: 0,
+                    ..SessionSettings::new(estimator)
+                };
+                let mut s = Session::new(scene.clone(), camera.clone(), None, settings);
+                s.set_edits(Some(edits.clone())).unwrap();
+                for _ in 0..iterations {
+                    assert!(s.iterate());
+                }
+                let img: Vec<f64> = s
+                    .image()
+                    .pixels
+                    .iter()
+                    .map(|p| luminance(*p) as f64)
+                    .collect();
+                blocks(&img)
+            })
+            .collect()
+    };
+    let pt = run(Estimator::Path, 64);
+    let lt = run(Estimator::Light, 64);
+    let sppm = run(Estimator::Sppm, 48);
+    let mean = |r: &[Vec<f64>], k: usize| (r[0][k] + r[1][k]) / 2.0;
+    let var = |r: &[Vec<f64>], k: usize| (r[0][k] - r[1][k]).powi(2) / 4.0;
+    // Block noise pooled in relative terms (one pair per block is a poor variance estimate).
+    let rel = |r: &[Vec<f64>]| {
+        let n = r[0].len();
+        ((0..n).map(|k| var(r, k) / mean(r, k).powi(2)).sum::<f64>() / n as f64).sqrt()
+    };
+    let (npt, nlt, nsp) = (rel(&pt), rel(&lt), rel(&sppm));
+    eprintln!("relative block noise: pt {npt:.4}, lt {nlt:.4}, sppm {nsp:.4}");
+    for k in 0..pt[0].len() {
+        let (a, b, c) = (mean(&pt, k), mean(&lt, k), mean(&sppm, k));
+        let tol_lt = 4.0 * (npt.powi(2) + nlt.powi(2)).sqrt() * a.max(b);
+        let tol_sp = 4.0 * (npt.powi(2) + nsp.powi(2)).sqrt() * a.max(c) + 0.05 * a;
+        eprintln!("block {k}: pt {a:.4}, lt {b:.4}, sppm {c:.4}");
+        assert!((a - b).abs() <= tol_lt, "block {k}: pt {a} vs lt {b}");
+        assert!((a - c).abs() <= tol_sp, "block {k}: pt {a} vs sppm {c}");
     }
 }

@@ -70,7 +70,9 @@ impl Sppm {
                 let mut linked = ProxyPath::start(scene, frame, Direction::FromEye, EYE);
                 loop {
                     let found = match &mut linked {
-                        Some(l) if depth > 0 => scene.intersect_path(&ray, &mut l.choices, &mut rng),
+                        Some(l) if depth > 0 => {
+                            scene.intersect_path(&ray, &mut l.choices, &mut rng)
+                        }
                         _ => scene.intersect(&ray),
                     };
                     let Some(mut si) = found else { break };

@@ -342,7 +342,11 @@ impl Sppm {
                                 for (w, (lobe, fl)) in wlobe.iter_mut().zip(lobes.values) {
                                     *w = lobe.map_or(0.0, |lobe| {
                                         let t = scatter_token(
-                                            lobe, ph.wi, vp.wo_world, vp.ng, vp.object,
+                                            lobe,
+                                            ph.wi,
+                                            vp.wo_world,
+                                            vp.ng,
+                                            vp.object,
                                         );
                                         vp.proxy_weight(l, t)
                                     });
