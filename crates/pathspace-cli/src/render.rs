@@ -61,6 +61,10 @@ pub struct RenderArgs {
     /// Frames per second of --frame and --frames.
     #[arg(long, default_value_t = 24.0, value_parser = parse_fps)]
     pub fps: f64,
+    /// Path tracing with proxy edits: shadow rays trace the representation their path owns
+    /// (`owned`, lower variance) or pick one at random like every other ray (`random`).
+    #[arg(long, value_enum, default_value_t = ProxyShadows::Owned)]
+    pub proxy_shadows: ProxyShadows,
     /// SPPM: memory for the path records of recent photon passes, in MiB (0 = none).
     #[arg(long, default_value_t = 256)]
     pub records_mib: u32,
@@ -76,6 +80,15 @@ pub struct RenderArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// How shadow rays meet proxies.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProxyShadows {
+    /// Trace the representation the path owns.
+    Owned,
+    /// Pick one uniformly, weighted by N + 1.
+    Random,
 }
 
 /// Which estimator renders the image.
@@ -252,6 +265,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
         radius: a.radius,
         direct_nee: a.nee,
         records: (a.records_mib as usize) << 20,
+        random_proxy_shadows: a.proxy_shadows == ProxyShadows::Random,
         ..SessionSettings::new(estimator)
     };
     let doc = match &a.edits {

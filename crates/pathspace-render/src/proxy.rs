@@ -113,6 +113,12 @@ impl Choices {
         r
     }
 
+    /// The earlier pick in group `g`, if any.
+    #[inline]
+    fn pick(&self, g: u32) -> Option<u16> {
+        self.iter().find(|&(h, _)| h == g).map(|(_, r)| r)
+    }
+
     /// Whether the full path, whose edit filters matched `matched`, used the representation
     /// that owns it in every group it picked in.
     #[inline]
@@ -275,6 +281,32 @@ impl<'a> ProxyPath<'a> {
         } else {
             0.0
         }
+    }
+
+    /// Whether the shadow ray `ray` that ends the path with `tail` is blocked, testing in each
+    /// group the representation the full path owns (its earlier pick where it made one): the
+    /// last segment's path is known, so instead of picking at random — and losing the paths
+    /// that picked wrong — the valid representation is traced directly, with weight 1
+    /// (appendix A's "trace the valid representation", for the segment where it is decidable).
+    pub fn occluded_owned(
+        &self,
+        scene: &RenderScene,
+        ray: &pathspace_math::Ray,
+        tail: &[(Token, Option<Vec3>)],
+    ) -> bool {
+        let s = tail
+            .iter()
+            .fold(self.state, |s, &(t, p)| self.advance(s, t, p));
+        let matched = self.frame.filters.matched(self.dir, s);
+        scene.accel.occluded_with(ray, &mut |g, reps| {
+            Some(if reps.len() == 1 {
+                0
+            } else {
+                self.choices
+                    .pick(g.0)
+                    .unwrap_or_else(|| self.table.owner(g.0, matched))
+            })
+        })
     }
 
     /// Edit-filter state after the vertices so far (light first for light sub-paths).

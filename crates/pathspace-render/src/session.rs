@@ -62,6 +62,9 @@ pub struct SessionSettings {
     pub direct_nee: bool,
     /// SPPM path-record budget in bytes (0 = no records).
     pub records: usize,
+    /// Path tracing with proxies: shadow rays pick a representation at random like other
+    /// rays, instead of tracing the one their path owns (for comparison; higher variance).
+    pub random_proxy_shadows: bool,
 }
 
 impl SessionSettings {
@@ -79,6 +82,7 @@ impl SessionSettings {
             radius: None,
             direct_nee: false,
             records: 256 << 20,
+            random_proxy_shadows: false,
         }
     }
 }
@@ -409,7 +413,10 @@ impl Session {
         let (scene, camera) = (&*self.scene, &self.camera);
         let layers = self.classes.as_deref();
         let cancel = &*self.cancel;
-        let path_edits = self.edits.as_deref().map(PathEdits::of).unwrap_or_default();
+        let path_edits = PathEdits {
+            owned_shadows: !self.settings.random_proxy_shadows,
+            ..self.edits.as_deref().map(PathEdits::of).unwrap_or_default()
+        };
         let tracer = LightTracer {
             settings: self.settings.path,
         };

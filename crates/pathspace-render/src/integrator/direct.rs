@@ -60,6 +60,20 @@ pub fn sample_light(
     mis: bool,
     visible: Visible,
 ) -> Option<DirectLight> {
+    let (d, shadow) = sample_light_ray(scene, si, bsdf, wo, rng, mis)?;
+    visible(&shadow, rng).then_some(d)
+}
+
+/// [`sample_light`] before the visibility test: the light sample and its shadow ray.
+#[inline]
+pub fn sample_light_ray(
+    scene: &RenderScene,
+    si: &SurfaceInteraction,
+    bsdf: &Bsdf,
+    wo: Vec3,
+    rng: &mut Pcg32,
+    mis: bool,
+) -> Option<(DirectLight, pathspace_math::Ray)> {
     let lights = &scene.lights;
     let (li, pmf, _) = lights.select(rng.next_f32());
     let u = rng.next_2d();
@@ -73,21 +87,19 @@ pub fn sample_light(
     if ls.infinite {
         shadow.t_max = f32::INFINITY;
     }
-    if !visible(&shadow, rng) {
-        return None;
-    }
     let light_pdf = pmf * ls.pdf;
     let w = if ls.delta || !mis {
         1.0
     } else {
         power_heuristic(light_pdf, bsdf.pdf(wo, wi))
     };
-    Some(DirectLight {
+    let d = DirectLight {
         f,
         li: ls.li * (w / light_pdf),
         light: li,
         wi: ls.wi,
-    })
+    };
+    Some((d, shadow))
 }
 
 /// MIS weight of emission found by BSDF sampling from `prev` with density `bsdf_pdf`.

@@ -9,9 +9,9 @@
 //! path that one of them would move is left out here and rendered by the light tracer (see
 //! [`crate::session`]); the two estimators then partition path space.
 
-use super::direct::{emission_weight, sample_direct};
+use super::direct::{emission_weight, sample_light_ray};
 use super::{PathSettings, PixelIntegrator};
-use crate::bsdf::Mode;
+use crate::bsdf::{Bsdf, Mode};
 use crate::camera::PerspectiveCamera;
 use crate::interaction::SurfaceInteraction;
 use crate::layers::{EYE, LayerValues, Layers, light_token, scatter_token};
@@ -42,6 +42,9 @@ pub struct PathEdits<'a> {
     pub light: Option<Retargets<'a>>,
     /// The frame's edits (their filters decide which proxies a path may see).
     pub frame: Option<&'a FrameEdits>,
+    /// Shadow rays trace the proxy representation their path owns instead of picking one at
+    /// random (lower variance; see [`ProxyPath::occluded_owned`]).
+    pub owned_shadows: bool,
 }
 
 impl<'a> PathEdits<'a> {
@@ -51,6 +54,7 @@ impl<'a> PathEdits<'a> {
             eye: Retargets::new(edits, Side::Eye),
             light: Retargets::new(edits, Side::Light),
             frame: Some(edits),
+            owned_shadows: true,
         }
     }
 }
@@ -210,47 +214,9 @@ impl PathTracer<'_> {
             }
             let wo = si.to_local(si.wo);
             let smooth = bsdf.has_smooth();
-            // The shadow ray is a segment of the path: it picks like the path, in a copy.
-            let mut nee = linked.map(|l| l.choices);
-            let direct = if smooth && !scene.lights.is_empty() {
-                let mut visible = |r: &Ray, rng: &mut Pcg32| match &mut nee {
-                    Some(c) => !scene.occluded_path(r, c, rng),
-                    None => !scene.occluded(r),
-                };
-                sample_direct(scene, &si, &bsdf, wo, rng, &mut visible)
-            } else {
-                None
-            };
-            if let Some(d) = direct {
-                let light = light_token(scene.lights.objects[d.light]);
-                for (lobe, f) in d.f.values.iter().filter_map(|(l, f)| l.map(|l| (l, *f))) {
-                    let token = scatter_token(lobe, si.wo, d.wi, si.ng, si.object);
-                    let here = Vertex {
-                        probe: probe(si.object, smooth),
-                        token,
-                        p: si.p,
-                    };
-                    if light_edits.is_some_and(|r| moved_by(&r, light, Some(here), &path)) {
-                        continue;
-                    }
-                    let w = match (&linked, &nee) {
-                        (Some(l), Some(c)) => l.weight(c, &[(token, Some(si.p)), (light, None)]),
-                        _ => 1.0,
-                    };
-                    if w == 0.0 {
-                        continue;
-                    }
-                    let c = throughput * f * d.li * w;
-                    result += c;
-                    if let Some(cl) = &class {
-                        let s = cl.layers.set.step(Direction::FromEye, cl.state, token);
-                        Classifier {
-                            layers: cl.layers,
-                            state: s,
-                        }
-                        .add(light, c, out);
-                    }
-                }
+            if smooth && !scene.lights.is_empty() {
+                let edits = (linked.as_ref(), light_edits.as_ref(), &path[..]);
+                result += self.direct(scene, &si, &bsdf, edits, rng, throughput, &class, out);
             }
             let u1 = rng.next_f32();
             let u2 = rng.next_2d();
@@ -304,6 +270,79 @@ impl PathTracer<'_> {
             }
             if t_max == 0.0 {
                 break;
+            }
+        }
+        result
+    }
+}
+
+impl PathTracer<'_> {
+    /// Next-event estimation at `si`: one light sample, per lobe of the BSDF, left out where a
+    /// light-side retarget would move the path, weighted by the path's proxy choices.
+    #[allow(clippy::too_many_arguments)]
+    fn direct(
+        &self,
+        scene: &RenderScene,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        (linked, light_edits, path): (Option<&ProxyPath>, Option<&Retargets>, &[Vertex]),
+        rng: &mut Pcg32,
+        throughput: Rgb,
+        class: &Option<Classifier>,
+        out: &mut LayerValues,
+    ) -> Rgb {
+        let wo = si.to_local(si.wo);
+        let Some((d, shadow)) = sample_light_ray(scene, si, bsdf, wo, rng, true) else {
+            return Rgb::ZERO;
+        };
+        let owned = self.edits.owned_shadows && linked.is_some();
+        // The shadow ray is a segment of the path: it picks like the path, in a copy of its
+        // choices — or, owned, tests what the full path owns (per lobe, below).
+        let mut nee = linked.map(|l| l.choices);
+        if !owned {
+            let blocked = match &mut nee {
+                Some(c) => scene.occluded_path(&shadow, c, rng),
+                None => scene.occluded(&shadow),
+            };
+            if blocked {
+                return Rgb::ZERO;
+            }
+        }
+        let light = light_token(scene.lights.objects[d.light]);
+        let mut result = Rgb::ZERO;
+        for (lobe, f) in d.f.values.iter().filter_map(|(l, f)| l.map(|l| (l, *f))) {
+            let token = scatter_token(lobe, si.wo, d.wi, si.ng, si.object);
+            let here = Vertex {
+                probe: probe(si.object, true),
+                token,
+                p: si.p,
+            };
+            if light_edits.is_some_and(|r| moved_by(r, light, Some(here), path)) {
+                continue;
+            }
+            let tail = [(token, Some(si.p)), (light, None)];
+            let w = match (linked, &nee) {
+                (Some(l), _) if owned => {
+                    if l.occluded_owned(scene, &shadow, &tail) {
+                        continue;
+                    }
+                    l.weight(&l.choices, &tail)
+                }
+                (Some(l), Some(c)) => l.weight(c, &tail),
+                _ => 1.0,
+            };
+            if w == 0.0 {
+                continue;
+            }
+            let c = throughput * f * d.li * w;
+            result += c;
+            if let Some(cl) = class {
+                let s = cl.layers.set.step(Direction::FromEye, cl.state, token);
+                Classifier {
+                    layers: cl.layers,
+                    state: s,
+                }
+                .add(light, c, out);
             }
         }
         result

@@ -53,6 +53,17 @@ fn renders(
     estimator: Estimator,
     iterations: u32,
 ) -> Vec<Vec<f64>> {
+    renders_with(scene, edits, estimator, iterations, false)
+}
+
+/// [`renders`], choosing how shadow rays meet proxies.
+fn renders_with(
+    scene: &Arc<RenderScene>,
+    edits: Option<Arc<FrameEdits>>,
+    estimator: Estimator,
+    iterations: u32,
+    random_proxy_shadows: bool,
+) -> Vec<Vec<f64>> {
     let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
     (0..K)
         .map(|seed| {
@@ -61,6 +72,7 @@ fn renders(
                 seed: 100 + seed,
                 photons: 20_000,
                 records: 0,
+                random_proxy_shadows,
                 ..SessionSettings::new(estimator)
             };
             let mut s = Session::new(scene.clone(), camera.clone(), None, settings);
@@ -412,4 +424,51 @@ fn the_shadow_linking_preset_matches_blender() {
         (r_ours / r_blender - 1.0).abs() < 0.04,
         "ratio {r_ours:.4} vs Blender's {r_blender:.4}"
     );
+}
+
+/// The low-variance option (appendix A): a shadow ray knows its whole path, so it can trace
+/// the representation the path owns instead of picking one at random (and losing half the
+/// paths that pick wrong). Both converge to the same image; the owned shadows have less
+/// variance on the floor, whose direct light the shadow proxy edits.
+#[test]
+fn owned_proxy_shadows_agree_with_random_ones_with_less_variance() {
+    let scene = scene("cornell-box.xml");
+    let edits = proxy(
+        &scene,
+        "short_box",
+        "L D_floor E",
+        Vec3::new(-0.4, 0.0, 0.0),
+    );
+    let timed = |random| {
+        let t = std::time::Instant::now();
+        let s = stats(&renders_with(
+            &scene,
+            Some(edits.clone()),
+            Estimator::Path,
+            16,
+            random,
+        ));
+        (s, t.elapsed().as_secs_f64())
+    };
+    let ((owned, t_owned), (random, t_random)) = (timed(false), timed(true));
+    let (beyond, z) = z_test(&owned, &random);
+    let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
+    let floor = scene.scene.find_object("floor").unwrap();
+    let on_floor: Vec<usize> = (0..(W * H) as usize)
+        .filter(|&i| {
+            let raster =
+                pathspace_math::Vec2::new((i as u32 % W) as f32 + 0.5, (i as u32 / W) as f32 + 0.5);
+            scene
+                .intersect(&camera.generate_ray(raster))
+                .is_some_and(|si| si.object == floor)
+        })
+        .collect();
+    let var = |s: &[(f64, f64)]| on_floor.iter().map(|&i| s[i].1).sum::<f64>();
+    let ratio = var(&random) / var(&owned);
+    eprintln!(
+        "owned vs random shadows: {:.2}% beyond 4σ, z {z:.2}; floor variance random/owned {ratio:.2}; time {t_owned:.2} s vs {t_random:.2} s",
+        beyond * 100.0
+    );
+    assert!(beyond < 0.01 && z.abs() < 4.0, "{beyond}, {z}");
+    assert!(ratio > 1.3, "variance ratio {ratio}");
 }
