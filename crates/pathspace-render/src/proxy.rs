@@ -89,9 +89,18 @@ impl Choices {
     }
 
     /// The representation to test in group `g` with `reps` representations: the earlier pick,
-    /// or a new uniform one.
+    /// or a new uniform one among those the path can still be valid with — the original, and
+    /// each proxy whose filter is still alive (`alive`, bit per edit) — weighted by their
+    /// number (appendix A: a representation known not to match is not selected).
     #[inline]
-    pub fn choose(&mut self, g: GroupId, reps: &[Representation], rng: &mut Pcg32) -> u16 {
+    pub fn choose(
+        &mut self,
+        g: GroupId,
+        reps: &[Representation],
+        rng: &mut Pcg32,
+        table: &ProxyTable,
+        alive: u64,
+    ) -> u16 {
         if reps.len() == 1 {
             return 0;
         }
@@ -104,8 +113,11 @@ impl Choices {
         if self.len as usize == MAX_CHOICES {
             return 0;
         }
-        let n = reps.len();
-        let r = ((rng.next_f32() * n as f32) as usize).min(n - 1) as u16;
+        let owners = &table.owners[g.0 as usize];
+        let live = |k: usize| k == 0 || alive >> owners[k - 1] & 1 == 1;
+        let n = (0..reps.len()).filter(|&k| live(k)).count();
+        let pick = ((rng.next_f32() * n as f32) as usize).min(n - 1);
+        let r = (0..reps.len()).filter(|&k| live(k)).nth(pick).unwrap_or(0) as u16;
         self.groups[self.len as usize] = g.0;
         self.reps[self.len as usize] = r;
         self.len += 1;
@@ -259,6 +271,38 @@ impl<'a> ProxyPath<'a> {
                 .step_at(self.dir, s, t, p.to_array(), &|r, q| f.in_region(r, q)),
             None => f.filters.step(self.dir, s, t),
         }
+    }
+
+    /// Closest surface along a ray of this path (picking representations as it meets groups).
+    #[inline]
+    pub fn intersect(
+        &mut self,
+        scene: &RenderScene,
+        ray: &pathspace_math::Ray,
+        rng: &mut Pcg32,
+    ) -> Option<crate::interaction::SurfaceInteraction> {
+        let alive = self.frame.filters.alive(self.dir, self.state);
+        let (table, choices) = (self.table, &mut self.choices);
+        let hit = scene.accel.intersect_with(ray, &mut |g, reps| {
+            Some(choices.choose(g, reps, rng, table, alive))
+        })?;
+        Some(scene.interaction(ray, &hit))
+    }
+
+    /// Whether a segment of this path is blocked, picking in `choices` (a copy of the path's
+    /// for a shadow ray).
+    #[inline]
+    pub fn occluded(
+        &self,
+        scene: &RenderScene,
+        ray: &pathspace_math::Ray,
+        choices: &mut Choices,
+        rng: &mut Pcg32,
+    ) -> bool {
+        let alive = self.frame.filters.alive(self.dir, self.state);
+        scene.accel.occluded_with(ray, &mut |g, reps| {
+            Some(choices.choose(g, reps, rng, self.table, alive))
+        })
     }
 
     /// Whether no completion of the sub-path can be valid any more.

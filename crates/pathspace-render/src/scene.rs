@@ -5,9 +5,9 @@
 use crate::bsdf::{Bsdf, MaterialParams};
 use crate::interaction::SurfaceInteraction;
 use crate::light::LightSet;
-use crate::proxy::{Choices, ProxyTable};
+use crate::proxy::ProxyTable;
 use pathspace_accel::{Accel, Hit};
-use pathspace_math::{Frame, PI, Pcg32, Ray, Rgb, Vec2, Vec3};
+use pathspace_math::{Frame, PI, Ray, Rgb, Vec2, Vec3};
 use pathspace_scene::{Scene, Shape};
 use std::sync::Arc;
 
@@ -59,33 +59,6 @@ impl RenderScene {
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.accel.occluded(ray)
-    }
-
-    /// Closest surface along a ray of a path that picks proxy representations in `choices`.
-    #[inline]
-    pub fn intersect_path(
-        &self,
-        ray: &Ray,
-        choices: &mut Choices,
-        rng: &mut Pcg32,
-    ) -> Option<SurfaceInteraction> {
-        if self.proxies.is_empty() {
-            return self.intersect(ray);
-        }
-        let hit = self
-            .accel
-            .intersect_with(ray, &mut |g, reps| Some(choices.choose(g, reps, rng)))?;
-        Some(self.interaction(ray, &hit))
-    }
-
-    /// Whether a segment of a path that picks proxy representations in `choices` is blocked.
-    #[inline]
-    pub fn occluded_path(&self, ray: &Ray, choices: &mut Choices, rng: &mut Pcg32) -> bool {
-        if self.proxies.is_empty() {
-            return self.occluded(ray);
-        }
-        self.accel
-            .occluded_with(ray, &mut |g, reps| Some(choices.choose(g, reps, rng)))
     }
 
     /// Surface geometry at a hit.

@@ -117,7 +117,7 @@ impl LightTracer {
         let mut moved = false;
         loop {
             let found = match &mut linked {
-                Some(l) => scene.intersect_path(&ray, &mut l.choices, rng),
+                Some(l) => l.intersect(scene, &ray, rng),
                 None => scene.intersect(&ray),
             };
             let Some(mut si) = found else { break };

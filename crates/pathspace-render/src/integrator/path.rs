@@ -138,7 +138,7 @@ impl PathTracer<'_> {
         let mut linked = ProxyPath::start(scene, self.edits.frame, Direction::FromEye, EYE);
         loop {
             let found = match &mut linked {
-                Some(l) if depth > 0 => scene.intersect_path(&ray, &mut l.choices, rng),
+                Some(l) if depth > 0 => l.intersect(scene, &ray, rng),
                 _ => scene.intersect(&ray),
             };
             let Some(mut si) = found else {
@@ -300,9 +300,9 @@ impl PathTracer<'_> {
         // choices — or, owned, tests what the full path owns (per lobe, below).
         let mut nee = linked.map(|l| l.choices);
         if !owned {
-            let blocked = match &mut nee {
-                Some(c) => scene.occluded_path(&shadow, c, rng),
-                None => scene.occluded(&shadow),
+            let blocked = match (linked, &mut nee) {
+                (Some(l), Some(c)) => l.occluded(scene, &shadow, c, rng),
+                _ => scene.occluded(&shadow),
             };
             if blocked {
                 return Rgb::ZERO;

@@ -466,7 +466,7 @@ fn owned_proxy_shadows_agree_with_random_ones_with_less_variance() {
     let var = |s: &[(f64, f64)]| on_floor.iter().map(|&i| s[i].1).sum::<f64>();
     let ratio = var(&random) / var(&owned);
     eprintln!(
-        "owned vs random shadows: {:.2}% beyond 4σ, z {z:.2}; floor variance random/owned {ratio:.2}; time {t_owned:.2} s vs {t_random:.2} s",
+        "owned vs random shadows: {:.2}% beyond 4σ, z {z:.5}; floor variance random/owned {ratio:.2}; time {t_owned:.2} s vs {t_random:.2} s",
         beyond * 100.0
     );
     assert!(beyond < 0.01 && z.abs() < 4.0, "{beyond}, {z}");

@@ -70,9 +70,7 @@ impl Sppm {
                 let mut linked = ProxyPath::start(scene, frame, Direction::FromEye, EYE);
                 loop {
                     let found = match &mut linked {
-                        Some(l) if depth > 0 => {
-                            scene.intersect_path(&ray, &mut l.choices, &mut rng)
-                        }
+                        Some(l) if depth > 0 => l.intersect(scene, &ray, &mut rng),
                         _ => scene.intersect(&ray),
                     };
                     let Some(mut si) = found else { break };
@@ -105,9 +103,9 @@ impl Sppm {
                         // The shadow ray is a segment of the path: it picks like the path.
                         let mut nee = linked.map(|l| l.choices);
                         let direct = if settings.direct_nee {
-                            let mut visible = |r: &Ray, rng: &mut Pcg32| match &mut nee {
-                                Some(c) => !scene.occluded_path(r, c, rng),
-                                None => !scene.occluded(r),
+                            let mut visible = |r: &Ray, rng: &mut Pcg32| match (&linked, &mut nee) {
+                                (Some(l), Some(c)) => !l.occluded(scene, r, c, rng),
+                                _ => !scene.occluded(r),
                             };
                             sample_light(scene, &si, &bsdf, wo, &mut rng, false, &mut visible)
                         } else {

@@ -120,7 +120,7 @@ pub fn trace_photon<'a>(
     let mut throughput = Rgb::ONE;
     loop {
         let found = match &mut linked {
-            Some(l) => scene.intersect_path(&ray, &mut l.choices, rng),
+            Some(l) => l.intersect(scene, &ray, rng),
             None => scene.intersect(&ray),
         };
         let Some(mut si) = found else { break };
