@@ -7,7 +7,7 @@ use crate::bsdf::Mode;
 use crate::integrator::direct::sample_light;
 use crate::interaction::SurfaceInteraction;
 use crate::layers::{EYE, Layers, MAX_LAYERS, light_token, scatter_token};
-use crate::proxy::{Choices, ProxyPath};
+use crate::proxy::ProxyPath;
 use crate::retarget::{Retargeted, Retargets};
 use pathspace_edit::Side;
 use pathspace_math::ray::spawn_ray;
@@ -47,8 +47,9 @@ impl Sppm {
             .zip(self.vps.par_iter_mut())
             .zip(self.ld_iter.par_iter_mut())
             .zip(layer_ld.par_chunks_mut(stride))
+            .zip(self.vp_choices.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (((px, vp_out), ld), ld_layer))| {
+            .for_each(|(i, ((((px, vp_out), ld), ld_layer), choices_out))| {
                 *vp_out = None;
                 *ld = Rgb::ZERO;
                 ld_layer.iter_mut().for_each(|v| *v = Rgb::ZERO);
@@ -147,8 +148,10 @@ impl Sppm {
                             eye_segments: depth + 1,
                             eye_tokens: tokens,
                             eye_len: len as u8,
-                            choices: linked.map_or(Choices::new(), |l| l.choices),
                         });
+                        if let Some(l) = &linked {
+                            *choices_out = l.choices;
+                        }
                         break;
                     }
                     let Some(bs) = bsdf.sample(wo, rng.next_f32(), rng.next_2d(), Mode::Radiance)

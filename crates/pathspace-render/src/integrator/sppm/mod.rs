@@ -95,16 +95,14 @@ struct VisiblePoint {
     /// Eye-side tokens in eye order: E, then the specular vertices before the point.
     eye_tokens: [Token; MAX_SUFFIX],
     eye_len: u8,
-    /// The camera path's proxy choices.
-    choices: Choices,
 }
 
 impl VisiblePoint {
     /// The weight of a photon's light sub-path `light` joined here through vertex token `t`:
     /// 0 where the two sub-paths picked differently or the joined path is invalid.
     #[inline]
-    fn proxy_weight(&self, light: &ProxyPath, t: Token) -> f32 {
-        let Some(joined) = light.choices.join(&self.choices) else {
+    fn proxy_weight(&self, eye: &Choices, light: &ProxyPath, t: Token) -> f32 {
+        let Some(joined) = light.choices.join(eye) else {
             return 0.0;
         };
         let mut tail = [(t, Some(self.p)); MAX_SUFFIX + 1];
@@ -154,6 +152,8 @@ pub struct Sppm {
     pixels: Vec<Pixel>,
     /// This iteration's visible points and direct emission.
     vps: Vec<Option<VisiblePoint>>,
+    /// The camera paths' proxy choices, parallel to `vps` (written only with proxies).
+    vp_choices: Vec<Choices>,
     ld_iter: Vec<Rgb>,
     /// Per pixel and layer: direct emission (sum and this iteration's) and accumulated flux.
     layer_ld: Vec<Rgb>,
@@ -196,6 +196,7 @@ impl Sppm {
             layers,
             pixels: vec![empty; npix],
             vps: vec![None; npix],
+            vp_choices: vec![Choices::new(); npix],
             ld_iter: vec![Rgb::ZERO; npix],
             layer_ld: vec![Rgb::ZERO; npix * stride],
             layer_ld_iter: vec![Rgb::ZERO; npix * stride],

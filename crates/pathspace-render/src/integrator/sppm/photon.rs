@@ -20,7 +20,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// A photon at a vertex, as offered to the visible points.
-pub struct Photon<'a> {
+pub struct Photon<'a, 'b> {
     /// Where it is.
     pub p: Vec3,
     /// Unit direction back towards where it came from.
@@ -32,7 +32,7 @@ pub struct Photon<'a> {
     /// The layers' state after the vertices before this one.
     pub state: Option<MatchState>,
     /// Proxy choices and edit-filter state of the light sub-path before this vertex.
-    pub linked: Option<ProxyPath<'a>>,
+    pub linked: Option<&'b ProxyPath<'a>>,
 }
 
 /// The light sub-path so far, inline: tokens, positions and powers of its vertices, and which
@@ -82,7 +82,7 @@ pub fn trace_photon<'a>(
     frame: Option<&'a FrameEdits>,
     rng: &mut Pcg32,
     path: &mut PhotonPath,
-    deposit: &mut impl FnMut(&Photon<'a>),
+    deposit: &mut impl FnMut(&Photon<'a, '_>),
 ) {
     path.prefix.clear();
     path.landed = 0;
@@ -152,7 +152,7 @@ pub fn trace_photon<'a>(
                 power,
                 segments: depth,
                 state,
-                linked,
+                linked: linked.as_ref(),
             });
             if recorded {
                 path.landed |= 1 << vertex;
@@ -292,7 +292,7 @@ impl Sppm {
             .collect();
         let grid = HashGrid::build(&points);
         let grid_s = t0.elapsed().as_secs_f64();
-        let vps = &self.vps;
+        let (vps, vp_choices) = (&self.vps, &self.vp_choices);
         let record = self.records.is_some();
         let n = settings.photons;
         let (mut spare, mut pool) = (spare, pool);
@@ -337,7 +337,7 @@ impl Sppm {
                             let mut f = lobes.total() * inv_cos;
                             // Proxies: each lobe's joined path is valid or not.
                             let mut wlobe = [1.0f32; 2];
-                            if let Some(l) = &ph.linked {
+                            if let Some(l) = ph.linked {
                                 f = Rgb::ZERO;
                                 for (w, (lobe, fl)) in wlobe.iter_mut().zip(lobes.values) {
                                     *w = lobe.map_or(0.0, |lobe| {
@@ -348,7 +348,7 @@ impl Sppm {
                                             vp.ng,
                                             vp.object,
                                         );
-                                        vp.proxy_weight(l, t)
+                                        vp.proxy_weight(&vp_choices[gp.index as usize], l, t)
                                     });
                                     f += fl * inv_cos * *w;
                                 }
