@@ -7,10 +7,10 @@
 use super::PathSettings;
 use crate::bsdf::Mode;
 use crate::camera::PerspectiveCamera;
-use crate::interaction::SurfaceInteraction;
+use crate::integrator::vertex::{Next, next_vertex};
 use crate::layers::{EYE, LayerValues, Layers, MAX_LAYERS, light_token, scatter_token};
 use crate::proxy::ProxyPath;
-use crate::retarget::{Retargeted, Retargets};
+use crate::retarget::Retargets;
 use crate::scene::RenderScene;
 use pathspace_edit::FrameEdits;
 use pathspace_math::ray::{spawn_ray, spawn_ray_to};
@@ -116,31 +116,21 @@ impl LightTracer {
         let (mut prev_p, mut prev_n) = (e.p, e.n);
         let mut moved = false;
         loop {
-            let found = match &mut linked {
-                Some(l) => l.intersect(scene, &ray, rng),
-                None => scene.intersect(&ray),
-            };
-            let Some(mut si) = found else { break };
-            let mut bsdf = scene.bsdf(&si);
-            if let (Some(r), Some(st)) = (retargets, edit_state) {
-                let smooth_at = |h: &SurfaceInteraction| scene.bsdf(h).has_smooth();
-                match r.apply(
-                    scene,
-                    st,
-                    &si,
-                    bsdf.has_smooth(),
-                    (prev_p, prev_n),
-                    &smooth_at,
-                ) {
-                    Retargeted::Unchanged => {}
-                    Retargeted::Moved(hit) => {
-                        si = hit;
-                        bsdf = scene.bsdf(&si);
-                        moved = true;
-                    }
-                    Retargeted::Lost => break,
+            let retarget = retargets.zip(edit_state);
+            let (si, bsdf) = match next_vertex(
+                scene,
+                &ray,
+                linked.as_mut(),
+                retarget,
+                (prev_p, prev_n),
+                rng,
+            ) {
+                Next::Hit(si, bsdf, m) => {
+                    moved |= m;
+                    (si, bsdf)
                 }
-            }
+                Next::Miss | Next::Lost => break,
+            };
             // Connect to the camera: one more segment.
             if self.settings.max_depth.is_none_or(|m| depth < m)
                 && (moved || !only_moved)

@@ -13,10 +13,11 @@ use super::direct::{emission_weight, sample_light_ray};
 use super::{PathSettings, PixelIntegrator};
 use crate::bsdf::{Bsdf, Mode};
 use crate::camera::PerspectiveCamera;
+use crate::integrator::vertex::{Next, next_vertex};
 use crate::interaction::SurfaceInteraction;
 use crate::layers::{EYE, LayerValues, Layers, light_token, scatter_token};
 use crate::proxy::ProxyPath;
-use crate::retarget::{Retargeted, Retargets, probe};
+use crate::retarget::{Retargets, probe};
 use crate::scene::RenderScene;
 use arrayvec::ArrayVec;
 use pathspace_edit::{FrameEdits, Side};
@@ -137,61 +138,47 @@ impl PathTracer<'_> {
         // Proxy choices; the primary ray sees originals only.
         let mut linked = ProxyPath::start(scene, self.edits.frame, Direction::FromEye, EYE);
         loop {
-            let found = match &mut linked {
-                Some(l) if depth > 0 => l.intersect(scene, &ray, rng),
-                _ => scene.intersect(&ray),
-            };
-            let Some(mut si) = found else {
-                for &li in &scene.lights.environment {
-                    let le = scene.lights.lights[li as usize].le_environment(ray.d);
-                    let w = match prev {
-                        Some(pv) if !pv.delta => emission_weight(
-                            scene,
-                            li as usize,
-                            pv.p,
-                            pv.bsdf_pdf,
-                            ray.o + ray.d,
-                            -ray.d,
-                        ),
-                        _ => 1.0,
-                    };
-                    let light = light_token(scene.lights.objects[li as usize]);
-                    if light_edits.is_some_and(|r| moved_by(&r, light, None, &path)) {
-                        continue;
+            let proxies = linked.as_mut().filter(|_| depth > 0);
+            let retarget = eye_edits.as_ref().zip(eye_state);
+            let next = next_vertex(scene, &ray, proxies, retarget, (from_p, from_n), rng);
+            let (si, bsdf) = match next {
+                Next::Hit(si, bsdf, moved) => {
+                    // Only this direction reaches a moved vertex: no MIS with light sampling
+                    // for emission found there.
+                    if moved && let Some(pv) = &mut prev {
+                        pv.delta = true;
                     }
-                    let w = w * linked.map_or(1.0, |l| l.weight(&l.choices, &[(light, None)]));
-                    let c = throughput * le * w;
-                    result += c;
-                    if let Some(cl) = &class {
-                        cl.add(light, c, out);
-                    }
+                    (si, bsdf)
                 }
-                break;
-            };
-            let mut bsdf = scene.bsdf(&si);
-            if let (Some(r), Some(st)) = (eye_edits, eye_state) {
-                let smooth_at = |h: &SurfaceInteraction| scene.bsdf(h).has_smooth();
-                match r.apply(
-                    scene,
-                    st,
-                    &si,
-                    bsdf.has_smooth(),
-                    (from_p, from_n),
-                    &smooth_at,
-                ) {
-                    Retargeted::Unchanged => {}
-                    Retargeted::Moved(hit) => {
-                        si = hit;
-                        bsdf = scene.bsdf(&si);
-                        // Only this direction reaches the moved vertex: no MIS with light
-                        // sampling for emission found there.
-                        if let Some(pv) = &mut prev {
-                            pv.delta = true;
+                Next::Lost => break,
+                Next::Miss => {
+                    for &li in &scene.lights.environment {
+                        let le = scene.lights.lights[li as usize].le_environment(ray.d);
+                        let w = match prev {
+                            Some(pv) if !pv.delta => emission_weight(
+                                scene,
+                                li as usize,
+                                pv.p,
+                                pv.bsdf_pdf,
+                                ray.o + ray.d,
+                                -ray.d,
+                            ),
+                            _ => 1.0,
+                        };
+                        let light = light_token(scene.lights.objects[li as usize]);
+                        if light_edits.is_some_and(|r| moved_by(&r, light, None, &path)) {
+                            continue;
+                        }
+                        let w = w * linked.map_or(1.0, |l| l.weight(&l.choices, &[(light, None)]));
+                        let c = throughput * le * w;
+                        result += c;
+                        if let Some(cl) = &class {
+                            cl.add(light, c, out);
                         }
                     }
-                    Retargeted::Lost => break,
+                    break;
                 }
-            }
+            };
             if let Some((light, le)) = scene.emitted(&si)
                 && !light_edits.is_some_and(|r| moved_by(&r, light_token(si.object), None, &path))
             {

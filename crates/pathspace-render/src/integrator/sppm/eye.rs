@@ -5,10 +5,10 @@
 use super::{MAX_SUFFIX, Sppm, VisiblePoint};
 use crate::bsdf::Mode;
 use crate::integrator::direct::sample_light;
-use crate::interaction::SurfaceInteraction;
+use crate::integrator::vertex::{Next, next_vertex};
 use crate::layers::{EYE, Layers, MAX_LAYERS, light_token, scatter_token};
 use crate::proxy::ProxyPath;
-use crate::retarget::{Retargeted, Retargets};
+use crate::retarget::Retargets;
 use pathspace_edit::Side;
 use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Pcg32, Ray, Rgb, Vec2, Vec3};
@@ -70,24 +70,14 @@ impl Sppm {
                 // Proxy choices; the primary ray sees originals only.
                 let mut linked = ProxyPath::start(scene, frame, Direction::FromEye, EYE);
                 loop {
-                    let found = match &mut linked {
-                        Some(l) if depth > 0 => l.intersect(scene, &ray, &mut rng),
-                        _ => scene.intersect(&ray),
-                    };
-                    let Some(mut si) = found else { break };
-                    let mut bsdf = scene.bsdf(&si);
-                    if let (Some(r), Some(st)) = (retargets, edit_state) {
-                        let smooth_at = |h: &SurfaceInteraction| scene.bsdf(h).has_smooth();
-                        let from = (from_p, from_n);
-                        match r.apply(scene, st, &si, bsdf.has_smooth(), from, &smooth_at) {
-                            Retargeted::Unchanged => {}
-                            Retargeted::Moved(hit) => {
-                                si = hit;
-                                bsdf = scene.bsdf(&si);
-                            }
-                            Retargeted::Lost => break,
-                        }
-                    }
+                    let proxies = linked.as_mut().filter(|_| depth > 0);
+                    let retarget = retargets.as_ref().zip(edit_state);
+                    let from = (from_p, from_n);
+                    let (si, bsdf) =
+                        match next_vertex(scene, &ray, proxies, retarget, from, &mut rng) {
+                            Next::Hit(si, bsdf, _) => (si, bsdf),
+                            Next::Miss | Next::Lost => break,
+                        };
                     if let Some((_, le)) = scene.emitted(&si) {
                         let first = [light_token(si.object)];
                         let w = linked.map_or(1.0, |l| l.weight(&l.choices, &[(first[0], None)]));

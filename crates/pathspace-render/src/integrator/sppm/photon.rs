@@ -6,10 +6,10 @@ use super::grid::HashGrid;
 use super::records::RecordBlock;
 use super::{Sppm, SppmSettings};
 use crate::bsdf::Mode;
-use crate::interaction::SurfaceInteraction;
+use crate::integrator::vertex::{Next, next_vertex};
 use crate::layers::{Layers, light_token, scatter_token};
 use crate::proxy::ProxyPath;
-use crate::retarget::{Retargeted, Retargets};
+use crate::retarget::Retargets;
 use crate::scene::RenderScene;
 use pathspace_edit::{FrameEdits, Side as EditSide};
 use pathspace_math::ray::spawn_ray;
@@ -119,30 +119,18 @@ pub fn trace_photon<'a>(
     let mut eta = 1.0f32;
     let mut throughput = Rgb::ONE;
     loop {
-        let found = match &mut linked {
-            Some(l) => l.intersect(scene, &ray, rng),
-            None => scene.intersect(&ray),
+        let retarget = retargets.zip(edit_state);
+        let (si, bsdf) = match next_vertex(
+            scene,
+            &ray,
+            linked.as_mut(),
+            retarget,
+            (prev_p, prev_n),
+            rng,
+        ) {
+            Next::Hit(si, bsdf, _) => (si, bsdf),
+            Next::Miss | Next::Lost => break,
         };
-        let Some(mut si) = found else { break };
-        let mut bsdf = scene.bsdf(&si);
-        if let (Some(r), Some(st)) = (retargets, edit_state) {
-            let smooth_at = |h: &SurfaceInteraction| scene.bsdf(h).has_smooth();
-            match r.apply(
-                scene,
-                st,
-                &si,
-                bsdf.has_smooth(),
-                (prev_p, prev_n),
-                &smooth_at,
-            ) {
-                Retargeted::Unchanged => {}
-                Retargeted::Moved(hit) => {
-                    si = hit;
-                    bsdf = scene.bsdf(&si);
-                }
-                Retargeted::Lost => break,
-            }
-        }
         let vertex = path.prefix.len();
         let recorded = path.push(Token::new(Kind::D, Event::None, si.object.0), si.p, power);
         if bsdf.has_smooth() && (!s.direct_nee || depth > 1) {
