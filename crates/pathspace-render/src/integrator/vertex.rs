@@ -23,7 +23,7 @@ pub enum Next {
 /// primary rays, which see originals only); with `retarget` (the edits and the sub-path's state
 /// before this vertex), the vertex is moved by the edits that apply, re-aimed from `from`
 /// (position, normal of the vertex the segment starts at).
-#[inline]
+#[inline(always)]
 pub fn next_vertex(
     scene: &RenderScene,
     ray: &Ray,
