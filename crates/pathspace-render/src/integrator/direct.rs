@@ -34,20 +34,6 @@ impl DirectLight {
 /// Visibility of a shadow ray (`true`: unblocked), with the path's random stream.
 pub type Visible<'a> = &'a mut dyn FnMut(&pathspace_math::Ray, &mut Pcg32) -> bool;
 
-/// Sample one light at `si` and test visibility with `visible`, MIS-weighted against BSDF
-/// sampling.
-#[inline]
-pub fn sample_direct(
-    scene: &RenderScene,
-    si: &SurfaceInteraction,
-    bsdf: &Bsdf,
-    wo: Vec3,
-    rng: &mut Pcg32,
-    visible: Visible,
-) -> Option<DirectLight> {
-    sample_light(scene, si, bsdf, wo, rng, true, visible)
-}
-
 /// Sample one light at `si`; `mis` weights against BSDF sampling (off when nothing else
 /// estimates direct light, as in SPPM's eye pass).
 #[inline]
