@@ -105,6 +105,16 @@ impl Accel {
             .set_representations(&self.blas, group, reps, &|g| merged.contains(g));
     }
 
+    /// Trace group `group` through the top level (out of the merged static hierarchy), so that
+    /// queries can skip or choose it.
+    pub fn make_dynamic(&mut self, group: GroupId) {
+        if self.merged.contains(group) {
+            self.merged.remove(group);
+            let merged = &self.merged;
+            self.top.rebuild(&self.blas, &|g| merged.contains(g));
+        }
+    }
+
     /// The representation that a hit belongs to.
     pub fn representation(&self, hit: &Hit) -> &Representation {
         &self.top.group(hit.group)[hit.rep as usize]

@@ -63,6 +63,20 @@ pub enum FrameEdit {
     },
     /// Change the colour of matching contributions.
     Color(ColorOp),
+    /// Light linking: light `light` does not illuminate object `object` (object ids).
+    LightLink {
+        /// The light's object id.
+        light: u32,
+        /// The object it does not light.
+        object: u32,
+    },
+    /// Shadow linking: object `object` casts no shadow from light `light` (object ids).
+    ShadowLink {
+        /// The light's object id.
+        light: u32,
+        /// The object that casts no shadow from it.
+        object: u32,
+    },
     /// A proxy of `object` placed at `transform` relative to it.
     Proxy {
         /// Object name.

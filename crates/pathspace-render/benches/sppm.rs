@@ -90,7 +90,7 @@ fn sppm(c: &mut Criterion) {
         );
         let doc = pathspace_edit::EditDocument::parse(&doc, &objects).expect("the document parses");
         let frame = pathspace_edit::FrameEdits::compile(&doc, 0.0, &origin).expect("it compiles");
-        let edited = Arc::new(scene.with_proxies(&frame).expect("the proxies are placed"));
+        let edited = Arc::new(scene.with_edits(&frame).expect("the proxies are placed"));
         let mut s =
             Sppm::new(edited, camera.clone(), settings, 1, None).with_edits(Some(Arc::new(frame)));
         s.iterate();

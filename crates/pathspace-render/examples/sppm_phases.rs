@@ -64,7 +64,7 @@ fn main() {
     let doc = pathspace_edit::EditDocument::parse(&doc, &objects).unwrap();
     let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
     let frame = pathspace_edit::FrameEdits::compile(&doc, 0.0, &origin).unwrap();
-    let scene = Arc::new(scene.with_proxies(&frame).unwrap());
+    let scene = Arc::new(scene.with_edits(&frame).unwrap());
     let mut sppm =
         Sppm::new(scene, camera, s, 1, layers).with_edits((n_edits > 0).then(|| Arc::new(frame)));
     let mut sum = [0.0f64; 4];

@@ -129,6 +129,23 @@ pub fn scatter_token(lobe: Lobe, wo: Vec3, wi: Vec3, ng: Vec3, object: ObjectId)
     Token::new(kind, event, object.0)
 }
 
+/// Token of a vertex scattered by `lobe` (its event as the lobe defines it), before the
+/// directions are known: what retarget probes test.
+#[inline]
+pub fn lobe_token(lobe: Lobe, object: ObjectId) -> Token {
+    let kind = match lobe.kind {
+        LobeKind::Diffuse => Kind::D,
+        LobeKind::Glossy => Kind::G,
+        LobeKind::Specular => Kind::S,
+    };
+    let event = if lobe.transmission {
+        Event::T
+    } else {
+        Event::R
+    };
+    Token::new(kind, event, object.0)
+}
+
 /// Token of a light vertex.
 #[inline]
 pub fn light_token(object: ObjectId) -> Token {

@@ -3,12 +3,15 @@
 
 pub mod bsdf;
 pub mod camera;
+pub mod coverage;
+pub mod edit_state;
 pub mod film;
 pub mod image_io;
 pub mod integrator;
 pub mod interaction;
 pub mod layers;
 pub mod light;
+pub mod link;
 pub mod proxy;
 pub mod render;
 pub mod retarget;

@@ -12,11 +12,11 @@
 //! its own representation (an identity proxy changes nothing in expectation). Primary rays
 //! and camera connections see originals only, so proxies are never directly visible.
 
+use crate::link::LinkTable;
 use crate::scene::RenderScene;
 use pathspace_accel::{GroupId, Representation};
 use pathspace_edit::{FrameEdit, FrameEdits};
-use pathspace_math::{Pcg32, Transform, Vec3};
-use pathspace_paths::{Direction, MatchState, Token};
+use pathspace_math::{Pcg32, Transform};
 
 /// Most groups one path can pick in (beyond, further groups see their original only).
 pub const MAX_CHOICES: usize = 8;
@@ -44,7 +44,7 @@ impl ProxyTable {
 
     /// The representation a path whose edit filters matched `matched` must use in `group`.
     #[inline]
-    fn owner(&self, group: u32, matched: u64) -> u16 {
+    pub(crate) fn owner(&self, group: u32, matched: u64) -> u16 {
         let owners = &self.owners[group as usize];
         owners
             .iter()
@@ -127,7 +127,7 @@ impl Choices {
 
     /// The earlier pick in group `g`, if any.
     #[inline]
-    fn pick(&self, g: u32) -> Option<u16> {
+    pub(crate) fn pick(&self, g: u32) -> Option<u16> {
         self.iter().find(|&(h, _)| h == g).map(|(_, r)| r)
     }
 
@@ -168,10 +168,11 @@ impl Choices {
 }
 
 impl RenderScene {
-    /// A copy of this scene (sharing its geometry) in which every enabled proxy edit of `edits`
-    /// adds a representation of its object: the object's geometry placed by the edit's
-    /// transform. Only the top level changes.
-    pub fn with_proxies(&self, edits: &FrameEdits) -> Result<RenderScene, String> {
+    /// A copy of this scene (sharing its geometry) for the proxy and link edits of `edits`:
+    /// every enabled proxy edit adds a representation of its object (the object's geometry
+    /// placed by the edit's transform), and objects with shadow links are traced through the
+    /// top level so that shadow rays can skip them. Only the top level changes.
+    pub fn with_edits(&self, edits: &FrameEdits) -> Result<RenderScene, String> {
         let mut out = self.clone();
         let shapes = &self.scene.shapes;
         let mut reps: Vec<Option<Vec<Representation>>> = vec![None; shapes.len()];
@@ -220,151 +221,15 @@ impl RenderScene {
             }
         }
         out.proxies = table;
+        out.links = LinkTable::new(edits, self.scene.objects.len());
+        let shadowless: Vec<u32> = out.links.all_shadowless().collect();
+        for (g, _) in shapes
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| shadowless.contains(&s.object.0))
+        {
+            out.accel.make_dynamic(GroupId(g as u32));
+        }
         Ok(out)
-    }
-}
-
-/// A sub-path's proxy state: its choices and where its vertices put the edit filters'
-/// automaton, read in the direction the sub-path is built.
-#[derive(Clone, Copy)]
-pub struct ProxyPath<'a> {
-    table: &'a ProxyTable,
-    frame: &'a FrameEdits,
-    dir: Direction,
-    state: MatchState,
-    /// The representation choices so far.
-    pub choices: Choices,
-}
-
-impl<'a> ProxyPath<'a> {
-    /// The state of a sub-path that starts with `first` (its light, or the eye); `None` when
-    /// the scene has no proxies.
-    pub fn start(
-        scene: &'a RenderScene,
-        frame: Option<&'a FrameEdits>,
-        dir: Direction,
-        first: Token,
-    ) -> Option<Self> {
-        let frame = frame.filter(|_| !scene.proxies.is_empty())?;
-        let f = &frame.filters;
-        Some(Self {
-            table: &scene.proxies,
-            frame,
-            dir,
-            state: f.step(dir, f.start(dir), first),
-            choices: Choices::new(),
-        })
-    }
-
-    /// Consume a vertex with token `t` at `p`.
-    #[inline]
-    pub fn step(&mut self, t: Token, p: Vec3) {
-        self.state = self.advance(self.state, t, Some(p));
-    }
-
-    #[inline]
-    fn advance(&self, s: MatchState, t: Token, p: Option<Vec3>) -> MatchState {
-        let f = self.frame;
-        match p {
-            Some(p) => f
-                .filters
-                .step_at(self.dir, s, t, p.to_array(), &|r, q| f.in_region(r, q)),
-            None => f.filters.step(self.dir, s, t),
-        }
-    }
-
-    /// Closest surface along a ray of this path (picking representations as it meets groups).
-    #[inline]
-    pub fn intersect(
-        &mut self,
-        scene: &RenderScene,
-        ray: &pathspace_math::Ray,
-        rng: &mut Pcg32,
-    ) -> Option<crate::interaction::SurfaceInteraction> {
-        let alive = self.frame.filters.alive(self.dir, self.state);
-        let (table, choices) = (self.table, &mut self.choices);
-        let hit = scene.accel.intersect_with(ray, &mut |g, reps| {
-            Some(choices.choose(g, reps, rng, table, alive))
-        })?;
-        Some(scene.interaction(ray, &hit))
-    }
-
-    /// Whether a segment of this path is blocked, picking in `choices` (a copy of the path's
-    /// for a shadow ray).
-    #[inline]
-    pub fn occluded(
-        &self,
-        scene: &RenderScene,
-        ray: &pathspace_math::Ray,
-        choices: &mut Choices,
-        rng: &mut Pcg32,
-    ) -> bool {
-        let alive = self.frame.filters.alive(self.dir, self.state);
-        scene.accel.occluded_with(ray, &mut |g, reps| {
-            Some(choices.choose(g, reps, rng, self.table, alive))
-        })
-    }
-
-    /// Whether no completion of the sub-path can be valid any more.
-    #[inline]
-    pub fn doomed(&self) -> bool {
-        let alive = self.frame.filters.alive(self.dir, self.state);
-        self.choices.doomed(self.table, alive)
-    }
-
-    /// The weight of the full path that ends with `tail` (tokens with positions where regions
-    /// apply) and picked `choices`: their weight when valid, else 0.
-    #[inline]
-    pub fn weight(&self, choices: &Choices, tail: &[(Token, Option<Vec3>)]) -> f32 {
-        let s = tail
-            .iter()
-            .fold(self.state, |s, &(t, p)| self.advance(s, t, p));
-        let matched = self.frame.filters.matched(self.dir, s);
-        if choices.valid(self.table, matched) {
-            choices.weight
-        } else {
-            0.0
-        }
-    }
-
-    /// Whether the shadow ray `ray` that ends the path with `tail` is blocked, testing in each
-    /// group the representation the full path owns (its earlier pick where it made one): the
-    /// last segment's path is known, so instead of picking at random — and losing the paths
-    /// that picked wrong — the valid representation is traced directly, with weight 1
-    /// (appendix A's "trace the valid representation", for the segment where it is decidable).
-    pub fn occluded_owned(
-        &self,
-        scene: &RenderScene,
-        ray: &pathspace_math::Ray,
-        tail: &[(Token, Option<Vec3>)],
-    ) -> bool {
-        let s = tail
-            .iter()
-            .fold(self.state, |s, &(t, p)| self.advance(s, t, p));
-        let matched = self.frame.filters.matched(self.dir, s);
-        scene.accel.occluded_with(ray, &mut |g, reps| {
-            Some(if reps.len() == 1 {
-                0
-            } else {
-                self.choices
-                    .pick(g.0)
-                    .unwrap_or_else(|| self.table.owner(g.0, matched))
-            })
-        })
-    }
-
-    /// Edit-filter state after the vertices so far (light first for light sub-paths).
-    pub fn state(&self) -> MatchState {
-        self.state
-    }
-
-    /// The filters' automaton, for closing joined paths.
-    pub fn frame(&self) -> &'a FrameEdits {
-        self.frame
-    }
-
-    /// The proxy table.
-    pub fn table(&self) -> &'a ProxyTable {
-        self.table
     }
 }

@@ -4,22 +4,41 @@
 //! fig. 5). Shared by every estimator that builds sub-paths in an edit's direction: SPPM's photon
 //! and eye passes, the light tracer (light side) and the path tracer (eye side).
 //!
-//! The vertex that completes a filter is tested with a *probe* token: the kind its BSDF gives (D
-//! on diffuse or glossy surfaces, S on purely specular ones) and no event, since its own lobe
-//! is sampled only after it has (or has not) moved.
+//! The vertex that completes a filter is tested before it scatters (its own lobe is sampled only
+//! after it has, or has not, moved), so it is tested as a *probe*: with a token for each lobe its
+//! BSDF has (kind and event), and a filter completes there when it completes with any of them.
+//! `D^R_floor@P` and `D_floor@P` therefore both move photons landing on a diffuse floor, and
+//! `G_floor` those landing on a glossy one.
 
+use crate::bsdf::{Bsdf, Lobe};
 use crate::interaction::SurfaceInteraction;
+use crate::layers::lobe_token;
 use crate::scene::RenderScene;
 use pathspace_edit::{FrameEdit, FrameEdits, RetargetMode, Side};
 use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Mat4, Ray, Vec3};
-use pathspace_paths::{Direction, Event, Kind, MatchState, Token};
+use pathspace_paths::{Direction, MatchState, Token};
+use pathspace_scene::ObjectId;
 
-/// The probe token of a vertex on `object` whose BSDF is `smooth` (has a non-delta lobe).
-#[inline]
-pub fn probe(object: pathspace_scene::ObjectId, smooth: bool) -> Token {
-    let kind = if smooth { Kind::D } else { Kind::S };
-    Token::new(kind, Event::None, object.0)
+/// A vertex as a retarget filter sees it before it scatters: its object and the lobes it could
+/// scatter by.
+#[derive(Clone, Copy, Debug)]
+pub struct Probe {
+    /// The object hit.
+    pub object: ObjectId,
+    /// The lobes of its BSDF.
+    pub lobes: &'static [Lobe],
+}
+
+impl Probe {
+    /// The probe of a vertex on `object` with BSDF `bsdf`.
+    #[inline]
+    pub fn new(object: ObjectId, bsdf: &Bsdf) -> Self {
+        Self {
+            object,
+            lobes: bsdf.lobes(),
+        }
+    }
 }
 
 /// A bend: control point and number of straight pieces.
@@ -27,10 +46,13 @@ pub type Bend = Option<(Vec3, u32)>;
 
 /// What retargeting did to a vertex.
 pub enum Retargeted {
-    /// No edit moved it.
-    Unchanged,
-    /// It moved: the first hit of the re-traced segment.
-    Moved(SurfaceInteraction),
+    /// No edit applies there.
+    Untouched,
+    /// Some edit applied: the first hit of the re-traced segment, or `None` where every map
+    /// that applied was the identity (the vertex stays, but the path still counts as
+    /// retargeted, so that the estimators that exclude and the ones that add retargeted paths
+    /// agree on the set, whatever the transform).
+    Touched(Option<SurfaceInteraction>),
     /// The re-traced segment left the scene.
     Lost,
 }
@@ -81,14 +103,15 @@ impl<'a> Retargets<'a> {
     fn applicable(
         &self,
         s: MatchState,
-        probe: Token,
+        probe: Probe,
         p: Vec3,
         from: usize,
     ) -> Option<(usize, &'a Mat4, Bend)> {
-        let done = self
-            .edits
-            .filters
-            .completed(self.dir, self.step(s, probe, p));
+        let f = &self.edits.filters;
+        let done = probe.lobes.iter().fold(0u64, |m, &lobe| {
+            let t = lobe_token(lobe, probe.object);
+            m | f.completed(self.dir, self.step(s, t, p))
+        });
         let mut m = done & self.mask & (u64::MAX << from.min(63));
         while m != 0 {
             let i = m.trailing_zeros() as usize;
@@ -116,19 +139,19 @@ impl<'a> Retargets<'a> {
         None
     }
 
-    /// Whether some edit would move a vertex (probe token `probe` at `p`, after state `s`).
+    /// Whether some edit would move a vertex (`probe` at `p`, after state `s`).
     #[inline]
-    pub fn touches(&self, s: MatchState, probe: Token, p: Vec3) -> bool {
+    pub fn touches(&self, s: MatchState, probe: Probe, p: Vec3) -> bool {
         self.applicable(s, probe, p, 0).is_some()
     }
 
     /// Whether some edit would move a vertex of the sub-path that starts with `first` and goes
-    /// on through `vertices` (probe token, token of the lobe sampled there, position), in this
+    /// on through `vertices` (probe, token of the lobe sampled there, position), in this
     /// side's reading order.
     pub fn touches_path(
         &self,
         first: Token,
-        vertices: impl Iterator<Item = (Token, Token, Vec3)>,
+        vertices: impl Iterator<Item = (Probe, Token, Vec3)>,
     ) -> bool {
         let mut s = self.start(first);
         for (probe, token, p) in vertices {
@@ -143,25 +166,26 @@ impl<'a> Retargets<'a> {
     /// Apply the edits to vertex `si`, reached from `prev` (position, normal; a zero normal for
     /// points in free space such as point lights and the pinhole): each applicable edit, in stack
     /// order, maps the current vertex x to y = T(x), re-aims the segment from `prev` at y and
-    /// lands at the first hit, where the later edits are tested in turn. `smooth` tells whether a
-    /// hit's BSDF has a non-delta lobe (its probe kind).
+    /// lands at the first hit, where the later edits are tested in turn. `bsdf` is the hit's
+    /// BSDF; `bsdf_at` gives a re-traced hit's.
     pub fn apply(
         &self,
         scene: &RenderScene,
         s: MatchState,
         si: &SurfaceInteraction,
-        smooth: bool,
+        bsdf: &Bsdf,
         prev: (Vec3, Vec3),
-        smooth_at: &dyn Fn(&SurfaceInteraction) -> bool,
+        bsdf_at: &dyn Fn(&SurfaceInteraction) -> Bsdf,
     ) -> Retargeted {
         let mut current: Option<SurfaceInteraction> = None;
-        let (mut from, mut smooth) = (0, smooth);
+        let (mut from, mut probe, mut touched) = (0, Probe::new(si.object, bsdf), false);
         loop {
             let x = current.as_ref().unwrap_or(si);
-            let Some((i, t, bend)) = self.applicable(s, probe(x.object, smooth), x.p, from) else {
+            let Some((i, t, bend)) = self.applicable(s, probe, x.p, from) else {
                 break;
             };
             from = i + 1;
+            touched = true;
             let target = t.transform_point3(x.p);
             // An identity map leaves the vertex (and the image) exactly as it was.
             if target == x.p {
@@ -169,15 +193,16 @@ impl<'a> Retargets<'a> {
             }
             match retrace(scene, prev, target, bend) {
                 Some(hit) => {
-                    smooth = smooth_at(&hit);
+                    probe = Probe::new(hit.object, &bsdf_at(&hit));
                     current = Some(hit);
                 }
                 None => return Retargeted::Lost,
             }
         }
-        match current {
-            Some(hit) => Retargeted::Moved(hit),
-            None => Retargeted::Unchanged,
+        if touched {
+            Retargeted::Touched(current)
+        } else {
+            Retargeted::Untouched
         }
     }
 }

@@ -5,6 +5,7 @@
 use crate::bsdf::{Bsdf, MaterialParams};
 use crate::interaction::SurfaceInteraction;
 use crate::light::LightSet;
+use crate::link::LinkTable;
 use crate::proxy::ProxyTable;
 use pathspace_accel::{Accel, Hit};
 use pathspace_math::{Frame, PI, Ray, Rgb, Vec2, Vec3};
@@ -28,6 +29,8 @@ pub struct RenderScene {
     pub center: Vec3,
     /// Which edits own the proxy representations (empty: no proxies).
     pub proxies: ProxyTable,
+    /// Light and shadow links (empty: none).
+    pub links: LinkTable,
 }
 
 impl RenderScene {
@@ -45,6 +48,7 @@ impl RenderScene {
             radius,
             center,
             proxies: ProxyTable::default(),
+            links: LinkTable::default(),
         }
     }
 
@@ -59,6 +63,25 @@ impl RenderScene {
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.accel.occluded(ray)
+    }
+
+    /// Whether the segment of `ray` is blocked by anything but the objects in `skip`.
+    #[inline]
+    pub fn occluded_skipping(&self, ray: &Ray, skip: &[u32]) -> bool {
+        if skip.is_empty() {
+            return self.occluded(ray);
+        }
+        self.accel
+            .occluded_with(ray, &mut |_, reps| skip_or(reps, skip, 0))
+    }
+
+    /// Closest surface along `ray` that is not on an object in `skip` (originals only).
+    #[inline]
+    pub fn intersect_skipping(&self, ray: &Ray, skip: &[u32]) -> Option<SurfaceInteraction> {
+        let hit = self
+            .accel
+            .intersect_with(ray, &mut |_, reps| skip_or(reps, skip, 0))?;
+        Some(self.interaction(ray, &hit))
     }
 
     /// Surface geometry at a hit.
@@ -172,4 +195,14 @@ impl RenderScene {
         let radiance = self.scene.shapes[si.shape as usize].emission?;
         (si.frame.n.dot(si.wo) > 0.0).then_some((light, radiance))
     }
+}
+
+/// Representation `rep` of a group, or none (skip the group) when its object is in `skip`.
+#[inline]
+pub fn skip_or(
+    reps: &[pathspace_accel::Representation],
+    skip: &[u32],
+    rep: u16,
+) -> pathspace_accel::RepChoice {
+    (!skip.contains(&reps[0].object.0)).then_some(rep)
 }

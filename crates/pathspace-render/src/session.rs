@@ -311,15 +311,21 @@ impl Session {
     /// leaves the paths they move to a light tracer run beside it (paper §5.1.1). Eye-side
     /// retargets: SPPM's eye pass and the path tracer (the light tracer builds no eye paths).
     /// Proxy edits place proxies of their objects in a copy of the scene that shares its
-    /// geometry (only the top level of the BVH changes).
+    /// geometry (only the top level of the BVH changes); light and shadow links are rules on
+    /// the segment next to a light, in every estimator ([`crate::link`]).
     pub fn set_edits(&mut self, edits: Option<Arc<FrameEdits>>) -> Result<(), String> {
         let proxied = edits.as_deref().is_some_and(|e| {
-            e.edits
-                .iter()
-                .any(|(_, e)| matches!(e, FrameEdit::Proxy { .. }))
+            e.edits.iter().any(|(_, e)| {
+                matches!(
+                    e,
+                    FrameEdit::Proxy { .. }
+                        | FrameEdit::LightLink { .. }
+                        | FrameEdit::ShadowLink { .. }
+                )
+            })
         });
         self.scene = match &edits {
-            Some(e) if proxied => Arc::new(self.base.with_proxies(e)?),
+            Some(e) if proxied => Arc::new(self.base.with_edits(e)?),
             _ => self.base.clone(),
         };
         self.edits = edits;

@@ -284,6 +284,21 @@ fn flip_z(v: Vec3) -> Vec3 {
 }
 
 impl Bsdf {
+    /// The lobes this BSDF can scatter by (what a vertex's token can be, before it is sampled).
+    pub fn lobes(&self) -> &'static [Lobe] {
+        match &self.model {
+            BsdfModel::Diffuse(_) => &[Lobe::DR],
+            BsdfModel::Conductor { .. } => &[Lobe::SR],
+            BsdfModel::RoughConductor { .. } => &[Lobe::GR],
+            BsdfModel::Dielectric { .. } | BsdfModel::ThinDielectric { .. } => {
+                &[Lobe::SR, Lobe::ST]
+            }
+            BsdfModel::RoughDielectric { .. } => &[Lobe::GR, Lobe::GT],
+            BsdfModel::Plastic(p) if p.rough.is_some() => &[Lobe::DR, Lobe::GR],
+            BsdfModel::Plastic(_) => &[Lobe::DR, Lobe::SR],
+        }
+    }
+
     /// True when some lobe is not a delta (next-event estimation can help).
     pub fn has_smooth(&self) -> bool {
         !matches!(

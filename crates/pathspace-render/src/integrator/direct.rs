@@ -17,6 +17,8 @@ pub struct DirectLight {
     pub f: LobeValues,
     /// Li · w / pdf.
     pub li: Rgb,
+    /// Li / pdf: the sample without its MIS weight (where no other strategy finds the path).
+    pub li_full: Rgb,
     /// Which light.
     pub light: usize,
     /// World direction to the light.
@@ -82,6 +84,7 @@ pub fn sample_light_ray(
     let d = DirectLight {
         f,
         li: ls.li * (w / light_pdf),
+        li_full: ls.li / light_pdf,
         light: li,
         wi: ls.wi,
     };

@@ -5,7 +5,7 @@ pub mod direct;
 pub mod light;
 pub mod path;
 pub mod sppm;
-pub mod vertex;
+pub mod walk;
 
 use crate::camera::PerspectiveCamera;
 use crate::layers::{LayerValues, Layers};

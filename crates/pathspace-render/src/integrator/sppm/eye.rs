@@ -3,15 +3,13 @@
 //! bring: `L S* E`) and, optionally, next-event direct light at the visible point.
 
 use super::{MAX_SUFFIX, Sppm, VisiblePoint};
-use crate::bsdf::Mode;
-use crate::integrator::direct::sample_light;
-use crate::integrator::vertex::{Next, next_vertex};
+use crate::bsdf::Bsdf;
+use crate::integrator::direct::sample_light_ray;
+use crate::integrator::walk::{Next, SubPath};
+use crate::interaction::SurfaceInteraction;
 use crate::layers::{EYE, Layers, MAX_LAYERS, light_token, scatter_token};
-use crate::proxy::ProxyPath;
-use crate::retarget::Retargets;
-use pathspace_edit::Side;
-use pathspace_math::ray::spawn_ray;
-use pathspace_math::{Pcg32, Ray, Rgb, Vec2, Vec3};
+use crate::scene::RenderScene;
+use pathspace_math::{Pcg32, Rgb, Vec2};
 use pathspace_paths::{Direction, MatchState, Token};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -37,7 +35,6 @@ impl Sppm {
         let (scene, camera, settings) = (&*self.scene, &self.camera, self.settings);
         let layers = self.layers.as_deref();
         let frame = self.edits.as_deref();
-        let retargets = frame.and_then(|f| Retargets::new(f, Side::Eye));
         let (w, it, seed, nl) = (camera.width(), self.iterations, self.seed, self.n_layers());
         let footprint = 2.0 * camera.pixel_angle();
         let stride = self.stride();
@@ -61,67 +58,59 @@ impl Sppm {
                 let raster =
                     Vec2::new((i as u32 % w) as f32, (i as u32 / w) as f32) + rng.next_2d();
                 let mut ray = camera.generate_ray(raster);
-                let mut beta = Rgb::ONE;
                 let mut tokens = [EYE; MAX_SUFFIX];
                 let mut len = 1usize;
-                let mut depth = 0u32;
-                let mut edit_state = retargets.map(|r| r.start(EYE));
-                let (mut from_p, mut from_n) = (ray.o, Vec3::ZERO);
-                // Proxy choices; the primary ray sees originals only.
-                let mut linked = ProxyPath::start(scene, frame, Direction::FromEye, EYE);
+                let mut walk = SubPath::eye(scene, ray.o, None, frame);
                 loop {
-                    let proxies = linked.as_mut().filter(|_| depth > 0);
-                    let retarget = retargets.as_ref().zip(edit_state);
-                    let from = (from_p, from_n);
-                    let (si, bsdf) =
-                        match next_vertex(scene, &ray, proxies, retarget, from, &mut rng) {
-                            Next::Hit(si, bsdf, _) => (si, bsdf),
-                            Next::Miss | Next::Lost => break,
-                        };
-                    if let Some((_, le)) = scene.emitted(&si) {
+                    let (si, bsdf) = match walk.next(scene, &ray, &mut rng) {
+                        Next::Hit(v) => (v.si, v.bsdf),
+                        Next::Lost => break,
+                        Next::Miss => {
+                            // Environment light seen through the specular chain (`L S* E`).
+                            for &li in &scene.lights.environment {
+                                let object = scene.lights.objects[li as usize];
+                                if !walk.lit_by(scene, object) {
+                                    continue;
+                                }
+                                let first = [light_token(object)];
+                                let le = scene.lights.lights[li as usize].le_environment(ray.d);
+                                let value = walk.beta * le * walk.proxy_weight(&[(first[0], None)]);
+                                *ld += value;
+                                if let Some(l) = layers {
+                                    add_to_layers(l, &first, &tokens[..len], value, ld_layer);
+                                }
+                            }
+                            break;
+                        }
+                    };
+                    if let Some((_, le)) = scene.emitted(&si)
+                        && walk.lit_by(scene, si.object)
+                    {
                         let first = [light_token(si.object)];
-                        let w = linked.map_or(1.0, |l| l.weight(&l.choices, &[(first[0], None)]));
-                        *ld += beta * le * w;
+                        let value = walk.beta * le * walk.proxy_weight(&[(first[0], None)]);
+                        *ld += value;
                         if let Some(l) = layers {
-                            add_to_layers(l, &first, &tokens[..len], beta * le * w, ld_layer);
+                            add_to_layers(l, &first, &tokens[..len], value, ld_layer);
                         }
                     }
+                    let depth = walk.bounces;
                     if settings.path.max_depth.is_some_and(|m| depth + 1 >= m) {
                         break;
                     }
                     let wo = si.to_local(si.wo);
                     if bsdf.has_smooth() {
-                        // The shadow ray is a segment of the path: it picks like the path.
-                        let mut nee = linked.map(|l| l.choices);
-                        let direct = if settings.direct_nee {
-                            let mut visible = |r: &Ray, rng: &mut Pcg32| match (&linked, &mut nee) {
-                                (Some(l), Some(c)) => !l.occluded(scene, r, c, rng),
-                                _ => !scene.occluded(r),
-                            };
-                            sample_light(scene, &si, &bsdf, wo, &mut rng, false, &mut visible)
-                        } else {
-                            None
-                        };
-                        if let Some(d) = direct {
-                            let light = light_token(scene.lights.objects[d.light]);
-                            for (lobe, f) in
-                                d.f.values
-                                    .iter()
-                                    .filter_map(|(lb, f)| lb.map(|lb| (lb, *f)))
-                            {
-                                let at = scatter_token(lobe, d.wi, si.wo, si.ng, si.object);
-                                let w = match (&linked, &nee) {
-                                    (Some(l), Some(c)) => {
-                                        l.weight(c, &[(at, Some(si.p)), (light, None)])
-                                    }
-                                    _ => 1.0,
-                                };
-                                let value = beta * f * d.li * w;
-                                *ld += value;
-                                if let Some(l) = layers {
-                                    add_to_layers(l, &[light, at], &tokens[..len], value, ld_layer);
-                                }
-                            }
+                        if settings.direct_nee {
+                            direct_light(
+                                scene,
+                                &si,
+                                &bsdf,
+                                &walk,
+                                &tokens[..len],
+                                &mut rng,
+                                layers,
+                                ld,
+                                ld_layer,
+                            );
                         }
                         if px.radius == 0.0 {
                             px.radius = footprint * (si.p - camera.position()).length();
@@ -134,42 +123,81 @@ impl Sppm {
                             wo_world: si.wo,
                             frame: si.frame,
                             bsdf,
-                            beta,
+                            beta: walk.beta,
                             eye_segments: depth + 1,
                             eye_tokens: tokens,
                             eye_len: len as u8,
                         });
-                        if let Some(l) = &linked {
+                        if let Some(l) = walk.proxies() {
                             *choices_out = l.choices;
                         }
                         break;
                     }
-                    let Some(bs) = bsdf.sample(wo, rng.next_f32(), rng.next_2d(), Mode::Radiance)
-                    else {
-                        break;
-                    };
-                    let wi = si.to_world(bs.wi);
                     if len == MAX_SUFFIX {
                         break;
                     }
-                    tokens[len] = scatter_token(bs.lobe, wi, si.wo, si.ng, si.object);
-                    if let (Some(r), Some(st)) = (retargets, &mut edit_state) {
-                        *st = r.step(*st, tokens[len], si.p);
-                    }
-                    if let Some(l) = &mut linked {
-                        l.step(tokens[len], si.p);
-                        if l.doomed() {
-                            break;
-                        }
-                    }
-                    (from_p, from_n) = (si.p, si.ng);
+                    let Some(s) = walk.scatter(&si, &bsdf, &mut rng) else {
+                        break;
+                    };
+                    tokens[len] = s.token;
                     len += 1;
-                    beta *= bs.weight;
-                    ray = spawn_ray(si.p, si.ng, wi);
-                    depth += 1;
+                    ray = s.ray;
                 }
             });
         self.layer_ld_iter = layer_ld;
         !cancel.load(Ordering::Relaxed)
+    }
+}
+
+/// Next-event direct light at a visible point (not MIS-weighted: photons of the first bounce
+/// are not deposited then), per lobe, weighted by the path's proxy choices; light links and
+/// shadow links apply as in the path tracer.
+#[allow(clippy::too_many_arguments)]
+fn direct_light(
+    scene: &RenderScene,
+    si: &SurfaceInteraction,
+    bsdf: &Bsdf,
+    walk: &SubPath,
+    suffix: &[Token],
+    rng: &mut Pcg32,
+    layers: Option<&Layers>,
+    ld: &mut Rgb,
+    ld_layer: &mut [Rgb],
+) {
+    let wo = si.to_local(si.wo);
+    let Some((d, shadow)) = sample_light_ray(scene, si, bsdf, wo, rng, false) else {
+        return;
+    };
+    let object = scene.lights.objects[d.light];
+    if !scene.links.lights(object, Some(si.object)) {
+        return;
+    }
+    let skip = scene.links.shadowless(object);
+    let linked = walk.proxies();
+    // The shadow ray is a segment of the path: it picks like the path.
+    let mut nee = linked.map(|l| l.choices);
+    let blocked = match (&linked, &mut nee) {
+        (Some(l), Some(c)) => l.occluded(scene, &shadow, skip, c, rng),
+        _ => scene.occluded_skipping(&shadow, skip),
+    };
+    if blocked {
+        return;
+    }
+    let light = light_token(object);
+    for (lobe, f) in
+        d.f.values
+            .iter()
+            .filter_map(|(lb, f)| lb.map(|lb| (lb, *f)))
+    {
+        let at = scatter_token(lobe, d.wi, si.wo, si.ng, si.object);
+        let w = match (&linked, &nee) {
+            (Some(l), Some(c)) => l.weight(c, &[(at, Some(si.p)), (light, None)]),
+            _ => 1.0,
+        };
+        let value = walk.beta * f * d.li * w;
+        *ld += value;
+        if let Some(l) = layers {
+            add_to_layers(l, &[light, at], suffix, value, ld_layer);
+        }
     }
 }

@@ -20,9 +20,10 @@ pub mod records;
 use super::PathSettings;
 use crate::bsdf::Bsdf;
 use crate::camera::PerspectiveCamera;
+use crate::edit_state::EditState;
 use crate::image_io::RgbImage;
 use crate::layers::{Layers, MAX_LAYERS};
-use crate::proxy::{Choices, ProxyPath};
+use crate::proxy::Choices;
 use crate::scene::RenderScene;
 use pathspace_edit::FrameEdits;
 use pathspace_math::{Frame, PI, Rgb, Vec3};
@@ -101,7 +102,7 @@ impl VisiblePoint {
     /// The weight of a photon's light sub-path `light` joined here through vertex token `t`:
     /// 0 where the two sub-paths picked differently or the joined path is invalid.
     #[inline]
-    fn proxy_weight(&self, eye: &Choices, light: &ProxyPath, t: Token) -> f32 {
+    fn proxy_weight(&self, eye: &Choices, light: &EditState, t: Token) -> f32 {
         let Some(joined) = light.choices.join(eye) else {
             return 0.0;
         };

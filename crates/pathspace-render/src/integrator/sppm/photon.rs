@@ -6,12 +6,11 @@ use super::grid::HashGrid;
 use super::records::RecordBlock;
 use super::{Sppm, SppmSettings};
 use crate::bsdf::Mode;
-use crate::integrator::vertex::{Next, next_vertex};
+use crate::edit_state::EditState;
+use crate::integrator::walk::{Next, SubPath};
 use crate::layers::{Layers, light_token, scatter_token};
-use crate::proxy::ProxyPath;
-use crate::retarget::Retargets;
 use crate::scene::RenderScene;
-use pathspace_edit::{FrameEdits, Side as EditSide};
+use pathspace_edit::FrameEdits;
 use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Pcg32, Ray, Rgb, Vec3};
 use pathspace_paths::{Direction, Event, Kind, MAX_PATH, MatchState, PathPrefix, Token};
@@ -31,8 +30,9 @@ pub struct Photon<'a, 'b> {
     pub segments: u32,
     /// The layers' state after the vertices before this one.
     pub state: Option<MatchState>,
-    /// Proxy choices and edit-filter state of the light sub-path before this vertex.
-    pub linked: Option<&'b ProxyPath<'a>>,
+    /// Proxy choices and edit-filter state of the light sub-path before this vertex (with
+    /// proxies only).
+    pub linked: Option<&'b EditState<'a>>,
 }
 
 /// The light sub-path so far, inline: tokens, positions and powers of its vertices, and which
@@ -73,12 +73,10 @@ impl PhotonPath {
 
 /// Trace one photon, building its sub-path in `path`. `deposit` is called at every diffuse or
 /// glossy vertex.
-#[allow(clippy::too_many_arguments)]
 pub fn trace_photon<'a>(
     scene: &'a RenderScene,
     s: &SppmSettings,
-    layers: Option<&Layers>,
-    retargets: Option<&Retargets>,
+    layers: Option<&'a Layers>,
     frame: Option<&'a FrameEdits>,
     rng: &mut Pcg32,
     path: &mut PhotonPath,
@@ -95,52 +93,37 @@ pub fn trace_photon<'a>(
     let Some(e) = lights.lights[li].sample_le(u1, u2, scene.center, scene.radius) else {
         return;
     };
-    let light = light_token(lights.objects[li]);
-    let mut power = e.weight / pmf;
-    path.push(light, e.p, power);
-    let mut state = layers.map(|l| {
-        l.set.step(
-            Direction::FromLight,
-            l.set.start(Direction::FromLight),
-            light,
-        )
-    });
+    let object = lights.objects[li];
+    let power = e.weight / pmf;
+    path.push(light_token(object), e.p, power);
+    let mut walk = SubPath::from_light(scene, object, (e.p, e.n), layers, frame);
     let mut ray = if e.n == Vec3::ZERO {
         Ray::new(e.p, e.d)
     } else {
         spawn_ray(e.p, e.n, e.d)
     };
-    let mut edit_state = retargets.map(|r| r.start(light));
-    let mut linked = ProxyPath::start(scene, frame, Direction::FromLight, light);
-    // The vertex the current segment starts from (retargeting re-aims it).
-    let (mut prev_p, mut prev_n) = (e.p, e.n);
-    // Segments from the light to the current vertex.
-    let mut depth = 1u32;
-    let mut eta = 1.0f32;
-    let mut throughput = Rgb::ONE;
     loop {
-        let retarget = retargets.zip(edit_state);
-        let (si, bsdf) = match next_vertex(
-            scene,
-            &ray,
-            linked.as_mut(),
-            retarget,
-            (prev_p, prev_n),
-            rng,
-        ) {
-            Next::Hit(si, bsdf, _) => (si, bsdf),
+        let (si, bsdf) = match walk.next(scene, &ray, rng) {
+            Next::Hit(v) => (v.si, v.bsdf),
             Next::Miss | Next::Lost => break,
         };
+        // Segments from the light to this vertex.
+        let depth = walk.bounces + 1;
         let vertex = path.prefix.len();
-        let recorded = path.push(Token::new(Kind::D, Event::None, si.object.0), si.p, power);
+        let arriving = power * walk.beta;
+        let recorded = path.push(
+            Token::new(Kind::D, Event::None, si.object.0),
+            si.p,
+            arriving,
+        );
         if bsdf.has_smooth() && (!s.direct_nee || depth > 1) {
             deposit(&Photon {
                 p: si.p,
                 wi: si.wo,
-                power,
+                power: arriving,
                 segments: depth,
-                state,
-                linked: linked.as_ref(),
+                state: walk.class.map(|c| c.state),
+                linked: walk.proxies(),
             });
             if recorded {
                 path.landed |= 1 << vertex;
@@ -150,42 +133,14 @@ pub fn trace_photon<'a>(
         if s.path.max_depth.is_some_and(|m| depth + 1 >= m) {
             break;
         }
-        let wo = si.to_local(si.wo);
-        let Some(bs) = bsdf.sample(wo, rng.next_f32(), rng.next_2d(), Mode::Importance) else {
+        let Some(sc) = walk.scatter(&si, &bsdf, rng) else {
             break;
         };
-        let wi = si.to_world(bs.wi);
-        let token = scatter_token(bs.lobe, si.wo, wi, si.ng, si.object);
         if recorded {
-            path.prefix.set_last(token);
+            path.prefix.set_last(sc.token);
         }
-        if let (Some(l), Some(st)) = (layers, &mut state) {
-            *st = l.set.step(Direction::FromLight, *st, token);
-        }
-        if let (Some(r), Some(st)) = (retargets, &mut edit_state) {
-            *st = r.step(*st, token, si.p);
-        }
-        if let Some(l) = &mut linked {
-            l.step(token, si.p);
-            if l.doomed() {
-                break;
-            }
-        }
-        (prev_p, prev_n) = (si.p, si.ng);
-        power *= bs.weight;
-        throughput *= bs.weight;
-        eta *= bs.eta;
-        ray = spawn_ray(si.p, si.ng, wi);
-        depth += 1;
-        if depth > s.path.rr_depth {
-            let q = (throughput.max_element() * eta * eta).min(0.95);
-            if rng.next_f32() >= q {
-                break;
-            }
-            power /= q;
-            throughput /= q;
-        }
-        if power.max_element() == 0.0 {
+        ray = sc.ray;
+        if !walk.roulette(rng, s.path.rr_depth) {
             break;
         }
     }
@@ -271,7 +226,6 @@ impl Sppm {
             (&*self.scene, &self.settings, self.iterations, self.seed);
         let layers = self.layers.as_deref();
         let edits = self.edits.as_deref();
-        let retargets = edits.and_then(|f| Retargets::new(f, EditSide::Light));
         let points: Vec<(Vec3, f32)> = self
             .vps
             .par_iter()
@@ -379,7 +333,6 @@ impl Sppm {
                         scene,
                         settings,
                         layers,
-                        retargets.as_ref(),
                         edits,
                         &mut rng,
                         &mut path,

@@ -1,0 +1,158 @@
+//! Which transport each estimator can render, and which edits reach transport an estimator
+//! cannot: a render warns instead of showing an edit that pops in or out between integrators.
+//!
+//! | estimator | cannot render |
+//! |---|---|
+//! | `pt` | light from a point, spot or directional light that meets a specular vertex first (`L_delta S X* E`: caustics of delta lights, their reflections in mirrors) |
+//! | `lt` | light reaching the camera through a specular vertex (`X* S E`: mirrors, glass seen directly) and environment light seen directly (`L_env E`) |
+//! | `sppm` | eye-side retargets behind a diffuse or glossy vertex (its eye pass stops at the first one) |
+//!
+//! The tests are automaton queries: an edit's filter reaches unreachable transport when, after
+//! the tokens that make a path unreachable, the filter can still match.
+
+use crate::scene::RenderScene;
+use crate::session::Estimator;
+use pathspace_edit::{FrameEdit, FrameEdits, Side};
+use pathspace_paths::{Direction, Event, Kind, Token};
+use pathspace_scene::{LightKind, LobeKind, LobeSet, ObjectKind};
+
+/// One warning per edit whose paths `estimator` cannot render (in part), naming the edit and
+/// the transport.
+pub fn unreachable_edits(
+    scene: &RenderScene,
+    edits: &FrameEdits,
+    estimator: Estimator,
+) -> Vec<String> {
+    let s = &scene.scene;
+    let specular: Vec<u32> = s
+        .shapes
+        .iter()
+        .filter(|sh| {
+            let l = s.materials[sh.material.0 as usize].lobes();
+            l.0 & (LobeSet::bit(LobeKind::Specular, false) | LobeSet::bit(LobeKind::Specular, true))
+                != 0
+        })
+        .map(|sh| sh.object.0)
+        .collect();
+    let lights_where = |delta: bool| -> Vec<u32> {
+        s.objects
+            .iter()
+            .filter(|o| {
+                matches!(o.kind, ObjectKind::Light(l) if {
+                    let k = &s.lights[l].kind;
+                    let is_delta = matches!(
+                        k,
+                        LightKind::Point { .. } | LightKind::Spot { .. } | LightKind::Directional { .. }
+                    );
+                    if delta { is_delta } else { matches!(k, LightKind::Constant { .. }) }
+                })
+            })
+            .map(|o| o.id.0)
+            .collect()
+    };
+    let f = &edits.filters;
+    // Whether a filter can still match after `tokens`, read in `dir`.
+    let alive_after = |dir: Direction, tokens: &[Token]| -> u64 {
+        let st = tokens
+            .iter()
+            .fold(f.start(dir), |st, &t| f.step(dir, st, t));
+        f.alive(dir, st)
+    };
+    let specular_tokens = || {
+        specular
+            .iter()
+            .flat_map(|&o| [Event::R, Event::T].map(|e| Token::new(Kind::S, e, o)))
+    };
+    let eye = Token::new(Kind::E, Event::None, pathspace_paths::NO_OBJECT);
+    let (mut mask, what) = (
+        0u64,
+        match estimator {
+            Estimator::Path => {
+                "light from a point, spot or directional light meeting a specular surface first (their caustics); use sppm"
+            }
+            Estimator::Light => {
+                "light seen through a specular surface or an environment seen directly; use pt or sppm"
+            }
+            Estimator::Sppm => "an eye-side retarget behind a diffuse or glossy surface; use pt",
+        },
+    );
+    match estimator {
+        Estimator::Path => {
+            for l in lights_where(true) {
+                let light = Token::new(Kind::L, Event::None, l);
+                for t in specular_tokens() {
+                    mask |= alive_after(Direction::FromLight, &[light, t]);
+                }
+            }
+        }
+        Estimator::Light => {
+            for t in specular_tokens() {
+                mask |= alive_after(Direction::FromEye, &[eye, t]);
+            }
+            for l in lights_where(false) {
+                let light = Token::new(Kind::L, Event::None, l);
+                let st = [eye, light]
+                    .iter()
+                    .fold(f.start(Direction::FromEye), |st, &t| {
+                        f.step(Direction::FromEye, st, t)
+                    });
+                mask |= f.matched(Direction::FromEye, st);
+            }
+        }
+        Estimator::Sppm => {
+            // An eye-side retarget still undecided after a first diffuse or glossy vertex.
+            let rough: Vec<u32> = s
+                .shapes
+                .iter()
+                .filter(|sh| s.materials[sh.material.0 as usize].lobes().has_smooth())
+                .map(|sh| sh.object.0)
+                .collect();
+            for o in rough {
+                for k in [Kind::D, Kind::G] {
+                    let t = Token::new(k, Event::R, o);
+                    let st = [eye, t].iter().fold(f.start(Direction::FromEye), |st, &x| {
+                        f.step(Direction::FromEye, st, x)
+                    });
+                    mask |= f.alive(Direction::FromEye, st) & !f.completed(Direction::FromEye, st);
+                }
+            }
+            let eye_side: u64 = edits
+                .edits
+                .iter()
+                .enumerate()
+                .filter(|(_, (_, e))| {
+                    matches!(
+                        e,
+                        FrameEdit::Retarget {
+                            side: Side::Eye,
+                            ..
+                        }
+                    )
+                })
+                .fold(0, |m, (i, _)| m | 1 << i);
+            mask &= eye_side;
+        }
+    }
+    edits
+        .edits
+        .iter()
+        .enumerate()
+        .filter(|(i, (_, e))| {
+            mask >> i & 1 == 1
+                && !matches!(
+                    e,
+                    FrameEdit::LightLink { .. } | FrameEdit::ShadowLink { .. }
+                )
+        })
+        .map(|(_, (name, _))| {
+            format!(
+                "edit '{name}' selects transport that {} cannot render: {what}",
+                match estimator {
+                    Estimator::Path => "pt",
+                    Estimator::Light => "lt",
+                    Estimator::Sppm => "sppm",
+                }
+            )
+        })
+        .collect()
+}

@@ -1,0 +1,203 @@
+//! A sub-path's edit state: where its vertices put the edit filters' automaton, read in the
+//! direction the sub-path is built, and its proxy choices. One state serves every edit kind
+//! that reads the filters while the path is built — the retargets of the walk's side and the
+//! proxies — so the automaton is stepped once per vertex.
+
+use crate::bsdf::Bsdf;
+use crate::interaction::SurfaceInteraction;
+use crate::proxy::{Choices, ProxyTable};
+use crate::retarget::{Retargeted, Retargets};
+use crate::scene::{RenderScene, skip_or};
+use pathspace_edit::{FrameEdits, Side};
+use pathspace_math::{Pcg32, Ray, Vec3};
+use pathspace_paths::{Direction, MatchState, Token};
+
+/// The edit state of one sub-path (small and `Copy`).
+#[derive(Clone, Copy)]
+pub struct EditState<'a> {
+    table: &'a ProxyTable,
+    frame: &'a FrameEdits,
+    dir: Direction,
+    state: MatchState,
+    /// The retargets of this walk's side.
+    retargets: Option<Retargets<'a>>,
+    /// The representation choices so far.
+    pub choices: Choices,
+}
+
+impl<'a> EditState<'a> {
+    /// The state of a sub-path read in direction `dir` that starts with `first` (its light, or
+    /// the eye); `None` when no edit reads the path as it is built (no retargets of this side,
+    /// no proxies).
+    pub fn start(
+        scene: &'a RenderScene,
+        frame: Option<&'a FrameEdits>,
+        dir: Direction,
+        first: Token,
+    ) -> Option<Self> {
+        let frame = frame?;
+        let side = match dir {
+            Direction::FromLight => Side::Light,
+            Direction::FromEye => Side::Eye,
+        };
+        let retargets = Retargets::new(frame, side);
+        if retargets.is_none() && scene.proxies.is_empty() {
+            return None;
+        }
+        let f = &frame.filters;
+        Some(Self {
+            table: &scene.proxies,
+            frame,
+            dir,
+            state: f.step(dir, f.start(dir), first),
+            retargets,
+            choices: Choices::new(),
+        })
+    }
+
+    /// True when the scene has proxies (the path picks representations).
+    #[inline]
+    pub fn has_proxies(&self) -> bool {
+        !self.table.is_empty()
+    }
+
+    /// Consume a vertex with token `t` at `p`.
+    #[inline]
+    pub fn step(&mut self, t: Token, p: Vec3) {
+        self.state = self.advance(self.state, t, Some(p));
+    }
+
+    #[inline]
+    fn advance(&self, s: MatchState, t: Token, p: Option<Vec3>) -> MatchState {
+        let f = self.frame;
+        match p {
+            Some(p) => f
+                .filters
+                .step_at(self.dir, s, t, p.to_array(), &|r, q| f.in_region(r, q)),
+            None => f.filters.step(self.dir, s, t),
+        }
+    }
+
+    /// Apply this side's retargets to vertex `si` (BSDF `bsdf`), reached from `from`.
+    #[inline]
+    pub fn retarget(
+        &self,
+        scene: &RenderScene,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        from: (Vec3, Vec3),
+    ) -> Retargeted {
+        match &self.retargets {
+            Some(r) => r.apply(scene, self.state, si, bsdf, from, &|h| scene.bsdf(h)),
+            None => Retargeted::Untouched,
+        }
+    }
+
+    /// Closest surface along a ray of this path, picking representations as it meets groups
+    /// and skipping the objects in `skip`.
+    #[inline]
+    pub fn intersect(
+        &mut self,
+        scene: &RenderScene,
+        ray: &Ray,
+        skip: &[u32],
+        rng: &mut Pcg32,
+    ) -> Option<SurfaceInteraction> {
+        if self.table.is_empty() {
+            return scene.intersect_skipping(ray, skip);
+        }
+        let alive = self.frame.filters.alive(self.dir, self.state);
+        let (table, choices) = (self.table, &mut self.choices);
+        let hit = scene.accel.intersect_with(ray, &mut |g, reps| {
+            skip_or(reps, skip, 0)?;
+            Some(choices.choose(g, reps, rng, table, alive))
+        })?;
+        Some(scene.interaction(ray, &hit))
+    }
+
+    /// Whether a segment of this path is blocked (skipping the objects in `skip`), picking in
+    /// `choices` (a copy of the path's for a shadow ray).
+    #[inline]
+    pub fn occluded(
+        &self,
+        scene: &RenderScene,
+        ray: &Ray,
+        skip: &[u32],
+        choices: &mut Choices,
+        rng: &mut Pcg32,
+    ) -> bool {
+        if self.table.is_empty() {
+            return scene.occluded_skipping(ray, skip);
+        }
+        let alive = self.frame.filters.alive(self.dir, self.state);
+        scene.accel.occluded_with(ray, &mut |g, reps| {
+            skip_or(reps, skip, 0)?;
+            Some(choices.choose(g, reps, rng, self.table, alive))
+        })
+    }
+
+    /// Whether the shadow ray `ray` that ends the path with `tail` is blocked (skipping the
+    /// objects in `skip`), testing in each group the representation the full path owns (its
+    /// earlier pick where it made one): the last segment's path is known, so instead of picking
+    /// at random — and losing the paths that picked wrong — the valid representation is traced
+    /// directly, with weight 1 (appendix A's "trace the valid representation", for the segment
+    /// where it is decidable).
+    pub fn occluded_owned(
+        &self,
+        scene: &RenderScene,
+        ray: &Ray,
+        skip: &[u32],
+        tail: &[(Token, Option<Vec3>)],
+    ) -> bool {
+        if self.table.is_empty() {
+            return scene.occluded_skipping(ray, skip);
+        }
+        let matched = self.frame.filters.matched(self.dir, self.close(tail));
+        scene.accel.occluded_with(ray, &mut |g, reps| {
+            skip_or(reps, skip, 0)?;
+            Some(if reps.len() == 1 {
+                0
+            } else {
+                self.choices
+                    .pick(g.0)
+                    .unwrap_or_else(|| self.table.owner(g.0, matched))
+            })
+        })
+    }
+
+    /// Whether no completion of the sub-path can be valid any more.
+    #[inline]
+    pub fn doomed(&self) -> bool {
+        if self.table.is_empty() {
+            return false;
+        }
+        let alive = self.frame.filters.alive(self.dir, self.state);
+        self.choices.doomed(self.table, alive)
+    }
+
+    fn close(&self, tail: &[(Token, Option<Vec3>)]) -> MatchState {
+        tail.iter()
+            .fold(self.state, |s, &(t, p)| self.advance(s, t, p))
+    }
+
+    /// The proxy weight of the full path that ends with `tail` (tokens with positions where
+    /// regions apply) and picked `choices`: their weight when valid, else 0.
+    #[inline]
+    pub fn weight(&self, choices: &Choices, tail: &[(Token, Option<Vec3>)]) -> f32 {
+        if self.table.is_empty() {
+            return 1.0;
+        }
+        let matched = self.frame.filters.matched(self.dir, self.close(tail));
+        if choices.valid(self.table, matched) {
+            choices.weight
+        } else {
+            0.0
+        }
+    }
+
+    /// [`EditState::weight`] with the path's own choices.
+    #[inline]
+    pub fn own_weight(&self, tail: &[(Token, Option<Vec3>)]) -> f32 {
+        self.weight(&self.choices, tail)
+    }
+}
