@@ -1,11 +1,14 @@
 //! Integration tests of rendering, in one binary (each test binary is a full LTO link).
 
+mod agree;
 mod analytic;
 mod caustics;
 mod consistency;
 mod edits;
 mod layers;
+mod linking;
 mod proxies;
 mod records;
 mod reference;
 mod session;
+mod walk;

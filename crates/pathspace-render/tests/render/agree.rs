@@ -1,0 +1,266 @@
+//! One place for the statistics of "estimator A and estimator B agree": independent renders
+//! (one per seed) of each, reduced to per-pixel or per-window values, compared with Welch's
+//! t-test, the threshold Šidák-corrected for the number of comparisons made at a family-wise
+//! error rate of [`ALPHA`]. Tolerances come from the renders' own spread across seeds, never
+//! from a fixed percentage; where an estimator is biased by construction (SPPM's kernel), the
+//! test says how its windows are chosen so that the bias vanishes.
+
+use pathspace_edit::FrameEdits;
+use pathspace_math::{Vec2, luminance};
+use pathspace_render::{
+    Estimator, PathSettings, PerspectiveCamera, RenderScene, RgbImage, Session, SessionSettings,
+};
+use statrs::distribution::{ContinuousCDF, StudentsT};
+use std::sync::Arc;
+
+/// Family-wise probability that a correct estimator pair fails a test.
+pub const ALPHA: f64 = 1e-4;
+
+/// What one render of a comparison is made with.
+#[derive(Clone, Copy)]
+pub struct Setup {
+    /// The estimator.
+    pub estimator: Estimator,
+    /// Iterations per seed.
+    pub iterations: u32,
+    /// Photons (or light paths) per iteration (0 = one per pixel).
+    pub photons: u64,
+    /// Image size.
+    pub size: (u32, u32),
+    /// Mitsuba max_depth.
+    pub max_depth: i32,
+}
+
+impl Setup {
+    /// `estimator` for `iterations` iterations of a `w` × `h` image, depth 12, 20k photons.
+    pub fn new(estimator: Estimator, iterations: u32, (w, h): (u32, u32)) -> Self {
+        Self {
+            estimator,
+            iterations,
+            photons: 20_000,
+            size: (w, h),
+            max_depth: 12,
+        }
+    }
+}
+
+/// Luminance images of `seeds` independent renders.
+pub fn renders(
+    scene: &Arc<RenderScene>,
+    edits: Option<Arc<FrameEdits>>,
+    setup: Setup,
+    seeds: std::ops::Range<u64>,
+) -> Vec<Vec<f64>> {
+    seeds
+        .map(|seed| {
+            let img = render(scene, edits.clone(), setup, seed);
+            img.pixels.iter().map(|p| luminance(*p) as f64).collect()
+        })
+        .collect()
+}
+
+/// One render.
+pub fn render(
+    scene: &Arc<RenderScene>,
+    edits: Option<Arc<FrameEdits>>,
+    setup: Setup,
+    seed: u64,
+) -> RgbImage {
+    let camera = PerspectiveCamera::new(&scene.scene.camera, setup.size.0, setup.size.1, 0.0);
+    let settings = SessionSettings {
+        path: PathSettings::from_mitsuba(setup.max_depth, 5),
+        seed,
+        photons: setup.photons,
+        records: 0,
+        ..SessionSettings::new(setup.estimator)
+    };
+    let mut s = Session::new(scene.clone(), camera, None, settings);
+    s.set_edits(edits).unwrap();
+    for _ in 0..setup.iterations {
+        assert!(s.iterate());
+    }
+    s.image()
+}
+
+/// A value estimated by independent runs: mean, variance of the mean, degrees of freedom.
+#[derive(Clone, Copy, Debug)]
+pub struct Estimate {
+    /// Sample mean.
+    pub mean: f64,
+    /// Variance of the mean (sample variance / n).
+    pub var: f64,
+    /// Runs − 1.
+    pub dof: f64,
+}
+
+impl Estimate {
+    /// From the runs' values.
+    pub fn of(values: impl IntoIterator<Item = f64>) -> Self {
+        let v: Vec<f64> = values.into_iter().collect();
+        let n = v.len() as f64;
+        assert!(n >= 2.0, "a variance needs two runs");
+        let mean = v.iter().sum::<f64>() / n;
+        let s2 = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        Self {
+            mean,
+            var: s2 / n,
+            dof: n - 1.0,
+        }
+    }
+
+    /// The estimate of a window: the sum of each run's pixels where `mask` holds.
+    pub fn window(runs: &[Vec<f64>], mask: &[bool]) -> Self {
+        Self::of(runs.iter().map(|r| {
+            r.iter()
+                .zip(mask)
+                .filter(|(_, m)| **m)
+                .map(|(v, _)| v)
+                .sum::<f64>()
+        }))
+    }
+
+    /// The difference of two runs' estimates paired by seed (edited minus unedited with the
+    /// same seeds), so that what an edit leaves alone cancels.
+    pub fn paired(a: &[Vec<f64>], b: &[Vec<f64>], mask: &[bool]) -> Self {
+        let sum = |r: &Vec<f64>| {
+            r.iter()
+                .zip(mask)
+                .filter(|(_, m)| **m)
+                .map(|(v, _)| v)
+                .sum::<f64>()
+        };
+        Self::of(a.iter().zip(b).map(|(x, y)| sum(x) - sum(y)))
+    }
+}
+
+/// Welch's t statistic of `a − b` and its Welch–Satterthwaite degrees of freedom.
+pub fn welch(a: Estimate, b: Estimate) -> (f64, f64) {
+    let var = a.var + b.var;
+    if var == 0.0 {
+        let t = if a.mean == b.mean { 0.0 } else { f64::INFINITY };
+        return (t, 1.0);
+    }
+    let dof = var * var / (a.var * a.var / a.dof.max(1.0) + b.var * b.var / b.dof.max(1.0));
+    ((a.mean - b.mean) / var.sqrt(), dof.max(1.0))
+}
+
+/// Two-sided threshold on |t| for one of `m` comparisons at family-wise error [`ALPHA`]
+/// (Šidák: each at 1 − (1 − α)^(1/m)).
+pub fn threshold(dof: f64, m: usize) -> f64 {
+    threshold_at(ALPHA, dof, m)
+}
+
+/// [`threshold`] at family-wise error `alpha`.
+pub fn threshold_at(alpha: f64, dof: f64, m: usize) -> f64 {
+    let per = 1.0 - (1.0 - alpha).powf(1.0 / m.max(1) as f64);
+    StudentsT::new(0.0, 1.0, dof)
+        .expect("valid degrees of freedom")
+        .inverse_cdf(1.0 - per / 2.0)
+}
+
+/// Assert that each named pair of estimates agrees, the threshold corrected for all of them.
+pub fn assert_agree(label: &str, pairs: &[(&str, Estimate, Estimate)]) {
+    for (name, a, b) in pairs {
+        let (t, dof) = welch(*a, *b);
+        let limit = threshold(dof, pairs.len());
+        eprintln!(
+            "{label} {name}: {:.4} ± {:.4} vs {:.4} ± {:.4}: t = {t:.2} (limit {limit:.2}, ν {dof:.1})",
+            a.mean,
+            a.var.sqrt(),
+            b.mean,
+            b.var.sqrt(),
+        );
+        assert!(
+            t.abs() <= limit,
+            "{label} {name}: {} vs {} (t = {t:.2} > {limit:.2})",
+            a.mean,
+            b.mean
+        );
+    }
+}
+
+/// Assert that two sets of renders agree pixel by pixel (each pixel a comparison, at half the
+/// family-wise error) and on the whole image (the other half).
+pub fn assert_pixels_agree(label: &str, a: &[Vec<f64>], b: &[Vec<f64>]) {
+    let n = a[0].len();
+    let mut worst = (0.0f64, 0usize, 0.0f64);
+    for i in 0..n {
+        let (ea, eb) = (
+            Estimate::of(a.iter().map(|r| r[i])),
+            Estimate::of(b.iter().map(|r| r[i])),
+        );
+        let (t, dof) = welch(ea, eb);
+        let limit = threshold_at(ALPHA / 2.0, dof, n);
+        if t.abs() / limit > worst.0 {
+            worst = (t.abs() / limit, i, t);
+        }
+    }
+    let all = vec![true; n];
+    let (wa, wb) = (Estimate::window(a, &all), Estimate::window(b, &all));
+    let (t, dof) = welch(wa, wb);
+    let limit = threshold_at(ALPHA / 2.0, dof, 1);
+    eprintln!(
+        "{label}: worst pixel {} at t = {:.2} ({:.2} of its limit); image {:.3} vs {:.3}, t = {t:.2} (limit {limit:.2})",
+        worst.1, worst.2, worst.0, wa.mean, wb.mean
+    );
+    assert!(
+        worst.0 <= 1.0,
+        "{label}: pixel {} differs (t = {:.2})",
+        worst.1,
+        worst.2
+    );
+    assert!(
+        t.abs() <= limit,
+        "{label}: image {} vs {} (t = {t:.2})",
+        wa.mean,
+        wb.mean
+    );
+}
+
+/// Pixels all of whose nine points (centre, edge midpoints, corners) see `object` directly at
+/// a point where `within` holds (`None`: see nothing), so that a mask holds no edge pixel.
+pub fn object_mask(
+    scene: &RenderScene,
+    (w, h): (u32, u32),
+    object: Option<&str>,
+    within: &dyn Fn(pathspace_math::Vec3) -> bool,
+) -> Vec<bool> {
+    let camera = PerspectiveCamera::new(&scene.scene.camera, w, h, 0.0);
+    let id = object.map(|o| scene.scene.find_object(o).expect("object exists"));
+    (0..w * h)
+        .map(|i| {
+            let c = Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
+            (0..9).all(|k| {
+                let d = Vec2::new((k % 3) as f32 - 1.0, (k / 3) as f32 - 1.0) * 0.5;
+                match (scene.intersect(&camera.generate_ray(c + d)), id) {
+                    (Some(si), Some(id)) => si.object == id && within(si.p),
+                    (None, None) => true,
+                    _ => false,
+                }
+            })
+        })
+        .collect()
+}
+
+/// Compile an edit document (JSON text) for `scene` at `time`.
+pub fn edits(scene: &RenderScene, text: &str, time: f32) -> Arc<FrameEdits> {
+    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
+    let doc = pathspace_edit::EditDocument::parse(text, &objects).unwrap();
+    let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
+    Arc::new(FrameEdits::compile(&doc, time, &origin).unwrap())
+}
+
+/// A scene from a file beside the tests or in the repository's `scenes/`.
+pub fn scene(path: &str) -> Arc<RenderScene> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let file = [
+        root.join("tests/render").join(path),
+        root.join("../../scenes").join(path),
+    ]
+    .into_iter()
+    .find(|p| p.exists())
+    .unwrap_or_else(|| panic!("no scene {path}"));
+    Arc::new(RenderScene::new(
+        pathspace_scene::io::load_mitsuba(&file, &[]).unwrap(),
+    ))
+}
