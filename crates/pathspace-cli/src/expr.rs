@@ -42,13 +42,9 @@ fn names_for(scene: &Option<PathBuf>) -> Result<Names> {
     let Some(path) = scene else {
         return Ok(Names::permissive());
     };
-    Ok(scene_names(&pathspace_scene::io::load_mitsuba(path, &[])?))
-}
-
-/// The scene's object names for path expressions (emissive surfaces and environment lights
-/// for OSL's `O` and `B`); regions are accepted by any name.
-pub fn scene_names(s: &pathspace_scene::Scene) -> Names {
-    pathspace_select::scene_names(s, &[])
+    // Emissive surfaces and environment lights for OSL's `O` and `B`; any region name.
+    let scene = pathspace_scene::io::load_mitsuba(path, &[])?;
+    Ok(pathspace_scene::scene_names(&scene, &[]))
 }
 
 /// A concrete path: tokens and, per vertex, the regions it lies in.

@@ -9,7 +9,7 @@ use pathspace_render::{
 };
 use pathspace_select::{
     Entry, Grouping, Histogram, RankOptions, Ranking, Region, Selector, Side, StrokeRadius,
-    highlight, rank, scene_names, stroke_region, trace_importons,
+    highlight, rank, stroke_region, trace_importons,
 };
 use serde_json::json;
 use std::path::PathBuf;
@@ -217,7 +217,7 @@ pub fn run(a: InspectArgs) -> Result<()> {
         bail!("--enlarge must be a number above 1");
     }
     let scene = a.view.load()?;
-    let names = scene_names(&scene, &["P"]);
+    let names = pathspace_scene::scene_names(&scene, &["P"]);
     let objects: Option<Vec<u32>> = a
         .objects
         .as_ref()

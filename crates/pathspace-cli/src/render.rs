@@ -113,7 +113,7 @@ fn compile_layers(
     if args.len() > MAX_LAYERS {
         bail!("at most {MAX_LAYERS} layers, got {}", args.len());
     }
-    let names = crate::expr::scene_names(scene);
+    let names = pathspace_scene::scene_names(scene, &[]);
     let mut patterns = vec![];
     let mut layer_names: Vec<String> = vec![];
     for (name, expr) in args {
@@ -271,13 +271,12 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let doc = match &a.edits {
         None => None,
         Some(file) => {
-            let objects: Vec<String> = rscene
-                .scene
-                .objects
-                .iter()
-                .map(|o| o.name.clone())
-                .collect();
-            Some(pathspace_edit::EditDocument::load(file, &objects)?)
+            let scene = &rscene.scene;
+            let (names, lights) = (
+                pathspace_scene::scene_names(scene, &[]),
+                pathspace_scene::light_objects(scene),
+            );
+            Some(pathspace_edit::EditDocument::load(file, &names, &lights)?)
         }
     };
     let compile = |time: f32| -> Result<Option<Arc<FrameEdits>>> {

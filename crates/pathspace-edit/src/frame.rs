@@ -63,12 +63,30 @@ pub enum FrameEdit {
     },
     /// Change the colour of matching contributions.
     Color(ColorOp),
-    /// A proxy of `object` placed at `transform` relative to it.
+    /// A proxy of `object` placed at `transform` relative to it (also the `shadow_proxy`
+    /// preset, for `L X_!{object} E`).
     Proxy {
         /// Object name.
         object: String,
         /// Proxy from object space.
         transform: Mat4,
+    },
+    /// Light linking (the `light_link` preset, filter `L_{light} X_{object}`): the light does
+    /// not illuminate the object: paths whose first surface from the light is the object
+    /// carry no light.
+    LightLink {
+        /// Object id of the light.
+        light: u32,
+        /// Object id of the object it does not light.
+        object: u32,
+    },
+    /// Shadow linking (the `shadow_link` preset, filter `L_{light}`): the object casts no
+    /// shadow from the light: the segment leaving the light ignores the object.
+    ShadowLink {
+        /// Object id of the light.
+        light: u32,
+        /// Object id of the object that casts no shadow from it.
+        object: u32,
     },
 }
 
@@ -100,12 +118,20 @@ pub fn affine(t: &TransformTracks, time: f32, anchor: Vec3) -> Mat4 {
 }
 
 impl FrameEdits {
-    /// Compile `doc` at `time`; `object_origin(name)` gives an object's anchor point.
+    /// Compile `doc` at `time`; `object_origin(name)` gives an object's anchor point. A
+    /// non-finite time is an error.
     pub fn compile(
         doc: &EditDocument,
         time: f32,
         object_origin: &dyn Fn(&str) -> Option<Vec3>,
     ) -> Result<Self, EditError> {
+        if !time.is_finite() {
+            return Err(EditError {
+                file: None,
+                location: Location::Path("(time)".into()),
+                message: format!("the frame time must be a finite number of seconds, not {time}"),
+            });
+        }
         let regions: Vec<Region> = doc
             .regions
             .iter()
@@ -165,7 +191,8 @@ impl FrameEdits {
                     hue: hue.at(time),
                     saturation: saturation.at(time),
                 }),
-                EditKind::Proxy { object, transform } => {
+                EditKind::Proxy { object, transform }
+                | EditKind::ShadowProxy { object, transform } => {
                     let origin = object_origin(object).ok_or_else(|| EditError {
                         file: None,
                         location: at("object"),
@@ -176,6 +203,14 @@ impl FrameEdits {
                         transform: affine(transform, time, origin),
                     }
                 }
+                EditKind::LightLink { light, object } => FrameEdit::LightLink {
+                    light: light.id,
+                    object: object.id,
+                },
+                EditKind::ShadowLink { light, object } => FrameEdit::ShadowLink {
+                    light: light.id,
+                    object: object.id,
+                },
             };
             patterns.push(e.filter.pattern.clone());
             edits.push((e.name.clone(), frame));

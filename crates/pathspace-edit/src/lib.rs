@@ -8,7 +8,7 @@ pub mod track;
 
 pub use document::{
     Anchor, Bend, Edit, EditDocument, EditError, EditKind, Filter, Location, NamedRegion,
-    RegionShape, RetargetMode, Side, Syntax, TransformTracks, VERSION,
+    ObjectRef, RegionShape, RetargetMode, Side, Syntax, TransformTracks, VERSION,
 };
 pub use frame::{ColorOp, FrameEdit, FrameEdits, affine};
 pub use track::{Animatable, Interp, Track};

@@ -39,14 +39,15 @@ impl Animatable for f32 {}
 impl Animatable for Vec3 {}
 
 impl<T: Animatable> Track<T> {
-    /// The value at time `t` (held constant before the first and after the last key).
+    /// The value at time `t` (held constant before the first and after the last key; a NaN
+    /// time gives the first key's value).
     pub fn at(&self, t: f32) -> T {
         let (keys, interp) = match self {
             Track::Constant(v) => return *v,
             Track::Keys { keys, interp } => (keys, *interp),
         };
         let n = keys.len();
-        if t <= keys[0].0 || n == 1 {
+        if t.is_nan() || t <= keys[0].0 || n == 1 {
             return keys[0].1;
         }
         if t >= keys[n - 1].0 {
@@ -102,6 +103,16 @@ mod tests {
         }
         assert_eq!(keys(Interp::Linear).at(2.0), 7.0);
         assert_eq!(Track::Constant(Vec3::X).at(5.0), Vec3::X);
+    }
+
+    #[test]
+    fn non_finite_times_do_not_panic() {
+        for interp in [Interp::Linear, Interp::Smooth] {
+            let t = keys(interp);
+            assert_eq!(t.at(f32::NAN), 0.0);
+            assert_eq!(t.at(f32::NEG_INFINITY), 0.0);
+            assert_eq!(t.at(f32::INFINITY), 4.0);
+        }
     }
 
     #[test]

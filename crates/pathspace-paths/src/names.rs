@@ -50,6 +50,15 @@ impl Names {
         self
     }
 
+    /// The same table with exactly these regions (index = region id): unknown region names are
+    /// errors again (unless the table is permissive), as in an edit document that defines its
+    /// regions.
+    pub fn with_regions(mut self, regions: Vec<String>) -> Self {
+        self.regions = RefCell::new(regions);
+        self.any_region = false;
+        self
+    }
+
     /// Declare which objects are emissive surfaces (OSL `O`) and environment lights (OSL `B`).
     pub fn with_light_classes(mut self, emissive: Vec<u32>, background: Vec<u32>) -> Self {
         self.emissive = emissive;

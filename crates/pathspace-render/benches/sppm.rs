@@ -76,7 +76,10 @@ fn sppm(c: &mut Criterion) {
             r#"{{"type": "proxy", "object": "{o}", "filter": "{f}", "transform": {{"translate": [0.1, 0, 0.05]}}}}"#
         )
     });
-    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
+    let (names, lights) = (
+        pathspace_scene::scene_names(&scene.scene, &[]),
+        pathspace_scene::light_objects(&scene.scene),
+    );
     let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
     for (kind, list, n) in [
         ("retargets", &retargets, 1),
@@ -88,7 +91,8 @@ fn sppm(c: &mut Criterion) {
             r#"{{"version": 1, "regions": {{"Q": {{"type": "sphere", "center": [0, 0, 0], "radius": 1.5}}}}, "edits": [{}]}}"#,
             list[..n].join(",")
         );
-        let doc = pathspace_edit::EditDocument::parse(&doc, &objects).expect("the document parses");
+        let doc = pathspace_edit::EditDocument::parse(&doc, &names, &lights)
+            .expect("the document parses");
         let frame = pathspace_edit::FrameEdits::compile(&doc, 0.0, &origin).expect("it compiles");
         let edited = Arc::new(scene.with_proxies(&frame).expect("the proxies are placed"));
         let mut s =

@@ -16,7 +16,10 @@ fn main() {
         None,
         SessionSettings::new(Estimator::Path),
     );
-    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
+    let (names, lights) = (
+        pathspace_scene::scene_names(&scene.scene, &[]),
+        pathspace_scene::light_objects(&scene.scene),
+    );
     let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
     let mut times = vec![];
     for k in 0..20 {
@@ -25,7 +28,7 @@ fn main() {
                  "transform": {{"translate": [{}, 0, 0]}}}}]}}"#,
             k as f32 * 0.01
         );
-        let doc = pathspace_edit::EditDocument::parse(&text, &objects).unwrap();
+        let doc = pathspace_edit::EditDocument::parse(&text, &names, &lights).unwrap();
         let frame = Arc::new(pathspace_edit::FrameEdits::compile(&doc, 0.0, &origin).unwrap());
         let t = Instant::now();
         s.set_edits(Some(frame)).unwrap();

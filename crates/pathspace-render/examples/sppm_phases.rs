@@ -60,8 +60,11 @@ fn main() {
         r#"{{"version": 1, "regions": {{"Q": {{"type": "sphere", "center": [0, 0, 0], "radius": 1.5}}}}, "edits": [{}]}}"#,
         edits.join(",")
     );
-    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
-    let doc = pathspace_edit::EditDocument::parse(&doc, &objects).unwrap();
+    let (names, lights) = (
+        pathspace_scene::scene_names(&scene.scene, &[]),
+        pathspace_scene::light_objects(&scene.scene),
+    );
+    let doc = pathspace_edit::EditDocument::parse(&doc, &names, &lights).unwrap();
     let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
     let frame = pathspace_edit::FrameEdits::compile(&doc, 0.0, &origin).unwrap();
     let scene = Arc::new(scene.with_proxies(&frame).unwrap());

@@ -6,9 +6,8 @@ use pathspace_math::Vec3;
 use pathspace_render::{
     Estimator, PathSettings, PerspectiveCamera, RenderScene, Session, SessionSettings,
 };
-use pathspace_select::{
-    Histogram, RankOptions, Ranking, Region, Selector, Side, rank, scene_names,
-};
+use pathspace_scene::scene_names;
+use pathspace_select::{Histogram, RankOptions, Ranking, Region, Selector, Side, rank};
 use std::path::Path;
 use std::sync::Arc;
 

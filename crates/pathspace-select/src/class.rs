@@ -4,9 +4,8 @@
 //! becomes a pattern of the notation engine that selects exactly its vertices.
 
 use pathspace_paths::{
-    Event, Kind, KindSet, MAX_PATH, Names, Node, ObjectSet, PathPrefix, Pattern, Token, VertexPred,
+    Event, Kind, KindSet, MAX_PATH, Node, ObjectSet, PathPrefix, Pattern, Token, VertexPred,
 };
-use pathspace_scene::{LightKind, ObjectKind, Scene};
 
 /// Which sub-paths are binned.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -165,35 +164,10 @@ pub fn visits_in_order(prefix: &[Token], landing: u32, objects: &[u32]) -> bool 
     next.is_none()
 }
 
-/// The scene's object names, with the light classes OSL expressions need and the region names
-/// `regions` (more are accepted and numbered as they appear).
-pub fn scene_names(scene: &Scene, regions: &[&str]) -> Names {
-    let emissive = scene
-        .shapes
-        .iter()
-        .filter(|sh| sh.emission.is_some())
-        .map(|sh| sh.object.0)
-        .collect();
-    let background = scene
-        .objects
-        .iter()
-        .filter(|o| {
-            matches!(o.kind, ObjectKind::Light(l)
-                if matches!(scene.lights[l].kind, LightKind::Constant { .. }))
-        })
-        .map(|o| o.id.0)
-        .collect();
-    Names::new(
-        scene.objects.iter().map(|o| o.name.clone()).collect(),
-        regions.iter().map(|r| r.to_string()).collect(),
-    )
-    .with_any_regions()
-    .with_light_classes(emissive, background)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pathspace_paths::Names;
 
     fn t(k: Kind, e: Event, o: u32) -> Token {
         Token::new(k, e, o)

@@ -10,7 +10,7 @@ pub mod importons;
 pub mod rank;
 pub mod region;
 
-pub use class::{Class, ExactClass, Grouping, Side, Step, scene_names};
+pub use class::{Class, ExactClass, Grouping, Side, Step};
 pub use highlight::highlight;
 pub use histogram::{Bin, Histogram, Selector};
 pub use importons::trace_importons;

@@ -6,9 +6,10 @@ use pathspace_paths::{Direction, Event, FilterSet, Kind, Names, Token};
 use pathspace_render::{
     Estimator, PathSettings, PerspectiveCamera, RecordBlock, RenderScene, Session, SessionSettings,
 };
+use pathspace_scene::scene_names;
 use pathspace_select::{
     Class, Entry, ExactClass, Grouping, Histogram, RankOptions, Ranking, Region, Selector, Side,
-    rank, scene_names, trace_importons,
+    rank, trace_importons,
 };
 use std::path::Path;
 use std::sync::{Arc, OnceLock};

@@ -45,8 +45,11 @@ fn edits(scene: &RenderScene) -> Arc<FrameEdits> {
                         "transform": {{"translate": [{}, {}, {}]}}}}]}}"#,
         Q.x, Q.y, Q.z, D.x, D.y, D.z
     );
-    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
-    let doc = EditDocument::parse(&text, &objects).unwrap();
+    let (names, lights) = (
+        pathspace_scene::scene_names(&scene.scene, &[]),
+        pathspace_scene::light_objects(&scene.scene),
+    );
+    let doc = EditDocument::parse(&text, &names, &lights).unwrap();
     Arc::new(FrameEdits::compile(&doc, 0.0, &|_| None).unwrap())
 }
 
@@ -142,7 +145,10 @@ fn path_tracing_and_sppm_agree_on_a_retargeted_image() {
 #[test]
 fn eye_side_retargets_edit_the_reflection_alike_in_path_tracing_and_sppm() {
     let scene = scene();
-    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
+    let (names, lights) = (
+        pathspace_scene::scene_names(&scene.scene, &[]),
+        pathspace_scene::light_objects(&scene.scene),
+    );
     // The mirror shows part of the back wall; moved by s · (2.4, 2, 0.8) it shows the ceiling
     // around the fill light.
     let reflection = |s: f32| {
@@ -154,7 +160,7 @@ fn eye_side_retargets_edit_the_reflection_alike_in_path_tracing_and_sppm() {
             2.0 * s,
             0.8 * s
         );
-        let doc = EditDocument::parse(&text, &objects).unwrap();
+        let doc = EditDocument::parse(&text, &names, &lights).unwrap();
         Arc::new(FrameEdits::compile(&doc, 0.0, &|_| None).unwrap())
     };
     let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);

@@ -29,8 +29,11 @@ fn retarget(scene: &RenderScene, filter: &str, d: Vec3) -> Arc<FrameEdits> {
                         "transform": {{"translate": [{}, {}, {}]}}}}]}}"#,
         Q.x, Q.y, Q.z, d.x, d.y, d.z
     );
-    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
-    let doc = EditDocument::parse(&text, &objects).unwrap();
+    let (names, lights) = (
+        pathspace_scene::scene_names(&scene.scene, &[]),
+        pathspace_scene::light_objects(&scene.scene),
+    );
+    let doc = EditDocument::parse(&text, &names, &lights).unwrap();
     Arc::new(FrameEdits::compile(&doc, 0.0, &|_| None).unwrap())
 }
 
@@ -157,10 +160,14 @@ fn an_occluder_between_the_light_and_the_target_catches_the_moved_light() {
 fn colour_edits_recolour_their_class_in_every_estimator() {
     use pathspace_render::{Estimator, Layers, Session, SessionSettings};
     let scene = scene();
-    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
+    let (names, lights) = (
+        pathspace_scene::scene_names(&scene.scene, &[]),
+        pathspace_scene::light_objects(&scene.scene),
+    );
     let doc = EditDocument::parse(
         r#"{"version": 1, "edits": [{"type": "color", "filter": "L S+ X E", "scale": 0}]}"#,
-        &objects,
+        &names,
+        &lights,
     )
     .unwrap();
     let edits = Arc::new(FrameEdits::compile(&doc, 0.0, &|_| None).unwrap());
@@ -201,8 +208,11 @@ fn colour_edits_recolour_their_class_in_every_estimator() {
 
 /// A document from its text, compiled at `t`.
 fn compile(scene: &RenderScene, text: &str, t: f32) -> Arc<FrameEdits> {
-    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
-    let doc = EditDocument::parse(text, &objects).unwrap();
+    let (names, lights) = (
+        pathspace_scene::scene_names(&scene.scene, &[]),
+        pathspace_scene::light_objects(&scene.scene),
+    );
+    let doc = EditDocument::parse(text, &names, &lights).unwrap();
     Arc::new(FrameEdits::compile(&doc, t, &|_| None).unwrap())
 }
 

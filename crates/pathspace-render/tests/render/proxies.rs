@@ -37,8 +37,11 @@ pub fn proxy(scene: &RenderScene, object: &str, filter: &str, d: Vec3) -> Arc<Fr
                         "transform": {{"translate": [{}, {}, {}]}}}}]}}"#,
         d.x, d.y, d.z
     );
-    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
-    let doc = EditDocument::parse(&text, &objects).unwrap();
+    let (names, lights) = (
+        pathspace_scene::scene_names(&scene.scene, &[]),
+        pathspace_scene::light_objects(&scene.scene),
+    );
+    let doc = EditDocument::parse(&text, &names, &lights).unwrap();
     let origin = |n: &str| {
         let id = scene.scene.find_object(n)?;
         scene.scene.object_center(id)
@@ -277,8 +280,11 @@ fn path_tracing_light_tracing_and_sppm_agree_on_a_proxy_edited_scene() {
          "transform": {"translate": [-0.4, 0, 0]}},
         {"type": "proxy", "name": "red bounce", "object": "tall_box", "filter": "L D_red_wall X+ E",
          "transform": {"translate": [0.3, 0, 0.2], "rotate": [0, 30, 0]}}]}"#;
-    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
-    let doc = EditDocument::parse(text, &objects).unwrap();
+    let (names, lights) = (
+        pathspace_scene::scene_names(&scene.scene, &[]),
+        pathspace_scene::light_objects(&scene.scene),
+    );
+    let doc = EditDocument::parse(text, &names, &lights).unwrap();
     let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
     let edits = Arc::new(FrameEdits::compile(&doc, 0.0, &origin).unwrap());
     const B: u32 = 12;
@@ -380,10 +386,14 @@ fn the_shadow_linking_preset_matches_blender() {
             .sum::<f64>()
             / mask.len() as f64
     };
-    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
+    let (names, lights) = (
+        pathspace_scene::scene_names(&scene.scene, &[]),
+        pathspace_scene::light_objects(&scene.scene),
+    );
     let doc = EditDocument::parse(
         r#"{"version": 1, "edits": [{"type": "shadow_link", "light": "key", "object": "ball"}]}"#,
-        &objects,
+        &names,
+        &lights,
     )
     .unwrap();
     let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
