@@ -244,8 +244,11 @@ pub fn object_mask(
 
 /// Compile an edit document (JSON text) for `scene` at `time`.
 pub fn edits(scene: &RenderScene, text: &str, time: f32) -> Arc<FrameEdits> {
-    let objects: Vec<String> = scene.scene.objects.iter().map(|o| o.name.clone()).collect();
-    let doc = pathspace_edit::EditDocument::parse(text, &objects).unwrap();
+    let (names, lights) = (
+        pathspace_scene::scene_names(&scene.scene, &[]),
+        pathspace_scene::light_objects(&scene.scene),
+    );
+    let doc = pathspace_edit::EditDocument::parse(text, &names, &lights).unwrap();
     let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
     Arc::new(FrameEdits::compile(&doc, time, &origin).unwrap())
 }
