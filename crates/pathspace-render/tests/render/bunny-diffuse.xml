@@ -1,6 +1,7 @@
-<!-- A diffuse bunny (vertex normals computed as Mitsuba does: shading normals differ from the
-     geometric ones) on a diffuse floor under an area light: light tracing and SPPM's photon pass
-     must apply the same adjoint correction for shading normals. -->
+<!-- A diffuse bunny (vertex normals computed as Mitsuba does: shading normals differ a little
+     from the geometric ones) and a diffuse octahedron with radial vertex normals (55 degrees
+     from its faces' normals) on a diffuse floor under an area light: light tracing and SPPM's
+     photon pass must apply the same adjoint correction for shading normals. -->
 <scene version="3.0.0">
     <integrator type="path"><integer name="max_depth" value="6"/></integrator>
     <sensor type="perspective">
@@ -17,11 +18,17 @@
         <transform name="to_world"><scale value="2"/><rotate x="1" angle="-90"/></transform>
         <bsdf type="diffuse"><rgb name="reflectance" value="0.4"/></bsdf>
     </shape>
+    <shape type="obj" id="octahedron">
+        <string name="filename" value="octahedron.obj"/>
+        <transform name="to_world"><translate x="-0.15"/></transform>
+        <bsdf type="diffuse"><rgb name="reflectance" value="0.7"/></bsdf>
+    </shape>
     <shape type="obj" id="bunny">
         <string name="filename" value="../../../../scenes/meshes/stanford-bunny.obj"/>
         <transform name="to_world">
             <translate x="0.0168" y="-0.033" z="0.0015"/>
             <scale value="1.6"/>
+            <translate x="0.1"/>
         </transform>
         <bsdf type="diffuse"><rgb name="reflectance" value="0.7"/></bsdf>
     </shape>

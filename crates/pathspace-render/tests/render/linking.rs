@@ -95,8 +95,13 @@ fn light_linking_removes_the_lights_direct_light_on_the_object_in_every_estimato
     let scene = scene("linking.xml");
     let ball = object_mask(&scene, SIZE, Some("ball"), &|_| true);
     let shadow = key_shadow(&scene);
-    let doc = r#"{"version": 1, "edits": [{"type": "light_link", "light": "key", "object": "ball"}]}"#;
-    check("light link, ball", &ratios(doc, &ball), blender::LIGHT_LINK_BALL);
+    let doc =
+        r#"{"version": 1, "edits": [{"type": "light_link", "light": "key", "object": "ball"}]}"#;
+    check(
+        "light link, ball",
+        &ratios(doc, &ball),
+        blender::LIGHT_LINK_BALL,
+    );
     check(
         "light link, key shadow",
         &ratios(doc, &shadow),
@@ -110,8 +115,13 @@ fn shadow_linking_lets_the_light_through_the_object_in_every_estimator() {
     let ball = object_mask(&scene, SIZE, Some("ball"), &|_| true);
     let shadow = key_shadow(&scene);
     assert!(shadow.iter().filter(|m| **m).count() > 50);
-    let doc = r#"{"version": 1, "edits": [{"type": "shadow_link", "light": "key", "object": "ball"}]}"#;
-    check("shadow link, ball", &ratios(doc, &ball), blender::SHADOW_LINK_BALL);
+    let doc =
+        r#"{"version": 1, "edits": [{"type": "shadow_link", "light": "key", "object": "ball"}]}"#;
+    check(
+        "shadow link, ball",
+        &ratios(doc, &ball),
+        blender::SHADOW_LINK_BALL,
+    );
     check(
         "shadow link, key shadow",
         &ratios(doc, &shadow),

@@ -10,13 +10,13 @@ use pathspace_render::Estimator;
 /// leave the path tracer's image unchanged: the path tracer leaves out exactly the paths a
 /// retarget applies to, and the light tracer beside it must add exactly those back — an
 /// identity move included. (It used to splat only paths that "moved", so the floor patch lost
-/// its direct light from the fill light.)
+/// its direct light.)
 #[test]
 fn an_identity_light_side_retarget_leaves_the_path_traced_image_unchanged() {
     let scene = scene("caustic-box.xml");
     let doc = r#"{"version": 1,
         "regions": {"Q": {"type": "sphere", "center": [0.3, 0, 0.6], "radius": 0.5}},
-        "edits": [{"type": "retarget", "region": "Q", "filter": "L_fill_light X_floor@Q",
+        "edits": [{"type": "retarget", "region": "Q", "filter": "L X_floor@Q",
                    "transform": {"translate": {"keys": [{"t": 0, "v": [0, 0, 0]},
                                                         {"t": 1, "v": [0.5, 0, 0]}]}}}]}"#;
     let setup = Setup::new(Estimator::Path, 8, (48, 36));
@@ -58,13 +58,16 @@ fn sppm_shows_a_constant_environment_where_camera_rays_escape() {
 
 /// Light tracing and SPPM's photon pass build their light paths with the same walk, so both
 /// apply Veach's adjoint correction for shading normals (the photon pass used not to): on a
-/// diffuse bunny with interpolated normals they estimate the same transport.
+/// diffuse bunny with interpolated normals, and on an octahedron whose shading normals are 55°
+/// from its faces' (where leaving the correction out of one of them changes the light the
+/// floor gets from it by tens of percent), they estimate the same transport.
 #[test]
 fn light_tracing_and_sppm_agree_on_a_mesh_with_shading_normals() {
     let scene = scene("bunny-diffuse.xml");
     let size = (64, 48);
     let bunny = object_mask(&scene, size, Some("bunny"), &|_| true);
     let floor = object_mask(&scene, size, Some("floor"), &|_| true);
+    let octahedron = object_mask(&scene, size, Some("octahedron"), &|_| true);
     let lt = renders(&scene, None, Setup::new(Estimator::Light, 48, size), 0..8);
     let sppm = renders(
         &scene,
@@ -87,6 +90,11 @@ fn light_tracing_and_sppm_agree_on_a_mesh_with_shading_normals() {
                 "floor",
                 Estimate::window(&lt, &floor),
                 Estimate::window(&sppm, &floor),
+            ),
+            (
+                "octahedron",
+                Estimate::window(&lt, &octahedron),
+                Estimate::window(&sppm, &octahedron),
             ),
         ],
     );

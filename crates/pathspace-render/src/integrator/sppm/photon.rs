@@ -24,6 +24,8 @@ pub struct Photon<'a, 'b> {
     pub p: Vec3,
     /// Unit direction back towards where it came from.
     pub wi: Vec3,
+    /// Geometric normal where it landed.
+    pub ng: Vec3,
     /// Power arriving.
     pub power: Rgb,
     /// Segments from the light to here.
@@ -120,6 +122,7 @@ pub fn trace_photon<'a>(
             deposit(&Photon {
                 p: si.p,
                 wi: si.wo,
+                ng: si.ng,
                 power: arriving,
                 segments: depth,
                 state: walk.class.map(|c| c.state),
@@ -273,8 +276,13 @@ impl Sppm {
                                 continue;
                             }
                             let wl = vp.frame.to_local(ph.wi);
-                            // BSDF values themselves: eval includes |cos θi|.
-                            let inv_cos = 1.0 / wl.z.abs().max(1e-8);
+                            // Photons land per unit of geometric area (|cos_g θi| at their own
+                            // landing point), so radiance is Σ Φ f |cos_s θi| / |cos_g θi| /
+                            // (π r²): eval's |cos θi| is the shading one, divided by the
+                            // photon's geometric one. (Dividing by the shading cosine, as
+                            // pbrt-v4 does, drops |cos_s|/|cos_g|, which the light tracer's
+                            // adjoint correction keeps.)
+                            let inv_cos = 1.0 / ph.wi.dot(ph.ng).abs().max(1e-8);
                             let lobes = vp.bsdf.eval_lobes(vp.wo, wl, Mode::Radiance);
                             let mut f = lobes.total() * inv_cos;
                             // Proxies: each lobe's joined path is valid or not.
