@@ -45,18 +45,18 @@ pub struct RenderArgs {
     /// SPPM: estimate direct light by next-event estimation in the eye pass.
     #[arg(long)]
     pub nee: bool,
-    /// An edit document (`*.edits.json`) to render with (SPPM applies light-side retargets).
+    /// An edit document (`*.edits.json`) to render with.
     #[arg(long)]
     pub edits: Option<PathBuf>,
     /// Frame time in seconds at which the edits' keyframes are evaluated.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, conflicts_with_all = ["frame", "frames"])]
     pub time: f32,
     /// Render frame N of the sequence: time N / --fps, and frame N's own seed stream.
-    #[arg(long, conflicts_with = "frames")]
+    #[arg(long, conflicts_with = "frames", requires = "edits")]
     pub frame: Option<u32>,
     /// Render frames A through B (inclusive) to the output name, whose run of '#' becomes
     /// the zero-padded frame number (e.g. -o out_####.exr).
-    #[arg(long, value_parser = parse_frames)]
+    #[arg(long, value_parser = parse_frames, requires = "edits")]
     pub frames: Option<(u32, u32)>,
     /// Frames per second of --frame and --frames.
     #[arg(long, default_value_t = 24.0, value_parser = parse_fps)]
@@ -299,8 +299,18 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let frames = frames(&a)?;
     // Every frame's edits compile before anything renders.
     let mut edits = Vec::with_capacity(frames.len());
+    let mut warnings = std::collections::BTreeSet::new();
     for f in &frames {
-        edits.push(compile(f.time)?);
+        let e = compile(f.time)?;
+        if let Some(e) = &e {
+            warnings.extend(pathspace_render::coverage::unreachable_edits(
+                &rscene, e, estimator,
+            ));
+        }
+        edits.push(e);
+    }
+    for w in warnings {
+        eprintln!("warning: {w}");
     }
     let mut session = Session::new(
         rscene,

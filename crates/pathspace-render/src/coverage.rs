@@ -8,7 +8,10 @@
 //! | `sppm` | eye-side retargets behind a diffuse or glossy vertex (its eye pass stops at the first one) |
 //!
 //! The tests are automaton queries: an edit's filter reaches unreachable transport when, after
-//! the tokens that make a path unreachable, the filter can still match.
+//! the tokens that make a path unreachable, the filter can still match. Only retargets are
+//! reported (light-side ones for `pt` and `lt`, eye-side ones for `sppm`): they are what makes
+//! estimators disagree beyond their own coverage — with `pt`, the light tracer beside it renders
+//! moved delta-light caustics that `pt` cannot render unmoved, so a keyframed move pops.
 
 use crate::scene::RenderScene;
 use crate::session::Estimator;
@@ -116,33 +119,21 @@ pub fn unreachable_edits(
                     mask |= f.alive(Direction::FromEye, st) & !f.completed(Direction::FromEye, st);
                 }
             }
-            let eye_side: u64 = edits
-                .edits
-                .iter()
-                .enumerate()
-                .filter(|(_, (_, e))| {
-                    matches!(
-                        e,
-                        FrameEdit::Retarget {
-                            side: Side::Eye,
-                            ..
-                        }
-                    )
-                })
-                .fold(0, |m, (i, _)| m | 1 << i);
-            mask &= eye_side;
         }
     }
+    // Retargets are what make estimators disagree beyond their own coverage: the light tracer
+    // beside the path tracer renders moved paths it could not render unmoved (an animation
+    // pops), while the light of a colour edit is simply absent where the estimator has none.
+    let side = match estimator {
+        Estimator::Path | Estimator::Light => Side::Light,
+        Estimator::Sppm => Side::Eye,
+    };
     edits
         .edits
         .iter()
         .enumerate()
         .filter(|(i, (_, e))| {
-            mask >> i & 1 == 1
-                && !matches!(
-                    e,
-                    FrameEdit::LightLink { .. } | FrameEdit::ShadowLink { .. }
-                )
+            mask >> i & 1 == 1 && matches!(e, FrameEdit::Retarget { side: s, .. } if *s == side)
         })
         .map(|(_, (name, _))| {
             format!(
