@@ -146,17 +146,3 @@ pub struct Pattern {
     /// The tree.
     pub root: Node,
 }
-
-impl Pattern {
-    /// Whether alternative `alt` needs the implicit `L X*` in front (it does not begin with L).
-    pub fn needs_head(alt: &Node) -> bool {
-        alt.first_vertex()
-            .is_none_or(|v| v.kinds != KindSet::of(Kind::L))
-    }
-
-    /// Whether alternative `alt` needs the implicit `X* E` behind (it does not end with E).
-    pub fn needs_tail(alt: &Node) -> bool {
-        alt.last_vertex()
-            .is_none_or(|v| v.kinds != KindSet::of(Kind::E))
-    }
-}

@@ -2,6 +2,7 @@
 //! light path expressions (eye → light), parsed into one syntax tree and compiled to automata
 //! that step one vertex at a time.
 
+mod anchor;
 pub mod ast;
 pub mod error;
 mod grammar;

@@ -16,7 +16,15 @@
 //!
 //! `s` (straight, i.e. null scattering) is accepted and matches nothing: pathspace creates no
 //! vertices at index-matched boundaries.
+//!
+//! As in OSL, where every expression runs from the camera to a light, an alternative whose
+//! light end can be a light is read as ending there: a bare label (`... 'key'`), `.` or a set
+//! holding `L` at the end stands for the light (`L_key`, `L`), not for a scattering vertex
+//! somewhere before it; likewise an alternative whose camera end can be the camera starts
+//! there. An alternative whose light end cannot be a light (`C <R S 'mirror'>`) is a prefix
+//! filter, anchored like a Heckbert pattern.
 
+use crate::anchor::{begin_with, end_with};
 use crate::ast::{KindSet, Node, ObjectSet, Pattern, VertexPred};
 use crate::error::PatternError;
 use crate::grammar::{Cursor, Syntax, parse_all};
@@ -29,10 +37,18 @@ pub fn parse_lpe(input: &str, names: &Names) -> Result<Pattern, PatternError> {
         c: Cursor::new(input),
         names,
     };
-    let root = parse_all(&mut p, "an event, '|', ')' or a repetition")?;
-    Ok(Pattern {
-        root: root.reversed(),
-    })
+    let root = parse_all(&mut p, "an event, '|', ')' or a repetition")?.reversed();
+    let mut alts: Vec<Node> = root
+        .alternatives()
+        .into_iter()
+        .map(|alt| end_with(&begin_with(alt, Kind::L), Kind::E))
+        .collect();
+    let root = if alts.len() == 1 {
+        alts.pop().unwrap()
+    } else {
+        Node::Alt(alts)
+    };
+    Ok(Pattern { root })
 }
 
 struct Lpe<'a> {

@@ -1,9 +1,11 @@
 //! Thompson construction (Thompson 1968; as OSL's `lpexp` → NFA stage): a pattern becomes an
-//! automaton whose transitions test one vertex predicate. Anchoring is applied here: an
-//! alternative that does not begin with `L` gets `L X*` in front, one that does not end with
-//! `E` gets `X* E` behind. A *marker* state sits where the user's pattern ends and the
-//! implicit part begins: reaching it means the user's last vertex has just been matched.
+//! automaton whose transitions test one vertex predicate. Anchoring is applied here
+//! ([`crate::anchor`]): a match that does not begin with `L` gets `L X*` in front, one that
+//! does not end with `E` gets `X* E` behind. A *marker* state sits where the user's pattern
+//! ends and the implicit part begins: reaching it means the user's last vertex has just been
+//! matched.
 
+use crate::anchor::anchored;
 use crate::ast::{KindSet, Node, Pattern, VertexPred};
 use crate::error::PatternError;
 use crate::token::Kind;
@@ -93,39 +95,40 @@ impl Nfa {
             max: None,
         };
         for alt in p.root.alternatives() {
-            let (head, tail) = (Pattern::needs_head(alt), Pattern::needs_tail(alt));
-            // In reading order: the implicit part before the user's pattern, the pattern, then
-            // the implicit part after it, where the marker goes.
-            let (before, body, after) = match dir {
-                Direction::FromLight => (
-                    head.then(|| Node::Seq(vec![lights.clone(), any.clone()])),
-                    alt.clone(),
-                    tail.then(|| Node::Seq(vec![any.clone(), eye.clone()])),
-                ),
-                Direction::FromEye => (
-                    tail.then(|| Node::Seq(vec![eye.clone(), any.clone()])),
-                    alt.reversed(),
-                    head.then(|| Node::Seq(vec![any.clone(), lights.clone()])),
-                ),
-            };
-            let mut cur = start;
-            if let Some(b) = before {
-                let (s, e) = self.fragment(&b, f)?;
+            for a in anchored(alt) {
+                // In reading order: the implicit part before the user's pattern, the pattern,
+                // then the implicit part after it, where the marker goes.
+                let (before, body, after) = match dir {
+                    Direction::FromLight => (
+                        a.head.then(|| Node::Seq(vec![lights.clone(), any.clone()])),
+                        a.body,
+                        a.tail.then(|| Node::Seq(vec![any.clone(), eye.clone()])),
+                    ),
+                    Direction::FromEye => (
+                        a.tail.then(|| Node::Seq(vec![eye.clone(), any.clone()])),
+                        a.body.reversed(),
+                        a.head.then(|| Node::Seq(vec![any.clone(), lights.clone()])),
+                    ),
+                };
+                let mut cur = start;
+                if let Some(b) = before {
+                    let (s, e) = self.fragment(&b, f)?;
+                    self.states[cur as usize].eps.push(s);
+                    cur = e;
+                }
+                let (s, e) = self.fragment(&body, f)?;
                 self.states[cur as usize].eps.push(s);
-                cur = e;
+                let marker = self.new_state(f)?;
+                self.states[e as usize].eps.push(marker);
+                markers.push(marker);
+                cur = marker;
+                if let Some(a) = after {
+                    let (s, e) = self.fragment(&a, f)?;
+                    self.states[cur as usize].eps.push(s);
+                    cur = e;
+                }
+                self.states[cur as usize].eps.push(accept);
             }
-            let (s, e) = self.fragment(&body, f)?;
-            self.states[cur as usize].eps.push(s);
-            let marker = self.new_state(f)?;
-            self.states[e as usize].eps.push(marker);
-            markers.push(marker);
-            cur = marker;
-            if let Some(a) = after {
-                let (s, e) = self.fragment(&a, f)?;
-                self.states[cur as usize].eps.push(s);
-                cur = e;
-            }
-            self.states[cur as usize].eps.push(accept);
         }
         self.starts.push(start);
         self.accepts.push(accept);
@@ -141,6 +144,11 @@ impl Nfa {
                 let p = self.pred(v);
                 self.states[s as usize].step = Some((p, e));
                 Ok((s, e))
+            }
+            Node::Seq(items) if items.is_empty() => {
+                // The empty sequence (anchoring makes it for optional parts).
+                let s = self.new_state(f)?;
+                Ok((s, s))
             }
             Node::Seq(items) => {
                 let (s, mut e) = self.fragment(&items[0], f)?;

@@ -9,6 +9,8 @@ use pathspace_paths::{
     parse_lpe, print,
 };
 use proptest::prelude::*;
+
+mod common;
 use proptest::strategy::ValueTree;
 
 fn names() -> Names {
@@ -82,45 +84,66 @@ fn ends(n: &Node, path: &[Token], i: usize) -> Vec<usize> {
     out
 }
 
-fn anchored(alt: &Node) -> (Node, Node) {
-    let any = Node::Repeat {
-        node: Box::new(Node::Vertex(VertexPred::kinds(KindSet::X))),
-        min: 0,
-        max: None,
-    };
-    let mut head = vec![];
-    if Pattern::needs_head(alt) {
-        head.push(Node::Vertex(VertexPred::kinds(KindSet::of(Kind::L))));
-        head.push(any.clone());
+fn is_x(t: &Token) -> bool {
+    matches!(t.kind(), Kind::D | Kind::G | Kind::S)
+}
+
+/// DESIGN.md's anchoring, applied to a match `path[i..j]` of one alternative: a match that
+/// begins with an L vertex must start the path; any other match (the empty one too) must be
+/// preceded by exactly `L X*`.
+fn head_ok(path: &[Token], i: usize, j: usize) -> bool {
+    if j > i && path[i].kind() == Kind::L {
+        i == 0
+    } else {
+        i >= 1 && path[0].kind() == Kind::L && path[1..i].iter().all(is_x)
     }
-    head.push(alt.clone());
-    let mut full = head.clone();
-    if Pattern::needs_tail(alt) {
-        full.push(any);
-        full.push(Node::Vertex(VertexPred::kinds(KindSet::of(Kind::E))));
+}
+
+/// Likewise at the eye end: a match that ends with an E vertex must end the path; any other
+/// must be followed by exactly `X* E`.
+fn tail_ok(path: &[Token], i: usize, j: usize) -> bool {
+    let n = path.len();
+    if j > i && path[j - 1].kind() == Kind::E {
+        j == n
+    } else {
+        j < n && path[n - 1].kind() == Kind::E && path[j..n - 1].iter().all(is_x)
     }
-    (Node::Seq(head), Node::Seq(full))
+}
+
+fn alternatives(n: &Node) -> Vec<&Node> {
+    match n {
+        Node::Alt(v) => v.iter().collect(),
+        n => vec![n],
+    }
 }
 
 fn reference_matches(p: &Pattern, path: &[Token]) -> bool {
-    p.root
-        .alternatives()
-        .iter()
-        .any(|alt| ends(&anchored(alt).1, path, 0).contains(&path.len()))
+    alternatives(&p.root).iter().any(|alt| {
+        (0..=path.len()).any(|i| {
+            ends(alt, path, i)
+                .into_iter()
+                .any(|j| head_ok(path, i, j) && tail_ok(path, i, j))
+        })
+    })
 }
 
-/// Whether the user's pattern (with its implicit head) ends exactly after `path[..k]`.
+/// Whether a match of the user's pattern, properly headed, ends exactly after `path[..k]`.
 fn reference_completed(p: &Pattern, path: &[Token], k: usize) -> bool {
-    p.root
-        .alternatives()
+    alternatives(&p.root)
         .iter()
-        .any(|alt| ends(&anchored(alt).0, path, 0).contains(&k))
+        .any(|alt| (0..=k).any(|i| ends(alt, path, i).contains(&k) && head_ok(path, i, k)))
 }
 
 // ---------- generators ----------
 
-fn vertex_strategy() -> impl Strategy<Value = VertexPred> {
-    let kinds = prop_oneof![
+/// Vertex predicates; `mixed` adds kind sets that only OSL expressions make (`.` and bare
+/// labels: a light, the eye or a scattering vertex), which the Heckbert printer spells as
+/// groups.
+fn vertex_strategy(mixed: bool) -> impl Strategy<Value = VertexPred> {
+    let every = KindSet::ANY;
+    let l_or_d = KindSet(KindSet::of(Kind::L).0 | KindSet::of(Kind::D).0);
+    let e_or_s = KindSet(KindSet::of(Kind::E).0 | KindSet::of(Kind::S).0);
+    let plain = prop_oneof![
         Just(KindSet::of(Kind::L)),
         Just(KindSet::of(Kind::E)),
         Just(KindSet::of(Kind::D)),
@@ -130,6 +153,11 @@ fn vertex_strategy() -> impl Strategy<Value = VertexPred> {
         Just(KindSet(KindSet::of(Kind::D).0 | KindSet::of(Kind::G).0)),
         Just(KindSet(KindSet::of(Kind::G).0 | KindSet::of(Kind::S).0)),
     ];
+    let kinds = if mixed {
+        prop_oneof![6 => plain, 1 => Just(every), 1 => Just(l_or_d), 1 => Just(e_or_s)].boxed()
+    } else {
+        plain.boxed()
+    };
     let event = prop_oneof![3 => Just(None), 1 => Just(Some(Event::R)), 1 => Just(Some(Event::T))];
     let object = prop_oneof![3 => Just(None), 2 => (0u32..5, any::<bool>()).prop_map(|(i, n)| Some(ObjectSet { ids: vec![i], negated: n }))];
     let region = prop_oneof![4 => Just(None), 1 => (0u32..2).prop_map(Some)];
@@ -141,8 +169,8 @@ fn vertex_strategy() -> impl Strategy<Value = VertexPred> {
     })
 }
 
-fn node_strategy() -> impl Strategy<Value = Node> {
-    vertex_strategy()
+fn node_strategy(mixed: bool) -> impl Strategy<Value = Node> {
+    vertex_strategy(mixed)
         .prop_map(Node::Vertex)
         .prop_recursive(3, 12, 3, |inner| {
             prop_oneof![
@@ -204,7 +232,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
 
     #[test]
-    fn printing_round_trips(root in node_strategy()) {
+    fn printing_round_trips(root in node_strategy(false)) {
         let n = names();
         let p = Pattern { root };
         let text = print(&p, &n);
@@ -213,7 +241,7 @@ proptest! {
     }
 
     #[test]
-    fn compiled_matcher_agrees_with_backtracking_reference(root in node_strategy(), paths in prop::collection::vec(path_strategy(), 1..6)) {
+    fn compiled_matcher_agrees_with_backtracking_reference(root in node_strategy(true), paths in prop::collection::vec(path_strategy(), 1..6)) {
         let p = Pattern { root };
         let set = match FilterSet::compile(std::slice::from_ref(&p)) {
             Ok(s) => s,
@@ -237,9 +265,14 @@ proptest! {
     }
 
     #[test]
-    fn a_set_steps_like_its_members(roots in prop::collection::vec(node_strategy(), 2..5), path in path_strategy()) {
+    fn a_set_steps_like_its_members(roots in prop::collection::vec(node_strategy(true), 2..5), path in path_strategy()) {
         let patterns: Vec<Pattern> = roots.into_iter().map(|root| Pattern { root }).collect();
-        let Ok(set) = FilterSet::compile(&patterns) else { return Ok(()) };
+        let set = match FilterSet::compile(&patterns) {
+            Ok(s) => s,
+            // The one documented way for a valid pattern set to fail to compile.
+            Err(PatternError::TooComplex(_)) => return Ok(()),
+            Err(e) => return Err(TestCaseError::fail(e.to_string())),
+        };
         let s = *run(&set, Direction::FromLight, &path).last().unwrap();
         for (i, p) in patterns.iter().enumerate() {
             prop_assert_eq!(set.matched(Direction::FromLight, s) >> i & 1 == 1, reference_matches(p, &path));
@@ -266,31 +299,71 @@ proptest! {
 }
 
 #[test]
-fn equivalent_heckbert_and_lpe_pairs_agree_on_random_paths() {
+fn equivalent_heckbert_and_lpe_pairs_agree_on_hand_written_paths() {
     let n = names();
-    let pairs = [
-        ("L S+ D E", "CD S+ L"),
-        ("L D E", "C D L"),
-        ("L X* S^R_mirror E", "C <R S 'mirror'> .* L"),
-        ("L [DG]^R+ E", "C <R [DG]>+ L"),
+    // (Heckbert, LPE, paths both match, paths neither matches), from the tables of
+    // docs/path-notation.md. The non-matching paths each miss by one detail.
+    let pairs: &[(&str, &str, &[&str], &[&str])] = &[
+        (
+            "L S+ D E",
+            "CD S+ L",
+            &["L_key S D E", "L S^T_glass S^T_glass D^R_floor E"],
+            &["L D E", "L S S G E", "L S D D E", "L S D"],
+        ),
+        (
+            "L D E",
+            "C D L",
+            &["L_key D_floor E", "L D^T E"],
+            &["L G E", "L D D E", "L E"],
+        ),
+        (
+            // `.` is any event, lights and the eye included: the Heckbert side says so too.
+            "L (L|E|X)* S^R_mirror E",
+            "C <R S 'mirror'> .* L",
+            &[
+                "L S^R_mirror E",
+                "L D_floor G S^R_mirror E",
+                // Not a path an integrator makes, but a token sequence `.` accepts.
+                "L L S^R_mirror E",
+            ],
+            &["L S^T_mirror E", "L S^R_glass E", "L S^R_mirror D E"],
+        ),
+        (
+            "L [DG]^R+ E",
+            "C <R [DG]>+ L",
+            &["L D E", "L G^R D^R G^R E"],
+            &["L D^T E", "L S E", "L D S D E", "L E"],
+        ),
         (
             "L_key S^T_glass S^T_glass D E",
             "C D <T S 'glass'> <T S 'glass'> 'key'",
+            &["L_key S^T_glass S^T_glass D_floor E"],
+            &[
+                "L_mirror S^T_glass S^T_glass D E",
+                "L_key S^T_glass D E",
+                "L_key S^R_glass S^T_glass D E",
+                "L_key S^T_glass S^T_glass D D E",
+                // The label is the light, not a scattering vertex after it.
+                "L D_key S^T_glass S^T_glass D E",
+            ],
         ),
-        ("L X{2,3} E", "C [DGS]{2,3} L"),
+        (
+            "L X{2,3} E",
+            "C [DGS]{2,3} L",
+            &["L D S E", "L G G D E"],
+            &["L D E", "L D D D D E", "L D L E"],
+        ),
     ];
-    let mut runner = proptest::test_runner::TestRunner::deterministic();
-    for (h, l) in pairs {
+    for (h, l, yes, no) in pairs {
         let a = parse(h, &n).unwrap();
         let b = parse_lpe(l, &n).unwrap();
         let set = FilterSet::compile(&[a, b]).unwrap();
-        for _ in 0..2000 {
-            let path = path_strategy().new_tree(&mut runner).unwrap().current();
-            assert_eq!(
-                set.matches(&path, 0),
-                set.matches(&path, 1),
-                "{h} vs {l} on {path:?}"
-            );
+        for (paths, expected) in [(*yes, true), (*no, false)] {
+            for text in paths {
+                let p = common::path(text, &n);
+                assert_eq!(set.matches(&p, 0), expected, "{h} on {text}");
+                assert_eq!(set.matches(&p, 1), expected, "{l} on {text}");
+            }
         }
     }
 }
