@@ -1,14 +1,33 @@
 //! Hand-written paths for tests, read without the crate's parser: whitespace-separated vertex
 //! tokens, light first, each a kind letter, an optional `^R` / `^T` and an optional `_name`
-//! (an object name of the given table, or a decimal id). Scattering vertices without an event
-//! are reflections; lights and the eye have none.
+//! (an object name of the given table, or a decimal id), then optionally `@R` for each named
+//! region it lies in. Scattering vertices without an event are reflections; lights and the
+//! eye have none.
 
 use pathspace_paths::{Event, Kind, NO_OBJECT, Names, Token};
 
 /// The tokens of `text`, e.g. `"L_key S^T_glass S^T_glass D_floor E"`.
+#[allow(dead_code)]
 pub fn path(text: &str, names: &Names) -> Vec<Token> {
+    path_in_regions(text, names)
+        .into_iter()
+        .map(|(t, _)| t)
+        .collect()
+}
+
+/// The tokens of `text` with the regions each lies in, e.g. `"L D_floor@P E"`.
+pub fn path_in_regions(text: &str, names: &Names) -> Vec<(Token, Vec<u32>)> {
     text.split_whitespace()
         .map(|v| {
+            let mut parts = v.split('@');
+            let v = parts.next().unwrap();
+            let regions: Vec<u32> = parts
+                .map(|r| {
+                    names
+                        .region(r)
+                        .unwrap_or_else(|| panic!("unknown region {r} in {text}"))
+                })
+                .collect();
             let (head, object) = match v.split_once('_') {
                 Some((h, o)) => (
                     h,
@@ -34,7 +53,7 @@ pub fn path(text: &str, names: &Names) -> Vec<Token> {
                 ("", _) => Event::R,
                 _ => panic!("bad event in {v} of {text}"),
             };
-            Token::new(kind, event, object)
+            (Token::new(kind, event, object), regions)
         })
         .collect()
 }
