@@ -14,6 +14,16 @@ pub enum PatternError {
         /// What would have been accepted.
         expected: String,
     },
+    /// A syntax error whose likely cause is known: what to write instead.
+    #[error("{hint} (column {column}, found {found})")]
+    Hint {
+        /// 1-based byte column.
+        column: usize,
+        /// What was there.
+        found: String,
+        /// What was probably meant, with an example of the right spelling.
+        hint: String,
+    },
     /// A name that the tables do not know.
     #[error("unknown {what} '{name}' at column {column}{}", suggestion(.suggestions))]
     UnknownName {
@@ -46,6 +56,16 @@ fn suggestion(s: &[String]) -> String {
 }
 
 impl PatternError {
+    /// A syntax error at byte offset `pos` of `input` where `found` was written and `hint`
+    /// says what to write instead.
+    pub(crate) fn hint(pos: usize, found: &str, hint: impl Into<String>) -> Self {
+        PatternError::Hint {
+            column: pos + 1,
+            found: found.to_string(),
+            hint: hint.into(),
+        }
+    }
+
     /// A syntax error at byte offset `pos` of `input`.
     pub(crate) fn syntax(input: &str, pos: usize, expected: impl Into<String>) -> Self {
         let found = match input[pos.min(input.len())..].chars().next() {

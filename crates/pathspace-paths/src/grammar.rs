@@ -3,6 +3,7 @@
 
 use crate::ast::Node;
 use crate::error::PatternError;
+use crate::parse::is_name_char;
 
 /// Deepest nesting of parentheses accepted (keeps recursion bounded on hostile input).
 pub const MAX_NESTING: usize = 64;
@@ -44,6 +45,41 @@ impl<'a> Cursor<'a> {
     /// A syntax error at the cursor.
     pub fn err(&self, expected: &str) -> PatternError {
         PatternError::syntax(self.s, self.pos, expected)
+    }
+
+    /// The name-like word (letters, digits, `_`, `-`, `.`) that holds byte `pos`: its start
+    /// and text.
+    pub fn word_around(&self, pos: usize) -> (usize, &'a str) {
+        let b = self.s.as_bytes();
+        let mut start = pos;
+        while start > 0 && is_name_char(b[start - 1]) {
+            start -= 1;
+        }
+        let mut end = pos;
+        while end < b.len() && is_name_char(b[end]) {
+            end += 1;
+        }
+        (start, &self.s[start..end])
+    }
+
+    /// The text in quotes (single or double) that opens at byte `pos`, up to its closing
+    /// quote or the end.
+    pub fn quoted_at(&self, pos: usize) -> Option<&'a str> {
+        let q = *self.s.as_bytes().get(pos)?;
+        if q != b'\'' && q != b'"' {
+            return None;
+        }
+        let rest = &self.s[pos + 1..];
+        Some(&rest[..rest.find(q as char).unwrap_or(rest.len())])
+    }
+
+    /// The last character before byte `pos` that is not whitespace.
+    pub fn previous(&self, pos: usize) -> Option<u8> {
+        self.s.as_bytes()[..pos.min(self.s.len())]
+            .iter()
+            .rev()
+            .copied()
+            .find(|c| !c.is_ascii_whitespace())
     }
 
     fn number(&mut self) -> Result<u32, PatternError> {

@@ -29,6 +29,7 @@ use crate::ast::{KindSet, Node, ObjectSet, Pattern, VertexPred};
 use crate::error::PatternError;
 use crate::grammar::{Cursor, Syntax, parse_all};
 use crate::names::Names;
+use crate::parse::is_name_char;
 use crate::token::{Event, Kind};
 
 /// Parse an OSL light path expression into a light → eye pattern.
@@ -70,14 +71,25 @@ impl<'a> Syntax<'a> for Lpe<'a> {
 
 const NOTHING: KindSet = KindSet(0);
 
+/// Whether `rest` begins with a one-letter event on its own (the next event, after an event in
+/// angle brackets that lacks its '>').
+fn is_event_letter(rest: &str) -> bool {
+    let b = rest.as_bytes();
+    matches!(
+        b.first(),
+        Some(b'C' | b'L' | b'O' | b'B' | b'D' | b'G' | b'S' | b's' | b'R' | b'T')
+    ) && !b.get(1).copied().is_some_and(is_name_char)
+}
+
 impl Lpe<'_> {
     fn atom(&mut self) -> Result<Node, PatternError> {
         match self.c.peek() {
             Some(b'<') => {
+                let open = self.c.pos;
                 self.c.pos += 1;
                 let v = self.event_body()?;
                 if self.c.peek() != Some(b'>') {
-                    return Err(self.c.err("'>' closing the event, or another 'label'"));
+                    return Err(self.unclosed_event(open));
                 }
                 self.c.pos += 1;
                 Ok(Node::Vertex(v))
@@ -131,7 +143,7 @@ impl Lpe<'_> {
             self.c.pos += 1;
         }
         if self.c.peek() != Some(b'\'') {
-            return Err(self.c.err("a closing quote"));
+            return Err(self.c.err("the ' closing the label"));
         }
         let name = self.c.s[start..self.c.pos].to_string();
         self.c.pos += 1;
@@ -182,14 +194,114 @@ impl Lpe<'_> {
                     ..VertexPred::kinds(KindSet::ANY)
                 });
             }
-            _ => {
-                return Err(self.c.err(
-                    "an event (C, L, O, B, D, G, S, s, R, T, '.', '<', '[', a 'label' or '(')",
-                ));
-            }
+            _ => return Err(self.not_an_event(self.c.pos)),
         };
         self.c.pos += 1;
         Ok(v)
+    }
+
+    /// The error for what stands at `pos` where an event should begin, with a hint where the
+    /// mistake is a familiar one (an unquoted object name, Heckbert spellings).
+    fn not_an_event(&self, pos: usize) -> PatternError {
+        let expected = "an event (C, L, O, B, D, G, S, s, R, T, '.', '<', '[', a 'label' or '(')";
+        let b = self.c.s.as_bytes();
+        match b.get(pos).copied() {
+            Some(b'"') => {
+                let w = self.c.quoted_at(pos).unwrap_or_default();
+                PatternError::hint(
+                    pos,
+                    &format!("\"{w}\""),
+                    format!("labels in LPEs are written in single quotes: '{w}'"),
+                )
+            }
+            Some(b'_') => {
+                let name: String = b[pos + 1..]
+                    .iter()
+                    .take_while(|c| is_name_char(**c))
+                    .map(|&c| c as char)
+                    .collect();
+                let event = match self.c.previous(pos) {
+                    Some(c @ (b'D' | b'G' | b'S')) => format!("<. {} '{name}'>", c as char),
+                    Some(c @ (b'R' | b'T')) => format!("<{} . '{name}'>", c as char),
+                    Some(c @ (b'L' | b'C' | b'O' | b'B')) => format!("<{} '{name}'>", c as char),
+                    _ => format!("'{name}'"),
+                };
+                PatternError::hint(
+                    pos,
+                    &format!("_{name}"),
+                    format!("objects in LPEs are labels in single quotes: {event}"),
+                )
+            }
+            Some(b'^') => {
+                let event = match (self.c.previous(pos), b.get(pos + 1)) {
+                    (Some(k @ (b'D' | b'G' | b'S')), Some(e @ (b'R' | b'T'))) => {
+                        format!(": <{} {}>", *e as char, k as char)
+                    }
+                    _ => String::new(),
+                };
+                PatternError::hint(
+                    pos,
+                    "'^'",
+                    format!("events in LPEs are written in angle brackets{event}"),
+                )
+            }
+            Some(c) if c.is_ascii_alphanumeric() => {
+                let (start, word) = self.c.word_around(pos);
+                let hint = match word {
+                    "E" => "LPEs write the camera as C (E is the eye of Heckbert patterns)".into(),
+                    "X" => {
+                        "LPEs write any scattering event as [DGS] (X is Heckbert notation)".into()
+                    }
+                    w => format!("object names in LPEs are written in single quotes: '{w}'"),
+                };
+                PatternError::hint(start, word, hint)
+            }
+            _ => PatternError::syntax(self.c.s, pos, expected),
+        }
+    }
+
+    /// The error for an event in angle brackets, opened at `open`, that does not close at the
+    /// cursor.
+    fn unclosed_event(&self, open: usize) -> PatternError {
+        let pos = self.c.pos;
+        let b = self.c.s.as_bytes();
+        match b.get(pos).copied() {
+            Some(c) if c.is_ascii_alphanumeric() && !is_event_letter(&self.c.s[pos..]) => {
+                let word: String = b[pos..]
+                    .iter()
+                    .take_while(|c| is_name_char(**c))
+                    .map(|&c| c as char)
+                    .collect();
+                PatternError::hint(
+                    pos,
+                    &word,
+                    format!("object names in LPEs are written in single quotes: '{word}'"),
+                )
+            }
+            Some(b'"') => {
+                let w = self.c.quoted_at(pos).unwrap_or_default();
+                PatternError::hint(
+                    pos,
+                    &format!("\"{w}\""),
+                    format!("labels in LPEs are written in single quotes: '{w}'"),
+                )
+            }
+            Some(c @ (b'*' | b'+' | b'?' | b'{')) => {
+                let body = self.c.s[open..pos].trim_end();
+                let op = if c == b'{' {
+                    let rest = &self.c.s[pos..];
+                    &rest[..rest.find('}').map_or(rest.len(), |i| i + 1)]
+                } else {
+                    &self.c.s[pos..pos + 1]
+                };
+                PatternError::hint(
+                    pos,
+                    &format!("'{}'", c as char),
+                    format!("repetitions go after the event's closing '>': {body}>{op}"),
+                )
+            }
+            _ => self.c.err("'>' closing the event, or another 'label'"),
+        }
     }
 
     /// `[...]` or `[^...]` of letters from `allowed`, at the '['; returns them and the negation.
@@ -242,6 +354,26 @@ impl Lpe<'_> {
             },
             Some(b'L' | b'C' | b'O' | b'B') => self.single_event()?,
             Some(b'.') => VertexPred::kinds(KindSet::ANY),
+            Some(c @ (b'D' | b'G' | b'S' | b's')) => {
+                return Err(PatternError::hint(
+                    self.c.pos,
+                    &(c as char).to_string(),
+                    format!(
+                        "an event in angle brackets starts with its type, R, T or '.': <. {}>",
+                        c as char
+                    ),
+                ));
+            }
+            Some(b'\'') => {
+                let label = self.c.quoted_at(self.c.pos).unwrap_or_default();
+                return Err(PatternError::hint(
+                    self.c.pos,
+                    &format!("'{label}'"),
+                    format!(
+                        "an event in angle brackets starts with its type and scattering: <. . '{label}'>, or write the label alone: '{label}'"
+                    ),
+                ));
+            }
             _ => return Err(self.c.err("an event type (R, T, L, C, O, B or '.')")),
         };
         // R, T and '.' were only peeked at; sets and C/L/O/B consumed themselves.
@@ -292,5 +424,102 @@ impl Lpe<'_> {
                 _ => return Ok(v),
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names() -> Names {
+        Names::new(
+            vec![
+                "key".into(),
+                "glass".into(),
+                "floor".into(),
+                "red wall".into(),
+            ],
+            vec![],
+        )
+    }
+
+    fn err(s: &str) -> String {
+        parse_lpe(s, &names()).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn errors_say_that_labels_are_quoted() {
+        // The tracker's case: an unquoted name inside an event read as "expected '>'".
+        assert_eq!(
+            err("C <R D floor> L"),
+            "object names in LPEs are written in single quotes: 'floor' (column 8, found floor)"
+        );
+        assert_eq!(
+            err("C <R floor> L"),
+            "object names in LPEs are written in single quotes: 'floor' (column 6, found floor)"
+        );
+        // As an event of its own; the column is the name's start even when it begins with
+        // an event letter.
+        assert_eq!(
+            err("C D S+ key"),
+            "object names in LPEs are written in single quotes: 'key' (column 8, found key)"
+        );
+        assert_eq!(
+            err("C D Lamp"),
+            "object names in LPEs are written in single quotes: 'Lamp' (column 5, found Lamp)"
+        );
+        assert_eq!(
+            err("C <R D \"floor\"> L"),
+            "labels in LPEs are written in single quotes: 'floor' (column 8, found \"floor\")"
+        );
+    }
+
+    #[test]
+    fn errors_translate_heckbert_spellings() {
+        assert_eq!(
+            err("C D_floor L"),
+            "objects in LPEs are labels in single quotes: <. D 'floor'> (column 4, found _floor)"
+        );
+        assert_eq!(
+            err("C D^R L"),
+            "events in LPEs are written in angle brackets: <R D> (column 4, found '^')"
+        );
+        assert_eq!(
+            err("C D E"),
+            "LPEs write the camera as C (E is the eye of Heckbert patterns) (column 5, found E)"
+        );
+        assert_eq!(
+            err("C X+ L"),
+            "LPEs write any scattering event as [DGS] (X is Heckbert notation) (column 3, found X)"
+        );
+    }
+
+    #[test]
+    fn errors_inside_angle_brackets() {
+        assert_eq!(
+            err("C <D> L"),
+            "an event in angle brackets starts with its type, R, T or '.': <. D> (column 4, found D)"
+        );
+        assert_eq!(
+            err("C <R D+> L"),
+            "repetitions go after the event's closing '>': <R D>+ (column 7, found '+')"
+        );
+        assert_eq!(
+            err("C <T S{2}> L"),
+            "repetitions go after the event's closing '>': <T S>{2} (column 7, found '{')"
+        );
+        // A forgotten '>' before the next event is not mistaken for a name.
+        assert_eq!(
+            err("C <R D 'floor' L"),
+            "expected '>' closing the event, or another 'label' at column 16, found 'L'"
+        );
+        assert_eq!(
+            err("C 'floor L"),
+            "expected the ' closing the label at column 11, found the end of the expression"
+        );
+        assert_eq!(
+            err("C <R D 'flor'> L"),
+            "unknown object 'flor' at column 9 (did you mean 'floor'?)"
+        );
     }
 }

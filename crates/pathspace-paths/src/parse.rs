@@ -36,6 +36,15 @@ pub(crate) fn is_name_char(c: u8) -> bool {
     c.is_ascii_alphanumeric() || matches!(c, b'_' | b'-' | b'.')
 }
 
+/// A name as written after '_': bare when it can be, else in braces.
+fn braced(name: &str) -> String {
+    if !name.is_empty() && name.bytes().all(is_name_char) {
+        name.to_string()
+    } else {
+        format!("{{{name}}}")
+    }
+}
+
 struct Parser<'a> {
     c: Cursor<'a>,
     names: &'a Names,
@@ -91,7 +100,7 @@ impl Parser<'_> {
                 }
                 KindSet(set)
             }
-            _ => return Err(self.c.err("a vertex kind (L, E, D, G, S, X)")),
+            _ => return Err(self.not_a_vertex(self.c.pos)),
         };
         self.c.pos += 1;
         let mut v = VertexPred::kinds(kinds);
@@ -100,6 +109,16 @@ impl Parser<'_> {
             v.event = Some(match self.c.peek() {
                 Some(b'R') => Event::R,
                 Some(b'T') => Event::T,
+                Some(c @ (b'r' | b't')) => {
+                    return Err(PatternError::hint(
+                        self.c.pos,
+                        &(c as char).to_string(),
+                        format!(
+                            "events are capital letters: ^{}",
+                            c.to_ascii_uppercase() as char
+                        ),
+                    ));
+                }
                 _ => return Err(self.c.err("R or T after '^'")),
             });
             self.c.pos += 1;
@@ -124,6 +143,58 @@ impl Parser<'_> {
             );
         }
         Ok(v)
+    }
+
+    /// The error for what stands at `pos` where a vertex should begin, with a hint where the
+    /// mistake is a familiar one (LPE spellings, object names without '_').
+    fn not_a_vertex(&self, pos: usize) -> PatternError {
+        let s = self.c.s;
+        let b = s.as_bytes();
+        // The vertex just before, when the mistake is about its object.
+        let vertex = match self.c.previous(pos) {
+            Some(k @ (b'L' | b'E' | b'D' | b'G' | b'S' | b'X')) => (k as char).to_string(),
+            _ => String::new(),
+        };
+        match b.get(pos).copied() {
+            Some(b'\'' | b'"') => {
+                let name = self.c.quoted_at(pos).unwrap_or_default();
+                let q = b[pos] as char;
+                PatternError::hint(
+                    pos,
+                    &format!("{q}{name}{q}"),
+                    format!(
+                        "object names in Heckbert patterns follow their vertex after '_', without quotes: {vertex}_{}",
+                        braced(name)
+                    ),
+                )
+            }
+            Some(b'<') => PatternError::hint(
+                pos,
+                "'<'",
+                "events in angle brackets are LPE syntax: Heckbert patterns write <R D 'floor'> as D^R_floor",
+            ),
+            Some(b'.') => PatternError::hint(
+                pos,
+                "'.'",
+                "Heckbert patterns write any scattering vertex as X ('.' is LPE syntax)",
+            ),
+            Some(c) if c.is_ascii_alphanumeric() => {
+                let word: String = b[pos..]
+                    .iter()
+                    .take_while(|c| is_name_char(**c))
+                    .map(|&c| c as char)
+                    .collect();
+                let hint = match word.as_str() {
+                    "C" => "Heckbert patterns write the eye as E (C is the camera of LPEs)".into(),
+                    w @ ("l" | "e" | "d" | "g" | "s" | "x") => {
+                        format!("vertex kinds are capital letters: {}", w.to_uppercase())
+                    }
+                    w => format!("object names follow their vertex after '_': {vertex}_{w}"),
+                };
+                PatternError::hint(pos, &word, hint)
+            }
+            _ => self.c.err("a vertex kind (L, E, D, G, S, X)"),
+        }
     }
 
     fn bare_name(&mut self, expected: &str) -> Result<String, PatternError> {
@@ -165,9 +236,59 @@ impl Parser<'_> {
             }
             name
         } else {
-            self.bare_name("an object name or id after '_'")?
+            if let Some(q) = self.c.quoted_at(self.c.pos) {
+                let quote = self.c.s.as_bytes()[self.c.pos] as char;
+                return Err(PatternError::hint(
+                    self.c.pos,
+                    &format!("{quote}{q}{quote}"),
+                    format!("object names after '_' take no quotes: _{}", braced(q)),
+                ));
+            }
+            let name = self.bare_name("an object name or id after '_'")?;
+            return self
+                .names
+                .object_set(&name, start + 1)
+                .map_err(|e| self.name_with_spaces(start, &name).unwrap_or(e));
         };
         self.names.object_set(&name, start + 1)
+    }
+
+    /// When an unknown bare name at `start` and the words after it form a known name with
+    /// spaces, the error that says to put it in braces.
+    fn name_with_spaces(&self, start: usize, name: &str) -> Option<PatternError> {
+        let b = self.c.s.as_bytes();
+        let mut end = start + name.len();
+        let mut candidate = name.to_string();
+        for _ in 0..4 {
+            if b.get(end) != Some(&b' ') {
+                return None;
+            }
+            let word: String = b[end + 1..]
+                .iter()
+                .take_while(|c| is_name_char(**c))
+                .map(|&c| c as char)
+                .collect();
+            if word.is_empty() {
+                return None;
+            }
+            candidate = format!("{candidate} {word}");
+            end += 1 + word.len();
+            // An unknown name is an error only when the table is not permissive, so looking
+            // the candidate up does not invent it.
+            if self.names.object(&candidate).is_some() {
+                // The vertex as written up to the name: `D_`, `D^R_!`.
+                let before = &self.c.s[..start];
+                let vertex = &before[before
+                    .rfind(|c: char| c.is_ascii_whitespace() || "()|".contains(c))
+                    .map_or(0, |i| i + 1)..];
+                return Some(PatternError::hint(
+                    start,
+                    &candidate,
+                    format!("names with spaces go in braces: {vertex}{{{candidate}}}"),
+                ));
+            }
+        }
+        None
     }
 }
 
@@ -224,6 +345,49 @@ mod tests {
         assert!(parse("L D{3,1}", &names()).is_err());
         assert!(parse("", &names()).is_err());
         assert!(parse("L [^DGS]", &names()).is_err());
+    }
+
+    #[test]
+    fn errors_hint_at_familiar_mistakes() {
+        let err = |s: &str| parse(s, &names()).unwrap_err().to_string();
+        assert_eq!(
+            err("L D floor E"),
+            "object names follow their vertex after '_': D_floor (column 5, found floor)"
+        );
+        assert_eq!(
+            err("L D 'floor' E"),
+            "object names in Heckbert patterns follow their vertex after '_', without quotes: D_floor (column 5, found 'floor')"
+        );
+        assert_eq!(
+            err("L D_'red wall' E"),
+            "object names after '_' take no quotes: _{red wall} (column 5, found 'red wall')"
+        );
+        assert_eq!(
+            err("L D_red wall E"),
+            "names with spaces go in braces: D_{red wall} (column 5, found red wall)"
+        );
+        assert_eq!(
+            err("C D L"),
+            "Heckbert patterns write the eye as E (C is the camera of LPEs) (column 1, found C)"
+        );
+        assert_eq!(
+            err("L <R D> E"),
+            "events in angle brackets are LPE syntax: Heckbert patterns write <R D 'floor'> as D^R_floor (column 3, found '<')"
+        );
+        assert_eq!(
+            err("L . E"),
+            "Heckbert patterns write any scattering vertex as X ('.' is LPE syntax) (column 3, found '.')"
+        );
+        assert_eq!(
+            err("L d E"),
+            "vertex kinds are capital letters: D (column 3, found d)"
+        );
+        assert_eq!(
+            err("L D^t E"),
+            "events are capital letters: ^T (column 5, found t)"
+        );
+        // An unknown name that no following words complete is still an unknown name.
+        assert!(err("L D_red E").starts_with("unknown object 'red' at column 5"));
     }
 
     #[test]
