@@ -276,7 +276,7 @@ fn expr_prints_canonical_form_description_states_and_matches() {
     );
     assert_eq!(
         v["description"],
-        "caustic through Glass Bunny from Key Spot onto Floor"
+        "caustic from Key Spot through Glass Bunny (2 refractions) onto diffuse Floor"
     );
     assert!(v["states"].as_u64().unwrap() > 2);
     assert_eq!(v["matches"], true);
@@ -685,4 +685,53 @@ fn frame_sequences_render_each_frame_reproducibly() {
         stderr(&o)
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn expr_matches_the_documented_lpe_with_a_trailing_light_label() {
+    // docs/path-notation.md's form: the bare label at the light end is the light.
+    let expr = |lpe: &str, path: &str| {
+        let o = bin()
+            .args([
+                "expr", lpe, "--syntax", "lpe", "--json", "--path", path, "--scene",
+            ])
+            .arg(workspace().join("scenes/caustic-box.xml"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let caustic = "L_key_spot S^T_glass_bunny S^T_glass_bunny D^R_floor E";
+    let v = expr("C <R D 'floor'> <T S 'glass_bunny'>{2} 'key_spot'", caustic);
+    assert_eq!(v["matches"], true);
+    assert_eq!(v["canonical"], "L_key_spot S^T_glass_bunny{2} D^R_floor E");
+    assert_eq!(
+        v["description"],
+        "caustic from Key Spot through Glass Bunny (2 refractions) onto diffuse Floor"
+    );
+    // The same with the light spelt out, and the label form on a path through the sphere.
+    let v = expr(
+        "C <R D 'floor'> <T S 'glass_bunny'>{2} <L 'key_spot'>",
+        caustic,
+    );
+    assert_eq!(v["matches"], true);
+    let v = expr(
+        "C <R D 'floor'> <T S 'glass_bunny'>{2} 'key_spot'",
+        "L_key_spot S^T_glass_sphere S^T_glass_sphere D^R_floor E",
+    );
+    assert_eq!(v["matches"], false);
+}
+
+#[test]
+fn expr_errors_say_that_lpe_labels_are_quoted() {
+    let o = bin()
+        .args(["expr", "C <R D floor> L", "--syntax", "lpe", "--scene"])
+        .arg(workspace().join("scenes/caustic-box.xml"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert_eq!(
+        stderr(&o).trim(),
+        "error: object names in LPEs are written in single quotes: 'floor' (column 8, found floor)"
+    );
 }

@@ -124,8 +124,25 @@ impl Parser<'_> {
             self.c.pos += 1;
         }
         if self.c.peek() == Some(b'_') {
+            let underscore = self.c.pos;
             self.c.pos += 1;
             v.object = Some(self.object()?);
+            if self.c.peek() == Some(b'^') && v.event.is_none() {
+                let s = self.c.s;
+                let event = s[self.c.pos..].chars().take(2).collect::<String>();
+                let kind = &s[..underscore];
+                let kind = &kind[kind
+                    .rfind(|c: char| c.is_ascii_whitespace() || "()|".contains(c))
+                    .map_or(0, |i| i + 1)..];
+                return Err(PatternError::hint(
+                    self.c.pos,
+                    &format!("'{event}'"),
+                    format!(
+                        "the event comes before the object: {kind}{event}{}",
+                        &s[underscore..self.c.pos]
+                    ),
+                ));
+            }
         }
         if self.c.peek() == Some(b'@') {
             self.c.pos += 1;
@@ -388,6 +405,10 @@ mod tests {
         );
         // An unknown name that no following words complete is still an unknown name.
         assert!(err("L D_red E").starts_with("unknown object 'red' at column 5"));
+        assert_eq!(
+            err("L D_floor^T E"),
+            "the event comes before the object: D^T_floor (column 10, found '^T')"
+        );
     }
 
     #[test]
