@@ -8,7 +8,8 @@
 use pathspace_edit::FrameEdits;
 use pathspace_math::{Vec2, luminance};
 use pathspace_render::{
-    Estimator, PathSettings, PerspectiveCamera, RenderScene, RgbImage, Session, SessionSettings,
+    Estimator, Layers, PathSettings, PerspectiveCamera, RenderScene, RgbImage, Session,
+    SessionSettings,
 };
 use statrs::distribution::{ContinuousCDF, StudentsT};
 use std::sync::Arc;
@@ -29,6 +30,8 @@ pub struct Setup {
     pub size: (u32, u32),
     /// Mitsuba max_depth.
     pub max_depth: i32,
+    /// SPPM's initial radius (`None`: two pixel footprints).
+    pub radius: Option<f32>,
 }
 
 impl Setup {
@@ -40,8 +43,50 @@ impl Setup {
             photons: 20_000,
             size: (w, h),
             max_depth: 12,
+            radius: None,
         }
     }
+}
+
+/// Luminance images of `seeds` independent renders: the beauty, and with `layer` (a path
+/// expression) that layer.
+pub fn renders_with_layer(
+    scene: &Arc<RenderScene>,
+    edits: Option<Arc<FrameEdits>>,
+    setup: Setup,
+    seeds: std::ops::Range<u64>,
+    layer: &str,
+) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let names = pathspace_scene::scene_names(&scene.scene, &[]);
+    let pattern = pathspace_paths::parse(layer, &names).unwrap();
+    let layers = Arc::new(Layers::new(vec!["layer".into()], vec![pattern]).unwrap());
+    let camera = PerspectiveCamera::new(&scene.scene.camera, setup.size.0, setup.size.1, 0.0);
+    let lum =
+        |img: &RgbImage| -> Vec<f64> { img.pixels.iter().map(|p| luminance(*p) as f64).collect() };
+    seeds
+        .map(|seed| {
+            let settings = SessionSettings {
+                path: PathSettings::from_mitsuba(setup.max_depth, 5),
+                seed,
+                photons: setup.photons,
+                radius: setup.radius,
+                records: 0,
+                ..SessionSettings::new(setup.estimator)
+            };
+            let mut s = Session::new(
+                scene.clone(),
+                camera.clone(),
+                Some(layers.clone()),
+                settings,
+            );
+            s.set_edits(edits.clone()).unwrap();
+            for _ in 0..setup.iterations {
+                assert!(s.iterate());
+            }
+            let (beauty, layers) = s.images();
+            (lum(&beauty), lum(&layers[0].1))
+        })
+        .unzip()
 }
 
 /// Luminance images of `seeds` independent renders.
@@ -71,6 +116,7 @@ pub fn render(
         path: PathSettings::from_mitsuba(setup.max_depth, 5),
         seed,
         photons: setup.photons,
+        radius: setup.radius,
         records: 0,
         ..SessionSettings::new(setup.estimator)
     };

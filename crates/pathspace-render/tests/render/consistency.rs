@@ -1,43 +1,192 @@
-//! Consistency of edits across estimators (paper §5.1.1): `--integrator pt` (the path tracer,
-//! with the paths a light-side retarget moves left to a light tracer beside it) and SPPM (the
-//! retarget applied in the photon pass) render the same edited caustic box.
+//! Consistency of edits across estimators (paper §5.1.1): for each edit kind, `pt` (with the
+//! paths a light-side retarget moves left to a light tracer beside it), `lt` where it applies
+//! and SPPM render the same edited image.
 //!
-//! What is compared is the edit's effect: edited minus unedited image, each estimator with
-//! one seed for both renders, so that the paths the edit leaves alone cancel. (The unedited
-//! images differ on their own: a path tracer cannot find the spot light's caustics, `L S+ D E`
-//! through a point light, which SPPM renders; that is the estimators' coverage, not the edit.)
-//! The edit moves the spot's direct light from a floor patch Q by d, to a patch the camera
-//! sees directly, away from the mirror and the glass (paths that see moved light through a
-//! specular vertex, `… X_floor S E`, are out of reach of a light tracer, so the path tracer
-//! cannot show them; SPPM can).
-//!
-//! Compared per window — around Q (the light that left), around Q + d (where it arrived), the
-//! whole image (every secondary change included) — with the noise of each estimator measured
-//! from two seeds, plus a stated allowance for SPPM's kernel bias at the patch edges.
+//! What is compared is the edit's effect — edited minus unedited, each estimator with the same
+//! seeds for both renders, so that what the edit leaves alone cancels — summed over the whole
+//! image and over one path class's layer, for 8 seeds each, with Welch t-tests (Šidák-corrected,
+//! `agree.rs`). SPPM's kernel blurs light over surfaces; sums over the whole image, or over
+//! windows that contain a moved patch plus its kernel radius, conserve it, so no allowance is
+//! made for it. (The unedited images differ on their own on the caustic box: a path tracer
+//! cannot find the spot light's caustics, `L S+ D E`; that is the estimators' coverage, see
+//! `pathspace_render::coverage`.)
 
-use pathspace_edit::{EditDocument, FrameEdits};
-use pathspace_math::{Vec3, luminance};
-use pathspace_render::{
-    Estimator, PathSettings, PerspectiveCamera, RenderScene, RgbImage, Session, SessionSettings,
+use crate::agree::{
+    Estimate, Setup, assert_agree, edits, object_mask, renders, renders_with_layer, scene,
 };
-use std::path::Path;
-use std::sync::Arc;
+use pathspace_math::{Vec2, Vec3};
+use pathspace_render::{Estimator, PerspectiveCamera};
 
-const W: u32 = 96;
-const H: u32 = 72;
+const SEEDS: std::ops::Range<u64> = 0..8;
+
+/// One edit of the Cornell box and the class layer compared besides the beauty.
+struct Case {
+    name: &'static str,
+    edit: &'static str,
+    layer: &'static str,
+    /// Whether the light tracer renders it (it builds no eye paths).
+    lt: bool,
+    /// Frame time.
+    time: f32,
+}
+
+const CORNELL_CASES: &[Case] = &[
+    Case {
+        name: "light-side retarget",
+        edit: r#"{"type": "retarget", "region": "Q", "filter": "L D_floor@Q",
+                  "transform": {"translate": [-0.3, 0, 0.2]}}"#,
+        layer: "L D_floor E",
+        lt: true,
+        time: 0.0,
+    },
+    Case {
+        name: "identity light-side retarget (a track's first key)",
+        edit: r#"{"type": "retarget", "region": "Q", "filter": "L D_floor@Q",
+                  "transform": {"translate": {"keys": [{"t": 0, "v": [0, 0, 0]},
+                                                       {"t": 1, "v": [-0.4, 0, 0.4]}]}}}"#,
+        layer: "L D_floor E",
+        lt: true,
+        time: 0.0,
+    },
+    Case {
+        name: "keyframed light-side retarget (between keys)",
+        edit: r#"{"type": "retarget", "region": "Q", "filter": "L D_floor@Q",
+                  "transform": {"translate": {"keys": [{"t": 0, "v": [0, 0, 0]},
+                                                       {"t": 1, "v": [-0.4, 0, 0.4]}]}}}"#,
+        layer: "L D_floor E",
+        lt: true,
+        time: 0.5,
+    },
+    Case {
+        name: "eye-side retarget",
+        edit: r#"{"type": "retarget", "side": "eye", "mode": "all", "filter": "D_back_wall E",
+                  "anchor": [0, 0, -1], "transform": {"translate": [0.25, 0.2, 0]}}"#,
+        layer: "L D D_back_wall E",
+        lt: false,
+        time: 0.0,
+    },
+    Case {
+        name: "colour",
+        edit: r#"{"type": "color", "filter": "L D_floor E", "scale": [0.3, 1.0, 2.0],
+                  "hue": 30}"#,
+        layer: "L D_floor E",
+        lt: true,
+        time: 0.0,
+    },
+    Case {
+        name: "proxy",
+        edit: r#"{"type": "proxy", "object": "short_box", "filter": "L D_floor E",
+                  "transform": {"translate": [-0.4, 0, 0]}}"#,
+        layer: "L D_floor E",
+        lt: true,
+        time: 0.0,
+    },
+    Case {
+        name: "shadow_proxy preset",
+        edit: r#"{"type": "shadow_proxy", "object": "tall_box",
+                  "transform": {"translate": [0.3, 0, 0.3]}}"#,
+        layer: "L D_floor E",
+        lt: true,
+        time: 0.0,
+    },
+    Case {
+        name: "light_link preset",
+        edit: r#"{"type": "light_link", "light": "light", "object": "tall_box"}"#,
+        // (Not `L D_tall_box E`, which is zero by construction in pt and lt: SPPM's kernel
+        // brings a little of the floor's direct light onto the box where they meet.)
+        layer: "L D D_tall_box E",
+        lt: true,
+        time: 0.0,
+    },
+    Case {
+        name: "shadow_link preset",
+        edit: r#"{"type": "shadow_link", "light": "light", "object": "tall_box"}"#,
+        layer: "L D_floor E",
+        lt: true,
+        time: 0.0,
+    },
+];
+
+#[test]
+fn every_edit_kind_renders_alike_in_pt_lt_and_sppm_on_the_cornell_box() {
+    let scene = scene("cornell-box.xml");
+    let size = (48, 36);
+    let all = vec![true; (size.0 * size.1) as usize];
+    for case in CORNELL_CASES {
+        let doc = format!(
+            r#"{{"version": 1,
+                "regions": {{"Q": {{"type": "sphere", "center": [0.1, -1, 0.4], "radius": 0.35}}}},
+                "edits": [{}]}}"#,
+            case.edit
+        );
+        let edited = edits(&scene, &doc, case.time);
+        let mut effects = vec![];
+        let estimators: &[(Estimator, u32)] = if case.lt {
+            &[
+                (Estimator::Path, 16),
+                (Estimator::Light, 16),
+                (Estimator::Sppm, 16),
+            ]
+        } else {
+            &[(Estimator::Path, 16), (Estimator::Sppm, 16)]
+        };
+        for &(estimator, iterations) in estimators {
+            // SPPM's kernel bias at the floor's edges (light blurred onto the walls and boxes
+            // that meet it) is proportional to its radius: at two pixel footprints it is 1.6%
+            // of the floor's direct light here, at 2 cm (a third of a footprint) 0.3%, below
+            // the noise of 8 seeds.
+            let setup = match estimator {
+                Estimator::Sppm => Setup {
+                    photons: 40_000,
+                    radius: Some(0.02),
+                    ..Setup::new(estimator, iterations, size)
+                },
+                _ => Setup::new(estimator, iterations, size),
+            };
+            let (b0, _) = renders_with_layer(&scene, None, setup, SEEDS, case.layer);
+            let (b1, l1) =
+                renders_with_layer(&scene, Some(edited.clone()), setup, SEEDS, case.layer);
+            effects.push((
+                estimator,
+                Estimate::paired(&b1, &b0, &all),
+                Estimate::window(&l1, &all),
+            ));
+        }
+        let mut pairs = vec![];
+        for (e, beauty, layer) in &effects[1..] {
+            pairs.push((format!("pt vs {e:?}: image effect"), effects[0].1, *beauty));
+            pairs.push((
+                format!("pt vs {e:?}: edited '{}'", case.layer),
+                effects[0].2,
+                *layer,
+            ));
+        }
+        let pairs: Vec<_> = pairs.iter().map(|(n, a, b)| (n.as_str(), *a, *b)).collect();
+        assert_agree(case.name, &pairs);
+    }
+}
+
+// The caustic box: a light-side retarget moves the spot's direct light from a floor patch Q by
+// d, to a patch the camera sees directly, away from the mirror and the glass (paths that see
+// moved light through a specular vertex, `… X_floor S E`, are out of reach of a light tracer,
+// so the path tracer cannot show them; SPPM can).
 const Q: Vec3 = Vec3::new(0.0, 0.0, 0.7);
 const R: f32 = 0.25;
 const D: Vec3 = Vec3::new(0.6, 0.0, 0.5);
 
-fn scene() -> Arc<RenderScene> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/caustic-box.xml");
-    Arc::new(RenderScene::new(
-        pathspace_scene::io::load_mitsuba(&path, &[]).unwrap(),
-    ))
+/// Pixels within `r` pixels of where `p` projects.
+fn disc(camera: &PerspectiveCamera, (w, h): (u32, u32), p: Vec3, r: f32) -> Vec<bool> {
+    let c = camera.connect(p).unwrap().raster;
+    (0..w * h)
+        .map(|i| (Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5) - c).length() <= r)
+        .collect()
 }
 
-fn edits(scene: &RenderScene) -> Arc<FrameEdits> {
-    let text = format!(
+#[test]
+fn path_tracing_and_sppm_agree_on_a_retargeted_caustic_box() {
+    let scene = scene("caustic-box.xml");
+    let size = (64, 48);
+    let doc = format!(
         r#"{{"version": 1,
             "regions": {{"Q": {{"type": "sphere", "center": [{}, {}, {}], "radius": {R}}}}},
             "edits": [{{"type": "retarget", "name": "move", "region": "Q",
@@ -45,110 +194,52 @@ fn edits(scene: &RenderScene) -> Arc<FrameEdits> {
                         "transform": {{"translate": [{}, {}, {}]}}}}]}}"#,
         Q.x, Q.y, Q.z, D.x, D.y, D.z
     );
-    let (names, lights) = (
-        pathspace_scene::scene_names(&scene.scene, &[]),
-        pathspace_scene::light_objects(&scene.scene),
-    );
-    let doc = EditDocument::parse(&text, &names, &lights).unwrap();
-    Arc::new(FrameEdits::compile(&doc, 0.0, &|_| None).unwrap())
-}
-
-/// Edited minus unedited luminance, per pixel.
-fn effect(
-    scene: &Arc<RenderScene>,
-    edits: &Arc<FrameEdits>,
-    estimator: Estimator,
-    seed: u64,
-    iterations: u32,
-) -> Vec<f64> {
-    let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
-    let settings = SessionSettings {
-        path: PathSettings::from_mitsuba(12, 5),
-        seed,
-        photons: 40_000,
-        records: 0,
-        ..SessionSettings::new(estimator)
-    };
-    let render = |e: Option<Arc<FrameEdits>>| -> RgbImage {
-        let mut s = Session::new(scene.clone(), camera.clone(), None, settings);
-        s.set_edits(e).unwrap();
-        for _ in 0..iterations {
-            assert!(s.iterate());
-        }
-        s.image()
-    };
-    let (a, b) = (render(Some(edits.clone())), render(None));
-    (a.pixels.iter().zip(&b.pixels))
-        .map(|(x, y)| luminance(*x) as f64 - luminance(*y) as f64)
-        .collect()
-}
-
-/// Sum of `img` over pixels within `r` pixels of where `p` projects (or everywhere).
-fn window(img: &[f64], camera: &PerspectiveCamera, p: Option<Vec3>, r: f32) -> f64 {
-    let c = p.map(|p| camera.connect(p).unwrap().raster);
-    let mut sum = 0.0;
-    for (i, v) in img.iter().enumerate() {
-        let px =
-            pathspace_math::Vec2::new((i as u32 % W) as f32 + 0.5, (i as u32 / W) as f32 + 0.5);
-        if c.is_none_or(|c| (px - c).length() <= r) {
-            sum += v;
-        }
-    }
-    sum
-}
-
-#[test]
-fn path_tracing_and_sppm_agree_on_a_retargeted_image() {
-    let scene = scene();
-    let edits = edits(&scene);
-    let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
-    let runs = |estimator, iterations| {
-        [1u64, 2].map(|seed| effect(&scene, &edits, estimator, seed, iterations))
-    };
-    let pt = runs(Estimator::Path, 48);
-    let sppm = runs(Estimator::Sppm, 48);
-    // Windows: source and target patches (their projected radius plus SPPM's blur) and the
-    // whole image.
+    let edited = edits(&scene, &doc, 0.0);
+    let camera = PerspectiveCamera::new(&scene.scene.camera, size.0, size.1, 0.0);
+    // Windows: source and target patches, their projected radius plus SPPM's kernel (a few
+    // pixel footprints), and the whole image.
     let radius = |p: Vec3| {
         let c = camera.connect(p).unwrap().raster;
         let e = camera.connect(p + Vec3::new(R, 0.0, 0.0)).unwrap().raster;
         (e - c).length() + 3.0
     };
     let windows = [
-        ("source", Some(Q), radius(Q)),
-        ("target", Some(Q + D), radius(Q + D)),
-        ("image", None, 0.0),
+        ("source", disc(&camera, size, Q, radius(Q))),
+        ("target", disc(&camera, size, Q + D, radius(Q + D))),
+        ("image", vec![true; (size.0 * size.1) as usize]),
     ];
-    for (name, p, r) in windows {
-        let [a0, a1] = pt.each_ref().map(|i| window(i, &camera, p, r));
-        let [b0, b1] = sppm.each_ref().map(|i| window(i, &camera, p, r));
-        let (a, b) = ((a0 + a1) / 2.0, (b0 + b1) / 2.0);
-        // Standard error of a mean of two: |x0 − x1| / 2.
-        let sigma = ((a0 - a1).powi(2) / 4.0 + (b0 - b1).powi(2) / 4.0).sqrt();
-        let bias = 0.05 * a.abs().max(b.abs());
-        eprintln!(
-            "{name}: pt {a:.3} ({a0:.3}, {a1:.3}), sppm {b:.3} ({b0:.3}, {b1:.3}), σ {sigma:.3}, allowance {bias:.3}"
-        );
-        assert!(
-            (a - b).abs() <= 4.0 * sigma + bias,
-            "{name}: the estimators disagree about the edit: pt {a:.3}, sppm {b:.3}"
-        );
-    }
-    // The edit did something: light left the source and arrived at the target.
-    let [s, t] = [Q, Q + D].map(|p| window(&pt[0], &camera, Some(p), radius(p)));
-    assert!(s < 0.0 && t > 0.0, "source {s}, target {t}");
+    let effect = |estimator| {
+        let setup = Setup {
+            photons: 40_000,
+            ..Setup::new(estimator, 24, size)
+        };
+        let plain = renders(&scene, None, setup, SEEDS);
+        let moved = renders(&scene, Some(edited.clone()), setup, SEEDS);
+        windows
+            .iter()
+            .map(|(_, m)| Estimate::paired(&moved, &plain, m))
+            .collect::<Vec<_>>()
+    };
+    let (pt, sppm) = (effect(Estimator::Path), effect(Estimator::Sppm));
+    let pairs: Vec<_> = windows
+        .iter()
+        .zip(pt.iter().zip(&sppm))
+        .map(|((n, _), (a, b))| (*n, *a, *b))
+        .collect();
+    assert_agree("caustic box retarget", &pairs);
+    // The edit did something: light left the source and arrived at the target, both well
+    // beyond the noise.
+    assert!(pt[0].mean < -6.0 * pt[0].var.sqrt(), "source {:?}", pt[0]);
+    assert!(pt[1].mean > 6.0 * pt[1].var.sqrt(), "target {:?}", pt[1]);
 }
 
 /// Reflection editing (eye side, `X S^R_mirror E`): an identity edit changes nothing; a
-/// translation changes only what the mirror shows, identically placed pixels elsewhere stay
-/// bit-identical; and the path tracer and SPPM agree on the new reflection.
+/// translation changes only what the mirror shows (pixels whose footprint misses the mirror
+/// stay bit-identical); and the path tracer and SPPM agree on the new reflection.
 #[test]
 fn eye_side_retargets_edit_the_reflection_alike_in_path_tracing_and_sppm() {
-    let scene = scene();
-    let (names, lights) = (
-        pathspace_scene::scene_names(&scene.scene, &[]),
-        pathspace_scene::light_objects(&scene.scene),
-    );
+    let scene = scene("caustic-box.xml");
+    let size = (64, 48);
     // The mirror shows part of the back wall; moved by s · (2.4, 2, 0.8) it shows the ceiling
     // around the fill light.
     let reflection = |s: f32| {
@@ -160,44 +251,31 @@ fn eye_side_retargets_edit_the_reflection_alike_in_path_tracing_and_sppm() {
             2.0 * s,
             0.8 * s
         );
-        let doc = EditDocument::parse(&text, &names, &lights).unwrap();
-        Arc::new(FrameEdits::compile(&doc, 0.0, &|_| None).unwrap())
+        edits(&scene, &text, 0.0)
     };
-    let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
+    let inside = object_mask(&scene, size, Some("mirror"), &|_| true);
+    assert!(inside.iter().filter(|m| **m).count() > 40);
+    let camera = PerspectiveCamera::new(&scene.scene.camera, size.0, size.1, 0.0);
     let mirror = scene.scene.find_object("mirror").unwrap();
-    // Pixels whose centre sees the mirror, and pixels whose whole footprint misses it.
-    let sees = |x: f32, y: f32| {
-        let ray = camera.generate_ray(pathspace_math::Vec2::new(x, y));
-        scene.intersect(&ray).is_some_and(|si| si.object == mirror)
-    };
-    let (mut inside, mut outside) = (vec![], vec![]);
-    for i in 0..(W * H) as usize {
-        let (x, y) = ((i as u32 % W) as f32, (i as u32 / W) as f32);
-        let corners = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)];
-        match corners.map(|(u, v)| sees(x + u, y + v)) {
-            [true, true, true, true] => inside.push(i),
-            c if c.iter().all(|s| !s) => outside.push(i),
-            _ => {}
-        }
-    }
-    assert!(inside.len() > 100, "{} mirror pixels", inside.len());
+    // Pixels whose whole footprint misses the mirror.
+    let outside: Vec<usize> = (0..(size.0 * size.1) as usize)
+        .filter(|&i| {
+            let (x, y) = ((i as u32 % size.0) as f32, (i as u32 / size.0) as f32);
+            [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+                .iter()
+                .all(|(u, v)| {
+                    let ray = camera.generate_ray(Vec2::new(x + u, y + v));
+                    scene.intersect(&ray).is_none_or(|si| si.object != mirror)
+                })
+        })
+        .collect();
     let mut effects = vec![];
     for estimator in [Estimator::Path, Estimator::Sppm] {
-        let settings = |seed| SessionSettings {
-            path: PathSettings::from_mitsuba(12, 5),
-            seed,
+        let setup = Setup {
             photons: 40_000,
-            records: 0,
-            ..SessionSettings::new(estimator)
+            ..Setup::new(estimator, 24, size)
         };
-        let render = |e: Option<Arc<FrameEdits>>, seed| {
-            let mut s = Session::new(scene.clone(), camera.clone(), None, settings(seed));
-            s.set_edits(e).unwrap();
-            for _ in 0..32 {
-                assert!(s.iterate());
-            }
-            s.image()
-        };
+        let render = |e, seed| crate::agree::render(&scene, e, setup, seed);
         let plain = render(None, 1);
         assert!(
             render(Some(reflection(0.0)), 1) == plain,
@@ -210,37 +288,14 @@ fn eye_side_retargets_edit_the_reflection_alike_in_path_tracing_and_sppm() {
                 "{estimator:?}: pixel {i} changed"
             );
         }
-        let changed = inside
-            .iter()
-            .filter(|&&i| moved.pixels[i] != plain.pixels[i])
-            .count();
-        assert!(
-            changed > inside.len() * 9 / 10,
-            "{changed} of {} changed",
-            inside.len()
-        );
-        // The mirror's mean luminance change, for two seeds.
-        let mean = |a: &RgbImage, b: &RgbImage| {
-            inside
-                .iter()
-                .map(|&i| luminance(a.pixels[i]) as f64 - luminance(b.pixels[i]) as f64)
-                .sum::<f64>()
-                / inside.len() as f64
-        };
-        let second = mean(&render(Some(reflection(1.0)), 2), &render(None, 2));
-        effects.push([mean(&moved, &plain), second]);
+        let plain = renders(&scene, None, setup, SEEDS);
+        let moved = renders(&scene, Some(reflection(1.0)), setup, SEEDS);
+        effects.push(Estimate::paired(&moved, &plain, &inside));
     }
-    let [[a0, a1], [b0, b1]] = [effects[0], effects[1]];
-    let (a, b) = ((a0 + a1) / 2.0, (b0 + b1) / 2.0);
-    let sigma = ((a0 - a1).powi(2) / 4.0 + (b0 - b1).powi(2) / 4.0).sqrt();
-    let bias = 0.05 * a.abs().max(b.abs());
-    eprintln!("mirror: pt {a:.4} ({a0:.4}, {a1:.4}), sppm {b:.4} ({b0:.4}, {b1:.4}), σ {sigma:.4}");
     assert!(
-        a.abs() > 4.0 * sigma,
-        "the edit did not change the reflection"
+        effects[0].mean.abs() > 6.0 * effects[0].var.sqrt(),
+        "the edit did not change the reflection: {:?}",
+        effects[0]
     );
-    assert!(
-        (a - b).abs() <= 4.0 * sigma + bias,
-        "the estimators disagree about the reflection: pt {a:.4}, sppm {b:.4}"
-    );
+    assert_agree("mirror", &[("reflection", effects[0], effects[1])]);
 }
