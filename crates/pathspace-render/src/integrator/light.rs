@@ -5,7 +5,7 @@
 //! the camera, as in the path tracer, so both estimate the same image.
 
 use super::PathSettings;
-use super::walk::{Next, SubPath, shading_correction};
+use super::walk::{Next, SubPath, Vertex, shading_correction};
 use crate::bsdf::Mode;
 use crate::camera::PerspectiveCamera;
 use crate::layers::{EYE, LayerValues, Layers, MAX_LAYERS, scatter_token};
@@ -89,11 +89,7 @@ impl LightTracer {
         } else {
             spawn_ray(e.p, e.n, e.d)
         };
-        loop {
-            let (si, bsdf) = match walk.next(scene, &ray, rng) {
-                Next::Hit(v) => (v.si, v.bsdf),
-                Next::Miss | Next::Lost => break,
-            };
+        while let Next::Hit(Vertex { si, bsdf, .. }) = walk.next(scene, &ray, rng) {
             // Segments so far: the light's, then one per bounce.
             let depth = walk.bounces + 1;
             // Connect to the camera: one more segment.

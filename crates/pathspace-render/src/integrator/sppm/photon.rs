@@ -7,7 +7,7 @@ use super::records::RecordBlock;
 use super::{Sppm, SppmSettings};
 use crate::bsdf::Mode;
 use crate::edit_state::EditState;
-use crate::integrator::walk::{Next, SubPath};
+use crate::integrator::walk::{Next, SubPath, Vertex};
 use crate::layers::{Layers, light_token, scatter_token};
 use crate::scene::RenderScene;
 use pathspace_edit::FrameEdits;
@@ -104,11 +104,7 @@ pub fn trace_photon<'a>(
     } else {
         spawn_ray(e.p, e.n, e.d)
     };
-    loop {
-        let (si, bsdf) = match walk.next(scene, &ray, rng) {
-            Next::Hit(v) => (v.si, v.bsdf),
-            Next::Miss | Next::Lost => break,
-        };
+    while let Next::Hit(Vertex { si, bsdf, .. }) = walk.next(scene, &ray, rng) {
         // Segments from the light to this vertex.
         let depth = walk.bounces + 1;
         let vertex = path.prefix.len();
