@@ -60,29 +60,11 @@ pub fn renders_with_layer(
     let names = pathspace_scene::scene_names(&scene.scene, &[]);
     let pattern = pathspace_paths::parse(layer, &names).unwrap();
     let layers = Arc::new(Layers::new(vec!["layer".into()], vec![pattern]).unwrap());
-    let camera = PerspectiveCamera::new(&scene.scene.camera, setup.size.0, setup.size.1, 0.0);
     let lum =
         |img: &RgbImage| -> Vec<f64> { img.pixels.iter().map(|p| luminance(*p) as f64).collect() };
     seeds
         .map(|seed| {
-            let settings = SessionSettings {
-                path: PathSettings::from_mitsuba(setup.max_depth, 5),
-                seed,
-                photons: setup.photons,
-                radius: setup.radius,
-                records: 0,
-                ..SessionSettings::new(setup.estimator)
-            };
-            let mut s = Session::new(
-                scene.clone(),
-                camera.clone(),
-                Some(layers.clone()),
-                settings,
-            );
-            s.set_edits(edits.clone()).unwrap();
-            for _ in 0..setup.iterations {
-                assert!(s.iterate());
-            }
+            let s = session(scene, edits.clone(), setup, seed, Some(layers.clone()));
             let (beauty, layers) = s.images();
             (lum(&beauty), lum(&layers[0].1))
         })
@@ -111,6 +93,17 @@ pub fn render(
     setup: Setup,
     seed: u64,
 ) -> RgbImage {
+    session(scene, edits, setup, seed, None).image()
+}
+
+/// A session of `setup` at `seed`, run for its iterations.
+fn session(
+    scene: &Arc<RenderScene>,
+    edits: Option<Arc<FrameEdits>>,
+    setup: Setup,
+    seed: u64,
+    layers: Option<Arc<Layers>>,
+) -> Session {
     let camera = PerspectiveCamera::new(&scene.scene.camera, setup.size.0, setup.size.1, 0.0);
     let settings = SessionSettings {
         path: PathSettings::from_mitsuba(setup.max_depth, 5),
@@ -120,12 +113,12 @@ pub fn render(
         records: 0,
         ..SessionSettings::new(setup.estimator)
     };
-    let mut s = Session::new(scene.clone(), camera, None, settings);
+    let mut s = Session::new(scene.clone(), camera, layers, settings);
     s.set_edits(edits).unwrap();
     for _ in 0..setup.iterations {
         assert!(s.iterate());
     }
-    s.image()
+    s
 }
 
 /// A value estimated by independent runs: mean, variance of the mean, degrees of freedom.
@@ -156,27 +149,28 @@ impl Estimate {
 
     /// The estimate of a window: the sum of each run's pixels where `mask` holds.
     pub fn window(runs: &[Vec<f64>], mask: &[bool]) -> Self {
-        Self::of(runs.iter().map(|r| {
-            r.iter()
-                .zip(mask)
-                .filter(|(_, m)| **m)
-                .map(|(v, _)| v)
-                .sum::<f64>()
-        }))
+        Self::of(runs.iter().map(|r| window_sum(r, mask)))
     }
 
     /// The difference of two runs' estimates paired by seed (edited minus unedited with the
     /// same seeds), so that what an edit leaves alone cancels.
     pub fn paired(a: &[Vec<f64>], b: &[Vec<f64>], mask: &[bool]) -> Self {
-        let sum = |r: &Vec<f64>| {
-            r.iter()
-                .zip(mask)
-                .filter(|(_, m)| **m)
-                .map(|(v, _)| v)
-                .sum::<f64>()
-        };
-        Self::of(a.iter().zip(b).map(|(x, y)| sum(x) - sum(y)))
+        Self::of(
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| window_sum(x, mask) - window_sum(y, mask)),
+        )
     }
+}
+
+/// The sum of `image` where `mask` holds.
+pub fn window_sum(image: &[f64], mask: &[bool]) -> f64 {
+    image
+        .iter()
+        .zip(mask)
+        .filter(|(_, m)| **m)
+        .map(|(v, _)| v)
+        .sum()
 }
 
 /// Welch's t statistic of `a − b` and its Welch–Satterthwaite degrees of freedom.

@@ -6,7 +6,7 @@
 //! per-seed ratios (edited / plain, same seeds), with tolerances from their spread; against
 //! Blender within [`BLENDER_TOLERANCE`].
 
-use crate::agree::{Estimate, Setup, assert_agree, edits, object_mask, renders, scene};
+use crate::agree::{Estimate, Setup, assert_agree, edits, object_mask, renders, scene, window_sum};
 use pathspace_math::Vec3;
 use pathspace_math::ray::spawn_ray_to;
 use pathspace_render::{Estimator, RenderScene};
@@ -58,14 +58,9 @@ fn ratios(doc: &str, mask: &[bool]) -> Vec<(Estimator, Estimate)> {
         let setup = Setup::new(estimator, iterations, SIZE);
         let plain = renders(&scene, None, setup, SEEDS);
         let edited = renders(&scene, Some(linked.clone()), setup, SEEDS);
-        let sum = |r: &Vec<f64>| {
-            r.iter()
-                .zip(mask)
-                .filter(|(_, m)| **m)
-                .map(|(v, _)| v)
-                .sum::<f64>()
-        };
-        let est = Estimate::of(plain.iter().zip(&edited).map(|(p, e)| sum(e) / sum(p)));
+        let est = Estimate::of(
+            (plain.iter().zip(&edited)).map(|(p, e)| window_sum(e, mask) / window_sum(p, mask)),
+        );
         (estimator, est)
     })
     .collect()
