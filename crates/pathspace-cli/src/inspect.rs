@@ -22,8 +22,8 @@ pub struct InspectArgs {
     #[command(flatten)]
     pub view: crate::view::ViewArgs,
     /// The region: `sphere:X,Y,Z,R`, `box:CX,CY,CZ,HX,HY,HZ[,RXdeg,RYdeg,RZdeg]` or
-    /// `stroke:U1,V1,U2,V2,...;RADIUS` (pixel coordinates; RADIUS in pixels, or world units
-    /// with a `w` suffix).
+    /// `stroke:U1,V1,U2,V2,...;RADIUS[;WxH]` (pixel coordinates of a W × H picture, the render's
+    /// size by default; RADIUS in pixels, or world units with a `w` suffix).
     #[arg(long, required_unless_present = "objects", conflicts_with = "objects")]
     pub region: Option<String>,
     /// Objects in the order light meets them (names or ids, comma-separated): ranks the classes
@@ -154,8 +154,33 @@ fn parse_region(spec: &str, scene: &RenderScene, camera: &PerspectiveCamera) -> 
         }
         "stroke" => {
             let (pts, radius) = rest.split_once(';').with_context(|| {
-                "--region stroke:U1,V1,U2,V2,...;RADIUS needs ';' and a radius".to_string()
+                "--region stroke:U1,V1,U2,V2,...;RADIUS[;WxH] needs ';' and a radius".to_string()
             })?;
+            // The picture the stroke was drawn on: its pixel coordinates are scaled to the
+            // render's size, so the stroke selects the same geometry at any --width/--height.
+            let (radius, scale) = match radius.split_once(';') {
+                None => (radius, Vec2::ONE),
+                Some((r, size)) => {
+                    let (w, h) = size
+                        .trim()
+                        .split_once('x')
+                        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)))
+                        .filter(|&(w, h)| w > 0 && h > 0)
+                        .with_context(|| {
+                            format!("--region stroke: expected the picture's size as WxH (e.g. 640x480), found '{size}'")
+                        })?;
+                    let sx = camera.width() as f32 / w as f32;
+                    let sy = camera.height() as f32 / h as f32;
+                    if (sx - sy).abs() > 1e-3 * sx.max(sy) {
+                        bail!(
+                            "--region stroke: the picture ({w}x{h}) and the render ({}x{}) have different aspect ratios",
+                            camera.width(),
+                            camera.height()
+                        );
+                    }
+                    (r, Vec2::new(sx, sy))
+                }
+            };
             let v = numbers(pts, "--region stroke")?;
             if v.is_empty() || v.len() % 2 != 0 {
                 bail!(
@@ -165,12 +190,14 @@ fn parse_region(spec: &str, scene: &RenderScene, camera: &PerspectiveCamera) -> 
             }
             let radius = match radius.trim().strip_suffix('w') {
                 Some(w) => StrokeRadius::World(numbers(w, "--region stroke radius")?[0]),
-                None => StrokeRadius::Pixels(numbers(radius, "--region stroke radius")?[0]),
+                None => {
+                    StrokeRadius::Pixels(numbers(radius, "--region stroke radius")?[0] * scale.x)
+                }
             };
             if matches!(radius, StrokeRadius::World(r) | StrokeRadius::Pixels(r) if r <= 0.0) {
                 bail!("--region stroke: the radius must be positive");
             }
-            let points: Vec<Vec2> = v.chunks(2).map(|c| Vec2::new(c[0], c[1])).collect();
+            let points: Vec<Vec2> = v.chunks(2).map(|c| Vec2::new(c[0], c[1]) * scale).collect();
             stroke_region(scene, camera, &points, radius).with_context(|| {
                 format!(
                     "--region stroke: no eye ray along the stroke hits the scene (image is {}x{} pixels)",
@@ -195,6 +222,7 @@ fn entry_json(i: usize, e: &Entry) -> serde_json::Value {
         "photons": e.photons,
         "reliable": e.reliable,
         "discrimination": e.discrimination,
+        "discrimination_score": e.discrimination_score,
         "centroid": e.centroid.to_array(),
     })
 }
@@ -301,16 +329,29 @@ pub fn run(a: InspectArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     if histogram.photons() == 0 {
-        bail!(
-            "nothing lands in the selection: no {} of {} traced reaches it; enlarge the region, \
-             move it onto lit geometry, or run more --iterations",
-            if side == Side::Light {
-                "photon"
-            } else {
-                "importon"
-            },
-            histogram.emitted()
-        );
+        let what = if side == Side::Light {
+            "photon"
+        } else {
+            "importon"
+        };
+        match &a.objects {
+            Some(objects) => bail!(
+                "nothing visits {} in that order: no {what} of {} traced does; list the objects \
+                 in the order {} meets them, or run more --iterations",
+                objects.join(", "),
+                histogram.emitted(),
+                if side == Side::Light {
+                    "light"
+                } else {
+                    "the eye"
+                },
+            ),
+            None => bail!(
+                "nothing lands in the selection: no {what} of {} traced reaches it; enlarge the \
+                 region, move it onto lit geometry, or run more --iterations",
+                histogram.emitted()
+            ),
+        }
     }
     let options = RankOptions {
         ranking: match a.rank {
@@ -356,8 +397,15 @@ pub fn run(a: InspectArgs) -> Result<()> {
                 } else {
                     "importons"
                 },
-                e.discrimination
-                    .map_or(String::new(), |d| format!(", discrimination {d:.3}")),
+                match (options.ranking, e.discrimination) {
+                    // The sort key: the ratio shrunk by its uncertainty.
+                    (Ranking::Discrimination, Some(d)) => format!(
+                        ", discrimination score {:.3} (ratio {d:.3})",
+                        e.discrimination_score
+                    ),
+                    (_, Some(d)) => format!(", discrimination {d:.3}"),
+                    _ => String::new(),
+                },
                 if e.reliable { "" } else { ", unreliable" }
             );
         }

@@ -564,6 +564,16 @@ fn inspect_explains_what_it_cannot_answer() {
             vec!["--region", "box:0,0,0,1,x,1"],
             "expected a number, found 'x'",
         ),
+        // Objects in the wrong order: the message is about the order, not a region.
+        (
+            vec!["--objects", "glass_bunny,key_spot"],
+            "nothing visits glass_bunny, key_spot in that order",
+        ),
+        (
+            vec!["--region", "stroke:10,10,20,20;2;64x64"],
+            "different aspect ratios",
+        ),
+        (vec!["--region", "stroke:10,10,20,20;2;64by48"], "as WxH"),
     ] {
         let o = inspect(&args);
         assert!(!o.status.success(), "{args:?} succeeded");
@@ -734,4 +744,51 @@ fn expr_errors_say_that_lpe_labels_are_quoted() {
         stderr(&o).trim(),
         "error: object names in LPEs are written in single quotes: 'floor' (column 8, found floor)"
     );
+}
+
+/// A stroke drawn on a picture of another size (`;WxH`) selects the same geometry as the same
+/// stroke in the render's own pixel coordinates.
+#[test]
+fn strokes_carry_the_size_of_the_picture_they_were_drawn_on() {
+    let own = inspect(&["--region", "stroke:12,37,17,39;1", "--json"]);
+    let drawn = inspect(&["--region", "stroke:96,296,136,312;8;512x384", "--json"]);
+    assert!(
+        own.status.success() && drawn.status.success(),
+        "{}",
+        stderr(&drawn)
+    );
+    let entries = |o: &Output| {
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["entries"].clone()
+    };
+    assert_eq!(entries(&own), entries(&drawn));
+}
+
+/// Discrimination ranking prints the key it sorts by (the ratio shrunk by its uncertainty), and
+/// the entries are in its order among the reliable ones.
+#[test]
+fn discrimination_ranking_prints_its_sort_key_in_order() {
+    let o = inspect(&[
+        "--region",
+        "sphere:-0.75,0,0.04,0.12",
+        "--rank",
+        "discrimination",
+        "--top",
+        "6",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let scores: Vec<f64> = text
+        .lines()
+        .filter(|l| !l.ends_with("unreliable"))
+        .map(|l| {
+            let s = l
+                .split("discrimination score ")
+                .nth(1)
+                .expect("score printed");
+            s.split(' ').next().unwrap().parse().unwrap()
+        })
+        .collect();
+    assert!(scores.len() >= 2, "{text}");
+    assert!(scores.windows(2).all(|w| w[0] >= w[1]), "{scores:?}");
 }

@@ -23,10 +23,15 @@ pub fn stroke_region(
     points: &[Vec2],
     radius: StrokeRadius,
 ) -> Option<Region> {
+    // Eye rays every half radius along the stroke, but at most MAX_SAMPLES in all (a long
+    // stroke with a tiny radius would otherwise trace and keep millions of balls).
+    const MAX_SAMPLES: f32 = 4096.0;
+    let length: f32 = points.windows(2).map(|w| (w[1] - w[0]).length()).sum();
     let step_px = match radius {
         StrokeRadius::Pixels(r) => (r / 2.0).max(0.25),
         StrokeRadius::World(_) => 1.0,
-    };
+    }
+    .max(length / MAX_SAMPLES);
     let mut samples = vec![];
     if let [p] = points {
         samples.push(*p);
