@@ -461,3 +461,58 @@ fn overlapping_colour_edits_compose_in_stack_order() {
     }
     assert!(overlap > 50, "{overlap} pixels with light of both edits");
 }
+
+/// The vertex a retarget moves is tested once per lobe of its BSDF, so a filter may give it an
+/// event or a lobe kind: on the glossy floor (`D^R + G^R`), `X_floor@Q`, `D^R_floor@Q` and
+/// `G_floor@Q` move the same photons (bit-identical images), and a kind the floor does not
+/// have (`S_floor@Q`) moves none.
+#[test]
+fn the_moved_vertex_may_name_an_event_or_a_lobe_kind() {
+    let scene = scene();
+    let d = Vec3::new(0.5, 0.0, 0.2);
+    let image = |filter: &str| run(&scene, Some(retarget(&scene, filter, d))).image();
+    let reference = image("L_key_spot X_floor@Q");
+    assert!(
+        reference != run(&scene, None).image(),
+        "the retarget moved nothing"
+    );
+    for filter in ["L_key_spot D^R_floor@Q", "L_key_spot G_floor@Q"] {
+        assert!(image(filter) == reference, "'{filter}' moved other photons");
+    }
+    assert!(image("L_key_spot S_floor@Q") == run(&scene, None).image());
+}
+
+/// The bundled example's eye-side edit (an LPE, `C <R S 'mirror'> <R D 'back_wall'>`, whose
+/// moved vertex has an event) changes what the mirror shows, and nothing the mirror does not.
+#[test]
+fn the_bundled_eye_side_example_changes_the_reflection() {
+    let scene = scene();
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/examples/caustic-box.edits.json");
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let edits = doc["edits"].as_array_mut().unwrap();
+    let eye = edits.iter().position(|e| e["side"] == "eye").unwrap();
+    let mut only = edits[eye].clone();
+    only["enabled"] = serde_json::Value::Bool(true);
+    *edits = vec![only];
+    let frame = {
+        let (names, lights) = (
+            pathspace_scene::scene_names(&scene.scene, &[]),
+            pathspace_scene::light_objects(&scene.scene),
+        );
+        let doc = EditDocument::parse(&doc.to_string(), &names, &lights).unwrap();
+        let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
+        Arc::new(FrameEdits::compile(&doc, 0.0, &origin).unwrap())
+    };
+    let (plain, edited) = (run(&scene, None).image(), run(&scene, Some(frame)).image());
+    let mirror = crate::agree::object_mask(&scene, (64, 48), Some("mirror"), &|_| true);
+    let changed = (plain.pixels.iter().zip(&edited.pixels).zip(&mirror))
+        .filter(|((a, b), m)| **m && a != b)
+        .count();
+    let inside = mirror.iter().filter(|m| **m).count();
+    assert!(
+        changed * 2 > inside,
+        "{changed} of {inside} mirror pixels changed"
+    );
+}
