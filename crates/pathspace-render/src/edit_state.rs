@@ -8,6 +8,7 @@ use crate::interaction::SurfaceInteraction;
 use crate::proxy::{Choices, ProxyTable};
 use crate::retarget::{Retargeted, Retargets};
 use crate::scene::{RenderScene, skip_or};
+use pathspace_accel::GroupId;
 use pathspace_edit::{FrameEdits, Side};
 use pathspace_math::{Pcg32, Ray, Vec3};
 use pathspace_paths::{Direction, MatchState, Token};
@@ -113,6 +114,45 @@ impl<'a> EditState<'a> {
             Some(choices.choose(g, reps, rng, table, alive))
         })?;
         Some(scene.interaction(ray, &hit))
+    }
+
+    /// The pick of a camera path's first vertex `si`, found by the primary ray `ray` (which
+    /// sees originals only): the vertex lies on the original and on every proxy of its object
+    /// that coincides with the original there (an identity proxy), so it picks uniformly among
+    /// those — a moved proxy is never seen, and an identity proxy is seen exactly as the light
+    /// tracer's camera connections and SPPM's photons see it.
+    pub fn pick_primary(
+        &mut self,
+        scene: &RenderScene,
+        ray: &Ray,
+        si: &SurfaceInteraction,
+        rng: &mut Pcg32,
+    ) {
+        if self.table.is_empty() {
+            return;
+        }
+        let g = GroupId(si.shape);
+        let reps = scene.accel.top_level().group(g);
+        if reps.len() == 1 {
+            return;
+        }
+        let mut candidates = [0u16; crate::proxy::MAX_CHOICES];
+        let mut n = 1;
+        for k in 1..reps.len() as u16 {
+            if n == candidates.len() {
+                break;
+            }
+            let hit = scene
+                .accel
+                .intersect_with(ray, &mut |h, _| (h == g).then_some(k));
+            if hit.is_some_and(|h| h.group == g && (h.t - si.t).abs() <= 1e-4 * si.t.max(1.0)) {
+                candidates[n] = k;
+                n += 1;
+            }
+        }
+        let alive = self.frame.filters.alive(self.dir, self.state);
+        self.choices
+            .choose_among(g, &candidates[..n], rng, self.table, alive);
     }
 
     /// Whether a segment of this path is blocked (skipping the objects in `skip`), picking in

@@ -23,6 +23,8 @@ pub struct SurfaceInteraction {
     pub shape: u32,
     /// Object id the path records.
     pub object: ObjectId,
+    /// Which representation of its object was hit (0 = the original, else a proxy).
+    pub rep: u16,
 }
 
 impl SurfaceInteraction {

@@ -125,6 +125,38 @@ impl Choices {
         r
     }
 
+    /// Pick uniformly among `candidates` (representations of group `g`; the original first)
+    /// those the path can still be valid with, record the pick and weight by their number.
+    pub fn choose_among(
+        &mut self,
+        g: GroupId,
+        candidates: &[u16],
+        rng: &mut Pcg32,
+        table: &ProxyTable,
+        alive: u64,
+    ) {
+        if self.len as usize == MAX_CHOICES || self.pick(g.0).is_some() {
+            return;
+        }
+        let owners = &table.owners[g.0 as usize];
+        let live = |k: u16| k == 0 || alive >> owners[k as usize - 1] & 1 == 1;
+        let n = candidates.iter().filter(|&&k| live(k)).count();
+        if n == 0 {
+            return;
+        }
+        let pick = ((rng.next_f32() * n as f32) as usize).min(n - 1);
+        let r = candidates
+            .iter()
+            .copied()
+            .filter(|&k| live(k))
+            .nth(pick)
+            .unwrap_or(0);
+        self.groups[self.len as usize] = g.0;
+        self.reps[self.len as usize] = r;
+        self.len += 1;
+        self.weight *= n as f32;
+    }
+
     /// The earlier pick in group `g`, if any.
     #[inline]
     pub(crate) fn pick(&self, g: u32) -> Option<u16> {

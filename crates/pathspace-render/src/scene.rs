@@ -167,6 +167,7 @@ impl RenderScene {
             t: hit.t,
             shape: rep.shape,
             object: rep.object,
+            rep: hit.rep,
         }
     }
 

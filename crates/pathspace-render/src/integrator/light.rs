@@ -8,6 +8,7 @@ use super::PathSettings;
 use super::walk::{Next, SubPath, Vertex, shading_correction};
 use crate::bsdf::Mode;
 use crate::camera::PerspectiveCamera;
+use crate::interaction::SurfaceInteraction;
 use crate::layers::{EYE, LayerValues, Layers, MAX_LAYERS, scatter_token};
 use crate::retarget::Retargets;
 use crate::scene::RenderScene;
@@ -96,6 +97,7 @@ impl LightTracer {
             if self.settings.max_depth.is_none_or(|m| depth < m)
                 && (walk.touched || !only_moved)
                 && let Some(c) = camera.connect(si.p)
+                && (si.rep == 0 || seen_as_original(scene, &si, c.position))
             {
                 let (wo, wi) = (si.to_local(si.wo), si.to_local(c.wi));
                 let lobes = bsdf.eval_lobes(wo, wi, Mode::Importance);
@@ -134,6 +136,17 @@ impl LightTracer {
             }
         }
     }
+}
+
+/// Whether a vertex on a proxy is where the camera would see its original: the camera sees
+/// originals only, so a proxy contributes to the image only where it lies on its original (an
+/// identity proxy), never as a moved copy.
+fn seen_as_original(scene: &RenderScene, si: &SurfaceInteraction, eye: Vec3) -> bool {
+    let d = si.p - eye;
+    let dist = d.length();
+    scene
+        .intersect(&Ray::new(eye, d / dist))
+        .is_some_and(|h| h.object == si.object && (h.p - si.p).length() <= 1e-3 * dist.max(1.0))
 }
 
 /// Shadow ray from a light's point to the camera (offset only when the light has a surface).

@@ -184,8 +184,9 @@ impl<'a> SubPath<'a> {
         scene.links.lights(light, self.from_object)
     }
 
-    /// The next vertex along `ray`. Primary rays see original representations only; every
-    /// other ray picks representations for the path. On a light path's first segment, shadow
+    /// The next vertex along `ray`. Primary rays see original representations only (the
+    /// vertex they find picks among the proxies that coincide with it there, see
+    /// [`EditState::pick_primary`]); every other ray picks representations for the path. On a light path's first segment, shadow
     /// links let the segment pass the objects that cast no shadow from its light, and light
     /// links end paths whose first surface the light does not illuminate. Then this side's
     /// retargets move the vertex.
@@ -205,6 +206,12 @@ impl<'a> SubPath<'a> {
         let Some(mut si) = found else {
             return Next::Miss;
         };
+        if first
+            && self.mode == Mode::Radiance
+            && let Some(e) = &mut self.edits
+        {
+            e.pick_primary(scene, ray, &si, rng);
+        }
         let mut bsdf = scene.bsdf(&si);
         let mut moved = false;
         if let Some(e) = &self.edits {

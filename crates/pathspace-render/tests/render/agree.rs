@@ -86,6 +86,21 @@ pub fn renders(
         .collect()
 }
 
+/// [`renders`] with the path tracer's shadow rays picking proxy representations at random.
+pub fn renders_random_proxy_shadows(
+    scene: &Arc<RenderScene>,
+    edits: Option<Arc<FrameEdits>>,
+    setup: Setup,
+    seeds: std::ops::Range<u64>,
+) -> Vec<Vec<f64>> {
+    seeds
+        .map(|seed| {
+            let img = session_with(scene, edits.clone(), setup, seed, None, true).image();
+            img.pixels.iter().map(|p| luminance(*p) as f64).collect()
+        })
+        .collect()
+}
+
 /// One render.
 pub fn render(
     scene: &Arc<RenderScene>,
@@ -104,6 +119,18 @@ fn session(
     seed: u64,
     layers: Option<Arc<Layers>>,
 ) -> Session {
+    session_with(scene, edits, setup, seed, layers, false)
+}
+
+/// [`session`], choosing how the path tracer's shadow rays meet proxies.
+fn session_with(
+    scene: &Arc<RenderScene>,
+    edits: Option<Arc<FrameEdits>>,
+    setup: Setup,
+    seed: u64,
+    layers: Option<Arc<Layers>>,
+    random_proxy_shadows: bool,
+) -> Session {
     let camera = PerspectiveCamera::new(&scene.scene.camera, setup.size.0, setup.size.1, 0.0);
     let settings = SessionSettings {
         path: PathSettings::from_mitsuba(setup.max_depth, 5),
@@ -111,6 +138,7 @@ fn session(
         photons: setup.photons,
         radius: setup.radius,
         records: 0,
+        random_proxy_shadows,
         ..SessionSettings::new(setup.estimator)
     };
     let mut s = Session::new(scene.clone(), camera, layers, settings);
@@ -261,22 +289,33 @@ pub fn assert_pixels_agree(label: &str, a: &[Vec<f64>], b: &[Vec<f64>]) {
 /// a point where `within` holds (`None`: see nothing), so that a mask holds no edge pixel.
 pub fn object_mask(
     scene: &RenderScene,
-    (w, h): (u32, u32),
+    size: (u32, u32),
     object: Option<&str>,
     within: &dyn Fn(pathspace_math::Vec3) -> bool,
 ) -> Vec<bool> {
-    let camera = PerspectiveCamera::new(&scene.scene.camera, w, h, 0.0);
     let id = object.map(|o| scene.scene.find_object(o).expect("object exists"));
+    mask(scene, size, &|hit| match (hit, id) {
+        (Some((o, p)), Some(id)) => o == id && within(p),
+        (None, None) => true,
+        _ => false,
+    })
+}
+
+/// Pixels all of whose nine points see what `sees` accepts: the object and point hit, or
+/// `None` where the ray leaves the scene.
+pub fn mask(
+    scene: &RenderScene,
+    (w, h): (u32, u32),
+    sees: &dyn Fn(Option<(pathspace_scene::ObjectId, pathspace_math::Vec3)>) -> bool,
+) -> Vec<bool> {
+    let camera = PerspectiveCamera::new(&scene.scene.camera, w, h, 0.0);
     (0..w * h)
         .map(|i| {
             let c = Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
             (0..9).all(|k| {
                 let d = Vec2::new((k % 3) as f32 - 1.0, (k / 3) as f32 - 1.0) * 0.5;
-                match (scene.intersect(&camera.generate_ray(c + d)), id) {
-                    (Some(si), Some(id)) => si.object == id && within(si.p),
-                    (None, None) => true,
-                    _ => false,
-                }
+                let hit = scene.intersect(&camera.generate_ray(c + d));
+                sees(hit.map(|si| (si.object, si.p)))
             })
         })
         .collect()

@@ -7,12 +7,13 @@
 //! caustic. Glossy caustics, `L S+ G E`, are sharp view-dependent highlights where SPPM's kernel
 //! bias at this resolution is larger; they are left to the path tracer comparison.)
 //!
-//! Each estimator runs with two seeds. Block sums of the per-seed images give the noise of
-//! each estimate (the variance of a mean of two from their difference, pooled over the blocks
-//! in relative terms), so the tolerance is a number of standard errors of the combined noise,
-//! plus a stated allowance for SPPM's kernel bias, which moves flux between neighbouring
-//! blocks.
+//! Each estimator runs with 8 seeds; the total flux and every block are compared with Welch
+//! t-tests (`agree.rs`). SPPM's kernel blurs the caustic by its radius, which is at most its
+//! initial two pixel footprints, so it moves flux across a block's edges; the test allows each
+//! block exactly that much, derived from the light-traced image (see [`kernel_bias`]). The
+//! total is not biased by it: the blur moves flux, it does not make or lose it.
 
+use crate::agree::{Estimate, threshold, welch};
 use pathspace_math::luminance;
 use pathspace_paths::Names;
 use pathspace_render::{
@@ -53,13 +54,49 @@ fn caustic_layer(estimator: Estimator, seed: u64, iterations: u32, photons: u64)
     s.images().1.remove(0).1
 }
 
-/// Luminance sums over B×B blocks, row-major.
-fn blocks(img: &RgbImage) -> Vec<f64> {
-    let (bw, bh) = (img.width / B, img.height / B);
+/// Pixels of SPPM's initial radius (two footprints; it only shrinks).
+const KERNEL: usize = 2;
+
+/// The most flux SPPM's blur can move into or out of each block: a blur of radius r exchanges
+/// across an edge at most half the difference between the flux in the strips of width r on
+/// either side of it (1D: net flux ∫₀ʳ (f(−x) − f(x)) (r − x)/2r dx ≤ |F_out − F_in| / 2); summed
+/// over the block's four edges, from the (unbiased) light-traced image.
+fn kernel_bias(img: &[f64], w: usize, h: usize) -> Vec<f64> {
+    let (bw, bh) = (w / B, h / B);
+    let at = |x: usize, y: usize| img[y * w + x];
     let mut out = vec![0.0; bw * bh];
-    for y in 0..bh * B {
-        for x in 0..bw * B {
-            out[(y / B) * bw + x / B] += luminance(img.pixels[y * img.width + x]) as f64;
+    for by in 0..bh {
+        for bx in 0..bw {
+            let (x0, y0) = (bx * B, by * B);
+            let mut bound = 0.0;
+            // Vertical edges (left, right), then horizontal ones.
+            for (inside, outside) in [
+                (x0, x0.checked_sub(KERNEL)),
+                (x0 + B - KERNEL, (x0 + B + KERNEL <= w).then_some(x0 + B)),
+            ] {
+                let Some(outside) = outside else { continue };
+                let strip = |x0: usize| -> f64 {
+                    (y0..y0 + B)
+                        .flat_map(|y| (x0..x0 + KERNEL).map(move |x| (x, y)))
+                        .map(|(x, y)| at(x, y))
+                        .sum()
+                };
+                bound += (strip(inside) - strip(outside)).abs() / 2.0;
+            }
+            for (inside, outside) in [
+                (y0, y0.checked_sub(KERNEL)),
+                (y0 + B - KERNEL, (y0 + B + KERNEL <= h).then_some(y0 + B)),
+            ] {
+                let Some(outside) = outside else { continue };
+                let strip = |y0: usize| -> f64 {
+                    (y0..y0 + KERNEL)
+                        .flat_map(|y| (x0..x0 + B).map(move |x| (x, y)))
+                        .map(|(x, y)| at(x, y))
+                        .sum()
+                };
+                bound += (strip(inside) - strip(outside)).abs() / 2.0;
+            }
+            out[by * bw + bx] = bound;
         }
     }
     out
@@ -68,55 +105,69 @@ fn blocks(img: &RgbImage) -> Vec<f64> {
 #[test]
 fn sppm_caustic_agrees_with_long_light_tracing() {
     let npix = (W * H) as u64;
-    // Light tracing: 2 × 64 paths per pixel. SPPM: 2 × 100 iterations of 8k photons (many
+    let lum =
+        |img: &RgbImage| -> Vec<f64> { img.pixels.iter().map(|p| luminance(*p) as f64).collect() };
+    // Light tracing: 32 paths per pixel per seed. SPPM: 60 iterations of 8k photons (many
     // iterations shrink the radius, and the bias with it).
-    let lt = [1, 2].map(|seed| blocks(&caustic_layer(Estimator::Light, seed, 64, npix)));
-    let sp = [1, 2].map(|seed| blocks(&caustic_layer(Estimator::Sppm, seed, 100, 8_000)));
-    let mean = |a: &[Vec<f64>; 2], i: usize| (a[0][i] + a[1][i]) / 2.0;
-    // Variance of the two-seed mean: (a - b)² / 4 per block.
-    let var = |a: &[Vec<f64>; 2], i: usize| (a[0][i] - a[1][i]).powi(2) / 4.0;
-    let n = lt[0].len();
-    let total = |a: &[Vec<f64>; 2]| (0..n).map(|i| mean(a, i)).sum::<f64>();
-    let peak = (0..n).map(|i| mean(&lt, i)).fold(0.0, f64::max);
-    assert!(peak > 0.0, "no caustic in the light-traced layer");
-    // Relative noise pooled over the blocks that hold the caustic (one seed pair per block is
-    // too few to judge a block alone).
-    let caustic: Vec<usize> = (0..n).filter(|&i| mean(&lt, i) > 0.05 * peak).collect();
-    let pooled = |a: &[Vec<f64>; 2]| {
-        caustic
-            .iter()
-            .map(|&i| var(a, i) / mean(a, i).powi(2))
-            .sum::<f64>()
-            / caustic.len() as f64
+    let lt: Vec<Vec<f64>> = (0..8)
+        .map(|seed| lum(&caustic_layer(Estimator::Light, seed, 32, npix)))
+        .collect();
+    let sp: Vec<Vec<f64>> = (0..8)
+        .map(|seed| lum(&caustic_layer(Estimator::Sppm, seed, 60, 8_000)))
+        .collect();
+    let (w, h) = (W as usize, H as usize);
+    let all = vec![true; w * h];
+    let (t_lt, t_sp) = (Estimate::window(&lt, &all), Estimate::window(&sp, &all));
+    assert!(t_lt.mean > 0.0, "no caustic in the light-traced layer");
+    // Blocks holding the caustic.
+    let block_mask = |b: usize| -> Vec<bool> {
+        let (bx, by) = (b % (w / B), b / (w / B));
+        (0..w * h)
+            .map(|i| (i % w) / B == bx && (i / w) / B == by)
+            .collect()
     };
-    let (rel_lt, rel_sp) = (pooled(&lt).sqrt(), pooled(&sp).sqrt());
-    let sigma = (rel_lt * rel_lt + rel_sp * rel_sp).sqrt();
-    let (t_lt, t_sp) = (total(&lt), total(&sp));
+    let n = (w / B) * (h / B);
+    let masks: Vec<Vec<bool>> = (0..n).map(block_mask).collect();
+    let est: Vec<(Estimate, Estimate)> = masks
+        .iter()
+        .map(|m| (Estimate::window(&lt, m), Estimate::window(&sp, m)))
+        .collect();
+    let peak = est.iter().map(|e| e.0.mean).fold(0.0, f64::max);
+    let caustic: Vec<usize> = (0..n).filter(|&i| est[i].0.mean > 0.05 * peak).collect();
+    let mean_lt: Vec<f64> = (0..w * h)
+        .map(|i| lt.iter().map(|r| r[i]).sum::<f64>() / lt.len() as f64)
+        .collect();
+    let bias = kernel_bias(&mean_lt, w, h);
+    // The total, then each caustic block with its kernel allowance: the t statistic of the
+    // difference once the allowance is taken off, at the Šidák threshold for all of them.
+    let m = 1 + caustic.len();
+    let (t, dof) = welch(t_sp, t_lt);
     eprintln!(
-        "caustic flux: light tracing {t_lt:.4}, SPPM {t_sp:.4} (ratio {:.4}); block noise: LT {rel_lt:.4}, SPPM {rel_sp:.4}; {} caustic blocks",
-        t_sp / t_lt,
-        caustic.len()
+        "caustic flux: LT {:.4} ± {:.4}, SPPM {:.4} ± {:.4}, t = {t:.2}",
+        t_lt.mean,
+        t_lt.var.sqrt(),
+        t_sp.mean,
+        t_sp.var.sqrt()
     );
-    for &i in &caustic {
-        eprintln!(
-            "  block {i}: LT {:.4} SPPM {:.4} ratio {:.4}",
-            mean(&lt, i),
-            mean(&sp, i),
-            mean(&sp, i) / mean(&lt, i)
-        );
-    }
-    // Total flux: SPPM's kernel moves light between pixels but keeps it.
     assert!(
-        (t_sp / t_lt - 1.0).abs() < 4.0 * sigma / (caustic.len() as f64).sqrt() + 0.02,
-        "total caustic flux differs: {t_sp} vs {t_lt}"
+        t.abs() <= threshold(dof, m),
+        "total caustic flux differs: t = {t:.2}"
     );
-    // Kernel bias allowance per block: SPPM blurs the caustic by its radius (about a pixel
-    // here after 100 iterations), which moves flux across block edges.
     for &i in &caustic {
-        let r = mean(&sp, i) / mean(&lt, i);
+        let (a, b) = est[i];
+        let (_, dof) = welch(b, a);
+        let excess = ((b.mean - a.mean).abs() - bias[i]).max(0.0);
+        let t = excess / (a.var + b.var).sqrt();
+        eprintln!(
+            "  block {i}: LT {:.4} SPPM {:.4} (kernel allowance {:.4}), t beyond it {t:.2}",
+            a.mean, b.mean, bias[i]
+        );
         assert!(
-            (r - 1.0).abs() < 4.0 * sigma + 0.08,
-            "block {i}: SPPM / LT = {r:.4} (noise {sigma:.4})"
+            t <= threshold(dof, m),
+            "block {i}: SPPM {} vs LT {} beyond the kernel's {}",
+            b.mean,
+            a.mean,
+            bias[i]
         );
     }
 }

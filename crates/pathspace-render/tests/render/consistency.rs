@@ -82,6 +82,17 @@ const CORNELL_CASES: &[Case] = &[
         time: 0.0,
     },
     Case {
+        name: "two proxies (a moved shadow, and a copy only red-wall light sees)",
+        edit: r#"{"type": "proxy", "name": "shadow", "object": "short_box",
+                  "filter": "L D_floor E", "transform": {"translate": [-0.4, 0, 0]}},
+                 {"type": "proxy", "name": "red bounce", "object": "tall_box",
+                  "filter": "L D_red_wall X+ E",
+                  "transform": {"translate": [0.3, 0, 0.2], "rotate": [0, 30, 0]}}"#,
+        layer: "L D_red_wall X+ E",
+        lt: true,
+        time: 0.0,
+    },
+    Case {
         name: "shadow_proxy preset",
         edit: r#"{"type": "shadow_proxy", "object": "tall_box",
                   "transform": {"translate": [0.3, 0, 0.3]}}"#,

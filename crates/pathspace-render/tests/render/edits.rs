@@ -434,7 +434,15 @@ fn overlapping_colour_edits_compose_in_stack_order() {
     for i in 0..plain.pixels.len() {
         let (c, l) = (plain.pixels[i], layers[0].1.pixels[i]);
         let expected = if l == pathspace_math::Rgb::ZERO {
-            ab.pixels[i] - ba.pixels[i]
+            // Outside the mirror's light only `half` applies, in either order: 0.5 c.
+            for (order, v) in [("half, lift", ab.pixels[i]), ("lift, half", ba.pixels[i])] {
+                assert!(
+                    (v - c * 0.5).abs().max_element() < 1e-5,
+                    "{order}: pixel {i} is {v}, expected {}",
+                    c * 0.5
+                );
+            }
+            pathspace_math::Rgb::ZERO
         } else {
             overlap += 1;
             // Half, then lift: 0.5 c + 0.1; lift, then half: 0.5 (c + 0.1) on the overlap.

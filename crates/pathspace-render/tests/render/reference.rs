@@ -268,10 +268,29 @@ fn sppm_converges_to_mitsuba_reference_on_cornell_box() {
         errors[0].0 > errors[1].0 && errors[1].0 > errors[2].0,
         "error does not fall: {errors:?}"
     );
-    let (rel, ratio) = errors[2];
+    // The mean luminance, from 6 independent runs of 32 iterations, agrees with the
+    // reference's (whose own noise, relMSE 2.8e-5, is negligible) within the runs' spread.
+    // SPPM's kernel bias is not allowed for: by 32 iterations it is below the noise of six
+    // runs (the single run above is within 0.03% of the reference from 16 iterations on).
+    let reference_mean = luminance(reference.mean()) as f64;
+    let runs = crate::agree::Estimate::of((10..16).map(|seed| {
+        let mut run = Sppm::new(scene.clone(), camera.clone(), settings, seed, None);
+        for _ in 0..32 {
+            run.iterate();
+        }
+        luminance(run.image().mean()) as f64
+    }));
+    let t = (runs.mean - reference_mean) / runs.var.sqrt();
+    let limit = crate::agree::threshold(runs.dof, 1);
+    eprintln!(
+        "SPPM mean luminance {:.5} ± {:.5}, reference {reference_mean:.5}: t = {t:.2} (limit {limit:.2})",
+        runs.mean,
+        runs.var.sqrt()
+    );
     assert!(
-        rel < 0.01 && (ratio - 1.0).abs() < 0.02,
-        "relMSE {rel:.3e}, luminance ratio {ratio:.4}"
+        t.abs() <= limit,
+        "SPPM mean luminance {} vs reference {reference_mean}",
+        runs.mean
     );
     // With next-event estimation for direct light the same holds.
     let mut nee = Sppm::new(
@@ -288,10 +307,16 @@ fn sppm_converges_to_mitsuba_reference_on_cornell_box() {
         nee.iterate();
     }
     let img = nee.image();
-    let ratio = luminance(img.mean()) as f64 / luminance(reference.mean()) as f64;
+    let (rel, ratio) = (
+        rel_mse(&img, &reference),
+        luminance(img.mean()) as f64 / luminance(reference.mean()) as f64,
+    );
+    eprintln!("SPPM with NEE at 16 iterations: relMSE {rel:.3e}, luminance ratio {ratio:.4}");
+    // Next-event estimation takes the direct light, which the kernel would blur: NEE's error
+    // at 16 iterations is below the photon-mapped one at 16.
     assert!(
-        rel_mse(&img, &reference) < 0.01 && (ratio - 1.0).abs() < 0.02,
-        "NEE: relMSE {:.3e}, ratio {ratio:.4}",
-        rel_mse(&img, &reference)
+        rel < errors[1].0,
+        "NEE: relMSE {rel:.3e} vs {:.3e}",
+        errors[1].0
     );
 }

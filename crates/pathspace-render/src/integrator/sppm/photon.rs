@@ -26,6 +26,8 @@ pub struct Photon<'a, 'b> {
     pub wi: Vec3,
     /// Geometric normal where it landed.
     pub ng: Vec3,
+    /// The object it landed on, when it landed on a proxy (`None`: on an original).
+    pub on_proxy: Option<pathspace_scene::ObjectId>,
     /// Power arriving.
     pub power: Rgb,
     /// Segments from the light to here.
@@ -119,6 +121,7 @@ pub fn trace_photon<'a>(
                 p: si.p,
                 wi: si.wo,
                 ng: si.ng,
+                on_proxy: (si.rep != 0).then_some(si.object),
                 power: arriving,
                 segments: depth,
                 state: walk.class.map(|c| c.state),
@@ -263,6 +266,12 @@ impl Sppm {
                             let Some(vp) = &vps[gp.index as usize] else {
                                 continue;
                             };
+                            // The camera sees originals only: a photon on a proxy lights a
+                            // visible point only where the proxy lies on its original (an
+                            // identity proxy), never the other surfaces near a moved copy.
+                            if ph.on_proxy.is_some_and(|o| o != vp.object) {
+                                continue;
+                            }
                             // The joined path: photon segments plus the eye's, as max_depth counts them.
                             if settings
                                 .path
