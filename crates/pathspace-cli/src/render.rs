@@ -49,7 +49,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub edits: Option<PathBuf>,
     /// Frame time in seconds at which the edits' keyframes are evaluated.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, conflicts_with_all = ["frame", "frames"])]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = parse_time, conflicts_with_all = ["frame", "frames"])]
     pub time: f32,
     /// Render frame N of the sequence: time N / --fps, and frame N's own seed stream.
     #[arg(long, conflicts_with = "frames", requires = "edits")]
@@ -162,6 +162,13 @@ fn parse_frames(s: &str) -> Result<(u32, u32), String> {
 }
 
 /// Parse frames per second.
+fn parse_time(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("expected a finite time in seconds, found '{s}'")),
+    }
+}
+
 fn parse_fps(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),

@@ -792,3 +792,71 @@ fn discrimination_ranking_prints_its_sort_key_in_order() {
     assert!(scores.len() >= 2, "{text}");
     assert!(scores.windows(2).all(|w| w[0] >= w[1]), "{scores:?}");
 }
+
+/// Frame arguments need an edit document, times must be finite, and a retarget the chosen
+/// integrator cannot render is warned about (the bundled example's spot caustic under `pt`).
+#[test]
+fn edit_arguments_are_checked_and_unreachable_edits_warned_about() {
+    let scene = workspace().join("scenes/caustic-box.xml");
+    let dir = temp_dir("edit-args");
+    let out = dir.join("x.png");
+    for args in [
+        vec!["--frame", "1"],
+        vec!["--frames", "1..2"],
+        vec![
+            "--time",
+            "nan",
+            "--edits",
+            "docs/examples/caustic-box.edits.json",
+        ],
+    ] {
+        let o = bin()
+            .current_dir(workspace())
+            .arg("render")
+            .arg(&scene)
+            .args(&args)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(!out.exists());
+    }
+    let render = |integrator: &str| {
+        bin()
+            .current_dir(workspace())
+            .arg("render")
+            .arg(&scene)
+            .args(["--edits", "docs/examples/caustic-box.edits.json"])
+            .args([
+                "--integrator",
+                integrator,
+                "--spp",
+                "1",
+                "--width",
+                "32",
+                "--height",
+                "24",
+            ])
+            .args(["-q", "-o"])
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    let pt = render("pt");
+    assert!(pt.status.success(), "{}", stderr(&pt));
+    assert!(
+        stderr(&pt).contains(
+            "warning: edit 'move the bunny's caustic' selects transport that pt cannot render"
+        ),
+        "{}",
+        stderr(&pt)
+    );
+    let sppm = render("sppm");
+    assert!(
+        sppm.status.success() && !stderr(&sppm).contains("warning"),
+        "{}",
+        stderr(&sppm)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
