@@ -141,50 +141,77 @@ impl Microfacet {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bsdf::tests::{Moments, hemisphere_integral, z_limit};
     use pathspace_math::{Pcg32, sampling::square_to_uniform_hemisphere};
 
     #[test]
     fn distributions_are_normalised_in_projected_area() {
-        for kind in [Distribution::Beckmann, Distribution::Ggx] {
-            for (au, av) in [(0.3, 0.3), (0.5, 0.2)] {
-                let d = Microfacet::new(kind, au, av);
-                let mut rng = Pcg32::new(1, 1);
-                let n = 400_000;
-                let mut sum = 0.0f64;
-                for _ in 0..n {
-                    let m = square_to_uniform_hemisphere(rng.next_2d());
-                    sum += (d.d(m) * m.z * 2.0 * PI) as f64;
-                }
-                let est = sum / n as f64;
-                assert!((est - 1.0).abs() < 0.02, "{kind:?} {au},{av}: {est}");
+        let cases: Vec<_> = [Distribution::Beckmann, Distribution::Ggx]
+            .into_iter()
+            .flat_map(|kind| [(kind, 0.3, 0.3), (kind, 0.5, 0.2)])
+            .collect();
+        for (kind, au, av) in cases.iter().copied() {
+            let d = Microfacet::new(kind, au, av);
+            let mut rng = Pcg32::new(1, 1);
+            let mut est = Moments::default();
+            for _ in 0..400_000 {
+                let m = square_to_uniform_hemisphere(rng.next_2d());
+                est.add((d.d(m) * m.z * 2.0 * PI) as f64);
             }
+            let limit = z_limit(cases.len()) * est.std_error();
+            assert!(
+                (est.mean() - 1.0).abs() <= limit,
+                "{kind:?} {au},{av}: {} (limit ±{limit:.1e})",
+                est.mean()
+            );
         }
     }
 
+    /// The sampler draws normals with the density `pdf` reports: the means of the sampled
+    /// normals' components and of m_x² (which tells the two roughness axes apart) agree with
+    /// their integrals against `pdf` by quadrature. (Bounded test functions: the tempting E[D cos θm / pdf] is identically 1 for Beckmann, whose pdf
+    /// is D cos θm, and has infinite variance for visible normals, whose pdf vanishes like
+    /// wi·m where D does not.)
     #[test]
     fn sampled_normals_match_their_pdf() {
-        // E[1/pdf] over samples = area of the support (the hemisphere, 2π).
-        for kind in [Distribution::Beckmann, Distribution::Ggx] {
-            let d = Microfacet::new(kind, 0.4, 0.4);
-            let wi = Vec3::new(0.5, 0.1, 0.8).normalize();
-            let mut rng = Pcg32::new(2, 2);
-            let n = 200_000;
-            let mut sum = 0.0f64;
-            let mut count = 0;
-            for _ in 0..n {
+        let cases: Vec<_> = [Distribution::Beckmann, Distribution::Ggx]
+            .into_iter()
+            .flat_map(|kind| [(kind, 0.4, 0.4), (kind, 0.5, 0.2)])
+            .flat_map(|(kind, au, av)| {
+                [
+                    Vec3::new(0.5, 0.1, 0.8).normalize(),
+                    Vec3::new(-0.7, 0.3, 0.3).normalize(),
+                ]
+                .map(|wi| (kind, au, av, wi))
+            })
+            .collect();
+        let moments: [fn(Vec3) -> f64; 4] = [
+            |m| m.x as f64,
+            |m| m.y as f64,
+            |m| m.z as f64,
+            |m| (m.x * m.x) as f64,
+        ];
+        let comparisons = moments.len() * cases.len();
+        for (ci, (kind, au, av, wi)) in cases.iter().copied().enumerate() {
+            let d = Microfacet::new(kind, au, av);
+            let mut rng = Pcg32::new(2, ci as u64);
+            let mut means = [Moments::default(); 4];
+            for _ in 0..200_000 {
                 let (m, pdf) = d.sample(wi, rng.next_2d());
                 assert!((pdf - d.pdf(wi, m)).abs() <= 1e-3 * pdf.max(1.0));
-                if pdf > 0.0 {
-                    // Integrate D(m) cos θm, which is 1, by importance sampling.
-                    sum += (d.d(m) * m.z / pdf) as f64;
-                    count += 1;
+                for (g, mean) in moments.iter().zip(&mut means) {
+                    mean.add(g(m));
                 }
             }
-            let est = sum / n as f64;
-            // For visible-normal sampling the estimator of ∫ D cos is biased only where G1 = 0.
-            assert!(count > n / 2);
-            if kind == Distribution::Beckmann {
-                assert!((est - 1.0).abs() < 0.02, "{kind:?}: {est}");
+            for (c, (g, mean)) in moments.iter().zip(&means).enumerate() {
+                let (expected, quadrature) = hemisphere_integral(|m| g(m) * d.pdf(wi, m) as f64);
+                let limit = z_limit(comparisons) * mean.std_error() + quadrature;
+                assert!(
+                    (mean.mean() - expected).abs() <= limit,
+                    "{kind:?} {au},{av} wi={wi:?}: moment {c}: {} from samples, {expected} from the pdf \
+                     (limit ±{limit:.1e})",
+                    mean.mean()
+                );
             }
         }
     }

@@ -5,6 +5,74 @@
 use super::*;
 use pathspace_math::{PI, Pcg32};
 use pathspace_scene::{Distribution, Texture};
+use statrs::distribution::{ContinuousCDF, Normal};
+
+/// Family-wise significance of each test's z-tests.
+const ALPHA: f64 = 0.01;
+
+/// Two-sided threshold on |z| for one of `m` comparisons at family-wise error [`ALPHA`]
+/// (Šidák: each at 1 − (1 − α)^(1/m)).
+pub(super) fn z_limit(m: usize) -> f64 {
+    let per = 1.0 - (1.0 - ALPHA).powf(1.0 / m.max(1) as f64);
+    Normal::standard().inverse_cdf(1.0 - per / 2.0)
+}
+
+/// Running mean and variance of i.i.d. samples (Welford).
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Moments {
+    n: u64,
+    mean: f64,
+    m2: f64,
+}
+
+impl Moments {
+    pub(super) fn add(&mut self, x: f64) {
+        self.n += 1;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (x - self.mean);
+    }
+
+    pub(super) fn mean(&self) -> f64 {
+        self.mean
+    }
+
+    /// Standard error of the mean.
+    pub(super) fn std_error(&self) -> f64 {
+        if self.n < 2 {
+            return 0.0;
+        }
+        (self.m2 / (self.n - 1) as f64 / self.n as f64).sqrt()
+    }
+}
+
+/// ∫ f(ω) dω over the upper hemisphere by the midpoint rule on a 1024 × 2048 (θ, φ) grid (bands
+/// weighted by their exact solid angle), and a bound on its error: its difference from the same
+/// rule on half the grid (at least first-order convergence makes that an over-estimate).
+pub(super) fn hemisphere_integral(f: impl Fn(Vec3) -> f64) -> (f64, f64) {
+    let rule = |n_theta: usize| {
+        let n_phi = 2 * n_theta;
+        let mut sum = 0.0f64;
+        for ti in 0..n_theta {
+            let (t0, t1) = (
+                ti as f64 / n_theta as f64 * std::f64::consts::FRAC_PI_2,
+                (ti + 1) as f64 / n_theta as f64 * std::f64::consts::FRAC_PI_2,
+            );
+            let d_omega = (t0.cos() - t1.cos()) * 2.0 * std::f64::consts::PI / n_phi as f64;
+            let (st, ct) = (0.5 * (t0 + t1)).sin_cos();
+            let mut band = 0.0f64;
+            for pi in 0..n_phi {
+                let ph = (pi as f64 + 0.5) / n_phi as f64 * 2.0 * std::f64::consts::PI;
+                let w = Vec3::new((st * ph.cos()) as f32, (st * ph.sin()) as f32, ct as f32);
+                band += f(w);
+            }
+            sum += band * d_omega;
+        }
+        sum
+    };
+    let (fine, coarse) = (rule(1024), rule(512));
+    (fine, (fine - coarse).abs())
+}
 
 fn materials() -> Vec<(&'static str, Bsdf)> {
     let c = |v: f32| Texture::Constant(Rgb::splat(v));
@@ -275,13 +343,11 @@ fn sampling_matches_pdf_chi_square() {
 }
 
 #[test]
-fn sample_weights_match_eval_over_pdf_and_conserve_energy() {
+fn sample_weights_match_eval_over_pdf() {
     for (name, bsdf) in materials() {
         for wo in incident_directions() {
             let mut rng = Pcg32::new(99, 1);
-            let n = 100_000;
-            let mut albedo = Rgb::ZERO;
-            for _ in 0..n {
+            for _ in 0..100_000 {
                 let Some(s) = bsdf.sample(wo, rng.next_f32(), rng.next_2d(), Mode::Radiance) else {
                     continue;
                 };
@@ -304,18 +370,208 @@ fn sample_weights_match_eval_over_pdf_and_conserve_energy() {
                         "{name}"
                     );
                 }
-                // Radiance through a refraction is scaled by 1/η²; undo it to compare energy.
-                let scale = if s.lobe.transmission && s.eta != 1.0 {
-                    s.eta * s.eta
-                } else {
-                    1.0
-                };
-                albedo += s.weight * scale;
             }
-            let albedo = albedo / n as f32;
+        }
+    }
+}
+
+/// Distribution of visible normals D_wo(m) = G1(wo, m) max(0, wo·m) D(m) / cos θo (Heitz 2014,
+/// eq. 2), for `wo` in the upper hemisphere.
+fn visible_normals(mf: &Microfacet, wo: Vec3, m: Vec3) -> f64 {
+    (mf.g1(wo, m) * wo.dot(m).max(0.0) * mf.d(m) / wo.z) as f64
+}
+
+/// Directional albedo ∫ f |cos θi| dωi of a single-scattering microfacet interface, integrated
+/// over microfacet normals: f |cos θi| dωi = D_wo(m) F G1(wi, m) dm for reflection and
+/// D_wo(m) (1 − F) G1(wi, m) dm for transmission (Walter et al. 2007, eq. 14 and 17 with their
+/// Jacobians; transmitted radiance's 1/η² left out). `fresnel(wo·m)` is F and the reflection
+/// and transmission multipliers are folded in by the caller through `reflect` and `transmit`.
+/// Returns the value and its quadrature error bound. Independent of `eval`, `pdf` and `sample`.
+fn microfacet_albedo(
+    mf: &Microfacet,
+    wo: Vec3,
+    fresnel: impl Fn(f32) -> (Rgb, f32, f32),
+    reflect: Rgb,
+    transmit: Rgb,
+) -> (Rgb, f64) {
+    let side = wo.z.signum();
+    let up = wo * side;
+    let channel = |c: usize| {
+        hemisphere_integral(|m| {
+            let visible = visible_normals(mf, up, m);
+            if visible == 0.0 {
+                return 0.0;
+            }
+            let (f, cos_t, eta_ti) = fresnel(wo.dot(m));
+            let wr = fresnel::reflect_about(wo, m);
+            let mut a = 0.0f64;
+            if wr.z * side > 0.0 {
+                a += (reflect[c] * f[c] * mf.g1(wr, m)) as f64;
+            }
+            if transmit != Rgb::ZERO {
+                let wt = fresnel::refract_about(wo, m, cos_t, eta_ti);
+                if wt.z * side < 0.0 {
+                    a += (transmit[c] * (1.0 - f[c]) * mf.g1(wt, m)) as f64;
+                }
+            }
+            visible * a
+        })
+    };
+    let (r, g, b) = (channel(0), channel(1), channel(2));
+    (
+        Rgb::new(r.0 as f32, g.0 as f32, b.0 as f32),
+        r.1.max(g.1).max(b.1),
+    )
+}
+
+/// The directional albedo `bsdf` has at `wo` (the white furnace value: transmission counted
+/// without its 1/η² radiance scaling), and a bound on the numerical error of computing it.
+///
+/// - diffuse: its reflectance; smooth conductor: F(θo); smooth and thin dielectric: R + T, each
+///   times its multiplier (1 for white ones);
+/// - plastic: the coat's reflection plus d (1 − F(θo)) for the base: Mitsuba's base is
+///   normalised by 1 − F_dr,int, and η² (1 − F_dr,int) = 1 − F_dr,ext (reciprocity), so of what
+///   the coat transmits the base returns the fraction d; `nonlinear` sums the internal
+///   reflections instead, d (1 − F_dr,int) / (1 − d F_dr,int);
+/// - rough interfaces have no closed form: the single-scattering microfacet model loses what the
+///   microsurface masks after one bounce (Heitz et al. 2016), so the value is integrated over
+///   microfacet normals ([`microfacet_albedo`]). The loss is large for GGX's long tail: at
+///   normal incidence alone a fraction α²/(1 + α²) of the visible normals reflects below the
+///   horizon. Of the white conductors below, GGX (0.15, 0.5) keeps 0.81 at normal incidence and
+///   0.77 at θo = 74°, Beckmann 0.4 keeps 0.99 and 0.90 (the test prints every value).
+fn reference_albedo(bsdf: &Bsdf, wo: Vec3) -> (Rgb, f64) {
+    let wo = if bsdf.two_sided && wo.z < 0.0 {
+        flip_z(wo)
+    } else {
+        wo
+    };
+    let front = wo.z > 0.0;
+    let dielectric = |eta: f32| {
+        move |cos: f32| {
+            let (f, cos_t, _, eta_ti) = fresnel::fresnel_dielectric(cos, eta);
+            (Rgb::splat(f), cos_t, eta_ti)
+        }
+    };
+    match &bsdf.model {
+        BsdfModel::Diffuse(r) if front => (*r, 0.0),
+        BsdfModel::Conductor { eta, k, spec } if front => {
+            (*spec * fresnel::fresnel_conductor(wo.z, *eta, *k), 0.0)
+        }
+        BsdfModel::Dielectric { eta, r, t } => {
+            let f = fresnel::fresnel_dielectric(wo.z, *eta).0;
+            (*r * f + *t * (1.0 - f), 0.0)
+        }
+        BsdfModel::ThinDielectric { eta, r, t } => {
+            let f = dielectric::thin_reflectance(*eta, wo.z);
+            (*r * f + *t * (1.0 - f), 0.0)
+        }
+        BsdfModel::RoughConductor { mf, eta, k, spec } if front => microfacet_albedo(
+            mf,
+            wo,
+            |cos| (fresnel::fresnel_conductor(cos, *eta, *k), 0.0, 1.0),
+            *spec,
+            Rgb::ZERO,
+        ),
+        BsdfModel::RoughDielectric { mf, eta, r, t } => {
+            microfacet_albedo(mf, wo, dielectric(*eta), *r, *t)
+        }
+        BsdfModel::Plastic(p) if front => {
+            let f = fresnel::fresnel_dielectric(wo.z, p.eta).0;
+            let (coat, coat_error) = match &p.rough {
+                None => (p.specular * f, 0.0),
+                Some(mf) => microfacet_albedo(mf, wo, dielectric(p.eta), p.specular, Rgb::ZERO),
+            };
+            let base = if p.nonlinear {
+                p.diffuse * (1.0 - p.fdr_int) / (Rgb::ONE - p.diffuse * p.fdr_int)
+            } else {
+                p.diffuse
+            } * (1.0 - f);
+            // The identity holds for the exact integrals; `fdr_int` is a quadrature.
+            let fdr_ext = fresnel::fresnel_diffuse_reflectance(p.eta);
+            let identity = ((1.0 - fdr_ext) / (p.eta * p.eta) / (1.0 - p.fdr_int) - 1.0).abs();
+            (
+                coat + base,
+                coat_error + (base.max_element() * identity) as f64,
+            )
+        }
+        _ => (Rgb::ZERO, 0.0),
+    }
+}
+
+/// Every BSDF of [`materials`] and the smooth ones, as their white furnace values say:
+/// the mean sample weight (the albedo, an unbiased estimate) agrees with [`reference_albedo`]
+/// to within its standard error, Šidák-corrected over every comparison.
+#[test]
+fn albedos_match_their_white_furnace_values() {
+    let c = |v: f32| Texture::Constant(Rgb::splat(v));
+    let smooth = [
+        (
+            "conductor",
+            Material::Conductor {
+                eta: Rgb::new(0.2, 0.9, 1.1),
+                k: Rgb::new(3.9, 2.4, 1.8),
+                specular_reflectance: c(1.0),
+            },
+        ),
+        (
+            "dielectric",
+            Material::Dielectric {
+                eta: 1.5,
+                specular_reflectance: c(1.0),
+                specular_transmittance: c(1.0),
+            },
+        ),
+        (
+            "thindielectric",
+            Material::ThinDielectric {
+                eta: 1.33,
+                specular_reflectance: c(0.9),
+                specular_transmittance: c(0.8),
+            },
+        ),
+    ]
+    .map(|(n, m)| (n, MaterialParams::new(&m).bsdf(Vec2::ZERO)));
+    let cases: Vec<_> = materials()
+        .into_iter()
+        .chain(smooth)
+        .flat_map(|(n, b)| incident_directions().into_iter().map(move |w| (n, b, w)))
+        .collect();
+    let limit = z_limit(3 * cases.len());
+    for (ci, (name, bsdf, wo)) in cases.iter().enumerate() {
+        let mut rng = Pcg32::new(99, ci as u64);
+        let mut albedo = [Moments::default(); 3];
+        for _ in 0..100_000 {
+            let s = bsdf.sample(*wo, rng.next_f32(), rng.next_2d(), Mode::Radiance);
+            // Radiance through a refraction is scaled by 1/η²; undo it to compare energy.
+            let w = s.map_or(Rgb::ZERO, |s| {
+                if s.lobe.transmission && s.eta != 1.0 {
+                    s.weight * s.eta * s.eta
+                } else {
+                    s.weight
+                }
+            });
+            for (c, a) in albedo.iter_mut().enumerate() {
+                a.add(w[c] as f64);
+            }
+        }
+        let (expected, numerical) = reference_albedo(bsdf, *wo);
+        eprintln!(
+            "{name} wo={wo:?}: albedo {:.4} {:.4} {:.4} (± {:.1e}), white furnace value {expected:.4}",
+            albedo[0].mean(),
+            albedo[1].mean(),
+            albedo[2].mean(),
+            albedo[0].std_error(),
+        );
+        for (c, a) in albedo.iter().enumerate() {
+            // f32 weights are rounded: a few ulps of the value.
+            let rounding = 8.0 * f32::EPSILON as f64 * (expected[c] as f64).max(a.mean());
+            let tol = limit * a.std_error() + numerical + rounding;
             assert!(
-                albedo.max_element() <= 1.01,
-                "{name} wo={wo:?}: albedo {albedo:?} exceeds one"
+                (a.mean() - expected[c] as f64).abs() <= tol,
+                "{name} wo={wo:?} channel {c}: albedo {} ± {:.1e} but the white furnace value is {} (limit ±{tol:.1e})",
+                a.mean(),
+                a.std_error(),
+                expected[c]
             );
         }
     }
