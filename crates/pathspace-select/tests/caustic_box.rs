@@ -1,7 +1,7 @@
 //! Selection on the bundled caustic box: the rankings name the transport an artist would name,
 //! and every ranked expression re-selects exactly the records of its bin.
 
-use pathspace_math::Vec3;
+use pathspace_math::{Vec3, luminance};
 use pathspace_paths::{Direction, Event, FilterSet, Kind, Names, Token};
 use pathspace_render::{
     Estimator, PathSettings, PerspectiveCamera, RecordBlock, RenderScene, Session, SessionSettings,
@@ -11,6 +11,7 @@ use pathspace_select::{
     Class, Entry, ExactClass, Grouping, Histogram, RankOptions, Ranking, Region, Selector, Side,
     rank, trace_importons,
 };
+use std::collections::HashMap;
 use std::path::Path;
 use std::sync::{Arc, OnceLock};
 
@@ -127,9 +128,64 @@ fn the_bunny_caustic_ranks_a_class_through_the_bunny_first() {
         "L_key_spot S^T_glass_bunny S^T_glass_bunny X_floor@P"
     );
     assert!(e[0].share > 0.5, "{}", e[0].share);
-    // Shares add up to the region's flux.
-    let total: f64 = e.iter().map(|x| x.share).sum();
-    assert!((total - 1.0).abs() < 1e-6, "{total}");
+    assert_accounts_for_the_region(&h, &e);
+}
+
+/// The ranked classes hold exactly the region's records, and each class's flux and share are
+/// what its records carry, summed here directly from the records in f64 (not from the bins).
+fn assert_accounts_for_the_region(h: &Histogram, e: &[Entry]) {
+    let Selector::Region { region, .. } = h.selector() else {
+        unreachable!()
+    };
+    let mut emitted = 0u64;
+    // Per class: luminance of its records' power, and their count.
+    let mut classes: HashMap<Class, (f64, u64)> = HashMap::new();
+    for b in &fixture().photons {
+        emitted += b.emitted;
+        for r in b.iter().filter(|r| region.contains(r.position)) {
+            let class = Class::group(&ExactClass::new(r.prefix, r.object.0), Grouping::Exact);
+            let c = classes.entry(class).or_default();
+            c.0 += luminance(r.power) as f64;
+            c.1 += 1;
+        }
+    }
+    let n = emitted as f64;
+    let records: u64 = classes.values().map(|c| c.1).sum();
+    let total = classes.values().map(|c| c.0).sum::<f64>() / n;
+    assert_eq!(
+        e.iter().map(|x| x.photons).sum::<u64>(),
+        records,
+        "records ranked vs records in the region"
+    );
+    assert_eq!(
+        e.len(),
+        classes.len(),
+        "classes ranked vs classes in the region"
+    );
+    // A bin sums its k records' f32 powers: recursive summation errs by at most (k − 1) u Σ|x|
+    // (Higham, Accuracy and Stability of Numerical Algorithms, §4.2); luminance and the division
+    // by the emitted count add a few u more.
+    let u = f32::EPSILON as f64 / 2.0;
+    let bound = |(power, k): (f64, u64)| (k + 4) as f64 * u * power / n;
+    let rounding: f64 = classes.values().copied().map(bound).sum();
+    let ranked: f64 = e.iter().map(|x| x.flux).sum();
+    assert!(
+        (ranked - total).abs() <= rounding,
+        "ranked classes hold {ranked}, the region's records {total} (limit ±{rounding:.1e})"
+    );
+    for x in e {
+        let own = classes[&x.class];
+        let flux = own.0 / n;
+        // The share divides by the histogram's total, itself summed from every bin.
+        let share_rounding = (bound(own) + rounding) / total + 2.0 * u;
+        assert!(
+            (x.flux - flux).abs() <= bound(own) && (x.share - flux / total).abs() <= share_rounding,
+            "{}: flux {} and share {} but its records carry {flux} of {total}",
+            x.expression,
+            x.flux,
+            x.share
+        );
+    }
 }
 
 #[test]
@@ -138,6 +194,7 @@ fn directly_lit_floor_ranks_direct_light_first() {
     let e = ranked(&h, Ranking::Contribution);
     assert_eq!(e[0].expression, "L_key_spot X_floor@P");
     assert!(e[0].share > 0.8);
+    assert_accounts_for_the_region(&h, &e);
     // Its standard error is small compared with its flux at this photon count.
     assert!(
         e[0].std_error < 0.05 * e[0].flux,
@@ -152,6 +209,7 @@ fn discrimination_finds_the_caustic_where_direct_light_dominates() {
     let h = histogram(Side::Light, sphere(-0.75, 0.0, 0.04, 0.7));
     let by_flux = ranked(&h, Ranking::Contribution);
     assert_eq!(by_flux[0].expression, "L_key_spot X_floor@P");
+    assert_accounts_for_the_region(&h, &by_flux);
     let caustic = by_flux.iter().find(|e| is_caustic(e)).unwrap();
     assert!(caustic.flux < by_flux[0].flux);
     let special = ranked(&h, Ranking::Discrimination);
