@@ -409,7 +409,8 @@ impl Session {
         self.iterate_with(&|_| {})
     }
 
-    /// [`Session::iterate`], reporting the samples finished within the iteration so far.
+    /// [`Session::iterate`], reporting the samples finished within the iteration so far
+    /// (called from the rendering threads; for SPPM, photons traced in the photon pass).
     pub fn iterate_with(&mut self, progress: &(dyn Fn(u64) + Sync)) -> bool {
         if self.is_cancelled() {
             return false;
@@ -471,10 +472,7 @@ impl Session {
                 (done, n, 0)
             }
             State::Sppm(sppm) => {
-                let done = sppm.try_iterate(cancel);
-                if done {
-                    progress(photons);
-                }
+                let done = sppm.try_iterate_with(cancel, progress);
                 (done, if done { photons } else { 0 }, 0)
             }
         };

@@ -2,6 +2,7 @@
 //! restarts bump the generation and start over deterministically, and cancellation stops
 //! inside an iteration without corrupting the estimate.
 
+use pathspace_render::film::TILE_SIZE;
 use pathspace_render::{
     Estimator, Film, LightJob, LightTracer, PathSettings, PathTracer, PerspectiveCamera,
     PixelFilter, RenderJob, RenderScene, RgbImage, Session, SessionSettings, Sppm, SppmSettings,
@@ -9,7 +10,7 @@ use pathspace_render::{
 };
 use std::path::Path;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 fn scene(name: &str) -> Arc<RenderScene> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -129,36 +130,54 @@ fn restarts_start_a_new_generation_deterministically() {
 #[test]
 fn cancelling_stops_inside_an_iteration_and_keeps_a_valid_estimate() {
     let scene = scene("caustic-box.xml");
-    // Path tracing: cancelled from the progress callback after the first tile.
+    // Two worker threads on any machine: when the first tile reports, at most one other is
+    // being rendered, and the rest see the flag before they start.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    // Path tracing: cancelled from the progress callback when the first tile is done.
     let mut s = session(&scene, Estimator::Path);
-    s.iterate();
+    assert!(pool.install(|| s.iterate()));
     let flag = s.cancel_flag();
-    let completed = s.iterate_with(&|_| flag.store(true, Ordering::SeqCst));
+    let completed = pool.install(|| s.iterate_with(&|_| flag.store(true, Ordering::SeqCst)));
     assert!(!completed);
     assert_eq!(s.stats().iterations, 1);
-    assert!(s.stats().samples > (W * H) as u64 && s.stats().samples < 2 * (W * H) as u64);
+    let pixels = (W * H) as u64;
+    let tile = (TILE_SIZE * TILE_SIZE) as u64;
+    let extra = s.stats().samples - pixels;
+    assert!(
+        extra > 0 && extra <= 2 * tile && 2 * tile < pixels,
+        "{extra} samples of the cancelled iteration (a tile holds at most {tile})"
+    );
     assert!(s.image().pixels.iter().all(|p| p.is_finite()));
     // Stays cancelled until resumed.
     assert!(!s.iterate());
     s.resume();
-    assert!(s.iterate());
+    assert!(pool.install(|| s.iterate()));
 
-    // SPPM: an iteration cancelled from another thread leaves the estimate as it was.
+    // SPPM: cancelled from the photon pass's own threads once it has traced its first photons,
+    // so after the eye pass has replaced the iteration's visible points; the estimate is left
+    // as it was.
     let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
-    let settings = SppmSettings::new(PathSettings::from_mitsuba(8, 5), 400_000);
+    let settings = SppmSettings::new(PathSettings::from_mitsuba(8, 5), 40_000);
     let mut sppm = Sppm::new(scene.clone(), camera, settings, 3, None);
-    let flag = Arc::new(AtomicBool::new(false));
-    assert!(sppm.try_iterate(&flag));
+    let flag = AtomicBool::new(false);
+    assert!(pool.install(|| sppm.try_iterate(&flag)));
     let before = sppm.image();
-    let stopper = {
-        let flag = flag.clone();
-        std::thread::spawn(move || {
-            std::thread::sleep(std::time::Duration::from_millis(30));
+    let traced = AtomicU64::new(0);
+    let completed = pool.install(|| {
+        sppm.try_iterate_with(&flag, &|n| {
+            traced.fetch_max(n, Ordering::SeqCst);
             flag.store(true, Ordering::SeqCst);
         })
-    };
-    assert!(!sppm.try_iterate(&flag));
-    stopper.join().unwrap();
+    });
+    assert!(!completed);
+    let traced = traced.into_inner();
+    assert!(
+        traced > 0 && traced < settings.photons,
+        "cancelled after {traced} photons"
+    );
     assert_eq!(sppm.iterations(), 1);
     assert!(
         sppm.image() == before,
@@ -166,7 +185,7 @@ fn cancelling_stops_inside_an_iteration_and_keeps_a_valid_estimate() {
     );
     // The next iteration is the one that was cancelled, as if it had never started.
     flag.store(false, Ordering::SeqCst);
-    assert!(sppm.try_iterate(&flag));
+    assert!(pool.install(|| sppm.try_iterate(&flag)));
     let mut fresh = Sppm::new(
         scene.clone(),
         PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0),

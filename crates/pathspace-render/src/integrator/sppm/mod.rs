@@ -253,6 +253,16 @@ impl Sppm {
     /// Run one iteration unless `cancel` is set before it ends; a cancelled iteration leaves
     /// the estimate as it was. Returns true when the iteration completed.
     pub fn try_iterate(&mut self, cancel: &AtomicBool) -> bool {
+        self.try_iterate_with(cancel, &|_| {})
+    }
+
+    /// [`Sppm::try_iterate`], reporting the photons traced within the iteration so far (from
+    /// the photon pass's threads, every thousand or so photons per thread).
+    pub fn try_iterate_with(
+        &mut self,
+        cancel: &AtomicBool,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> bool {
         let t0 = Instant::now();
         if !self.eye_pass(cancel) {
             return false;
@@ -260,7 +270,8 @@ impl Sppm {
         let t1 = Instant::now();
         let spare = self.records.as_mut().map_or(vec![], |r| r.take_spare(16));
         let pool = std::mem::take(&mut self.deposit_pool);
-        let Some((deposits, blocks, grid_s)) = self.photon_pass(cancel, spare, pool) else {
+        let Some((deposits, blocks, grid_s)) = self.photon_pass(cancel, progress, spare, pool)
+        else {
             return false;
         };
         let t2 = Instant::now();

@@ -15,7 +15,7 @@ use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Pcg32, Ray, Rgb, Vec3};
 use pathspace_paths::{Direction, Event, Kind, MAX_PATH, MatchState, PathPrefix, Token};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 /// A photon at a vertex, as offered to the visible points.
@@ -212,11 +212,13 @@ const PHOTON_STREAM: u64 = 0x5eed_0f07_f07e_0000;
 impl Sppm {
     /// Trace this iteration's photons against its visible points, writing records into the
     /// `spare` blocks and deposits into the `pool` chunks (storage reused from earlier
-    /// iterations); `None` when cancelled. Returns the deposits, the
+    /// iterations); `None` when cancelled. `progress` hears the photons traced so far, from
+    /// the tracing threads, at every cancellation check. Returns the deposits, the
     /// record blocks (with a record budget) and the grid build time.
     pub(super) fn photon_pass(
         &self,
         cancel: &AtomicBool,
+        progress: &(dyn Fn(u64) + Sync),
         spare: Vec<RecordBlock>,
         pool: Vec<DepositChunk>,
     ) -> Option<(Deposits, Vec<RecordBlock>, f64)> {
@@ -237,6 +239,8 @@ impl Sppm {
         let record = self.records.is_some();
         let n = settings.photons;
         let (mut spare, mut pool) = (spare, pool);
+        let traced = AtomicU64::new(0);
+        let report = |k: u64| progress(traced.fetch_add(k, Ordering::Relaxed) + k);
         spare.resize_with(CHUNKS as usize, RecordBlock::default);
         pool.resize_with(CHUNKS as usize, DepositChunk::default);
         let chunks: Vec<Option<(DepositChunk, RecordBlock)>> = pool
@@ -250,8 +254,13 @@ impl Sppm {
                 let (begin, end) = (n * c / CHUNKS, n * (c + 1) / CHUNKS);
                 block.reset(it, end - begin);
                 for k in begin..end {
-                    if (k - begin) % CANCEL_CHECK == 0 && cancel.load(Ordering::Relaxed) {
-                        return None;
+                    if (k - begin) % CANCEL_CHECK == 0 {
+                        if k > begin {
+                            report(CANCEL_CHECK);
+                        }
+                        if cancel.load(Ordering::Relaxed) {
+                            return None;
+                        }
                     }
                     let mut rng = Pcg32::for_sample(seed ^ PHOTON_STREAM, k, 2 * it as u64 + 1);
                     let mut deposit = |ph: &Photon| {
@@ -352,6 +361,12 @@ impl Sppm {
                         );
                     }
                 }
+                let last = (end - begin) % CANCEL_CHECK;
+                report(if last == 0 && end > begin {
+                    CANCEL_CHECK
+                } else {
+                    last
+                });
                 Some((out, block))
             })
             .collect();
