@@ -198,54 +198,192 @@ fn info_lists_objects_lights_and_lobes() {
     }
 }
 
-#[test]
-fn compare_reports_zero_error_for_identical_images() {
-    let dir = temp_dir("compare");
-    let out = dir.join("a.exr");
-    let o = bin()
-        .arg("render")
-        .arg(workspace().join("scenes/cornell-box.xml"))
-        .args(["--spp", "2", "--width", "16", "--height", "16", "-q", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    let o = bin()
-        .arg("compare")
-        .arg(&out)
-        .arg(&out)
-        .arg("--json")
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.contains("\"rel_mse\": 0.000000e0"), "{text}");
-    std::fs::remove_dir_all(&dir).unwrap();
+/// A small linear image from RGB triples.
+fn rgb_image(width: usize, height: usize, pixels: &[[f32; 3]]) -> pathspace_render::RgbImage {
+    assert_eq!(pixels.len(), width * height);
+    pathspace_render::RgbImage {
+        width,
+        height,
+        pixels: pixels
+            .iter()
+            .map(|p| pathspace_math::Rgb::from_array(*p))
+            .collect(),
+    }
+}
+
+fn compare(args: &[&Path]) -> Output {
+    bin().arg("compare").args(args).output().unwrap()
 }
 
 #[test]
+fn compare_prints_rel_mse_and_luminance_ratio_and_rejects_bad_inputs() {
+    let dir = temp_dir("compare");
+    let reference = rgb_image(
+        3,
+        2,
+        &[
+            [1.0, 1.0, 1.0],
+            [0.5, 0.25, 0.125],
+            [0.0, 0.0, 0.0],
+            [2.0, 4.0, 1.0],
+            [0.1, 0.2, 0.3],
+            [8.0, 0.0, 0.5],
+        ],
+    );
+    let judged = rgb_image(
+        3,
+        2,
+        &[
+            [1.5, 1.0, 0.5],
+            [0.5, 0.5, 0.125],
+            [0.25, 0.0, 0.0],
+            [1.0, 4.0, 3.0],
+            [0.1, 0.2, 0.3],
+            [6.0, 0.5, 0.5],
+        ],
+    );
+    let (a, r) = (dir.join("a.exr"), dir.join("ref.exr"));
+    pathspace_render::write_image(&a, &judged, &[]).unwrap();
+    pathspace_render::write_image(&r, &reference, &[]).unwrap();
+    // relMSE: the mean over pixels and channels of (x − y)² / (y² + 0.01); luminance: Rec. 709.
+    let mut sum = 0.0f64;
+    for (p, q) in judged.pixels.iter().zip(&reference.pixels) {
+        for c in 0..3 {
+            let (x, y) = (p[c] as f64, q[c] as f64);
+            sum += (x - y).powi(2) / (y * y + 0.01);
+        }
+    }
+    let rel_mse = sum / 18.0;
+    let mean_luminance = |img: &pathspace_render::RgbImage| {
+        let total: f64 = (img.pixels.iter())
+            .map(|p| 0.212671 * p.x as f64 + 0.715160 * p.y as f64 + 0.072169 * p.z as f64)
+            .sum();
+        total / img.pixels.len() as f64
+    };
+    let (li, lr) = (mean_luminance(&judged), mean_luminance(&reference));
+    // Printed to 6 digits (JSON) or 4–5 (text), computed in f32: half a unit of the last
+    // digit printed, and a few f32 roundings of the value.
+    let near = |printed: f64, expected: f64, half_unit: f64| {
+        (printed - expected).abs() <= half_unit + 8.0 * f32::EPSILON as f64 * expected.abs()
+    };
+    let o = compare(&[&a, &r, Path::new("--json")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let num = |k: &str| {
+        v[k].as_f64()
+            .unwrap_or_else(|| panic!("{k} missing in {v}"))
+    };
+    assert!(
+        near(num("rel_mse"), rel_mse, 5e-7 * rel_mse),
+        "relMSE {} vs {rel_mse}",
+        v["rel_mse"]
+    );
+    for (k, expected) in [
+        ("mean_luminance", li),
+        ("reference_mean_luminance", lr),
+        ("luminance_ratio", li / lr),
+    ] {
+        assert!(near(num(k), expected, 5e-7), "{k} {} vs {expected}", v[k]);
+    }
+    // The text form: relMSE X  mean luminance LI vs LR (ratio Q).
+    let o = compare(&[&a, &r]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let words: Vec<&str> = text.split_whitespace().collect();
+    let word = |i: usize| -> f64 {
+        words[i]
+            .trim_matches(|c| c == '(' || c == ')')
+            .parse()
+            .unwrap_or_else(|_| panic!("word {i} of {text:?}"))
+    };
+    assert_eq!(
+        (words[0], words[5], words[7]),
+        ("relMSE", "vs", "(ratio"),
+        "{text}"
+    );
+    assert!(near(word(1), rel_mse, 5e-5 * rel_mse), "{text}");
+    assert!(near(word(4), li, 5e-6) && near(word(6), lr, 5e-6), "{text}");
+    assert!(near(word(8), li / lr, 5e-5), "{text}");
+    // An image against itself.
+    let o = compare(&[&r, &r, Path::new("--json")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        (v["rel_mse"].as_f64(), v["luminance_ratio"].as_f64()),
+        (Some(0.0), Some(1.0))
+    );
+    // A missing file and mismatched sizes: one error line, failure, nothing on stdout.
+    let small = dir.join("small.exr");
+    pathspace_render::write_image(&small, &rgb_image(2, 3, &[[1.0; 3]; 6]), &[]).unwrap();
+    let missing = dir.join("missing.exr");
+    for (args, expect) in [
+        ([a.as_path(), &missing], "missing.exr"),
+        ([missing.as_path(), &r], "missing.exr"),
+        (
+            [small.as_path(), &r],
+            "image is 2x3 but the reference is 3x2",
+        ),
+    ] {
+        let o = compare(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(o.stdout.is_empty(), "{args:?}");
+        assert!(
+            err.lines().count() == 1 && err.starts_with("error: ") && err.contains(expect),
+            "{args:?}: {err:?} does not name {expect:?}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// SIGINT once the render has finished an iteration (its first preview is written after the
+/// handler is installed), then the image so far is written and the exit status says failure.
+#[test]
 fn interrupt_writes_the_image_rendered_so_far() {
     let dir = temp_dir("interrupt");
-    let out = dir.join("partial.exr");
-    let child = bin()
+    let (out, preview) = (dir.join("partial.exr"), dir.join("preview.png"));
+    let mut child = bin()
         .arg("render")
         .arg(workspace().join("scenes/cornell-box.xml"))
         .args([
-            "--spp", "100000", "--width", "64", "--height", "64", "-q", "-o",
+            "--spp",
+            "100000",
+            "--width",
+            "64",
+            "--height",
+            "64",
+            "-q",
+            "--preview",
         ])
+        .arg(&preview)
+        .arg("-o")
         .arg(&out)
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // Previews are renamed into place, so the file's existence is the event.
+    while !preview.exists() {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the render ended before its first iteration: {status}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
     let killed = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(killed.success());
     let o = child.wait_with_output().unwrap();
-    assert!(!o.status.success(), "an interrupted render reports failure");
     let err = stderr(&o);
-    assert!(err.contains("interrupted"), "{err}");
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "an interrupted render reports failure: {err}"
+    );
+    assert!(
+        err.contains("interrupted; wrote the image rendered so far"),
+        "{err}"
+    );
     let img = pathspace_render::read_exr(&out, None).unwrap();
     assert!(
         img.mean().min_element() > 0.0,
@@ -581,26 +719,60 @@ fn inspect_explains_what_it_cannot_answer() {
     }
 }
 
+/// Largest |a − b| over pixels and channels.
+fn max_abs_diff(a: &pathspace_render::RgbImage, b: &pathspace_render::RgbImage) -> f32 {
+    assert_eq!((a.width, a.height), (b.width, b.height));
+    (a.pixels.iter().zip(&b.pixels))
+        .map(|(p, q)| (*p - *q).abs().max_element())
+        .fold(0.0, f32::max)
+}
+
 #[test]
 fn edits_documents_render_and_bad_ones_write_nothing() {
     let dir = temp_dir("edits");
-    let render = |edits: &Path, out: &Path, integrator: &str| {
-        bin()
-            .arg("render")
+    let base = |integrator: &str| {
+        let mut c = bin();
+        c.arg("render")
             .arg(workspace().join("scenes/caustic-box.xml"))
             .args([
                 "--spp", "2", "--width", "32", "--height", "24", "-q", "--time", "1",
             ])
-            .args(["--integrator", integrator, "--edits"])
+            .args(["--integrator", integrator]);
+        c
+    };
+    let render = |edits: &Path, out: &Path, integrator: &str| {
+        (base(integrator)
+            .arg("--edits")
             .arg(edits)
             .arg("-o")
-            .arg(out)
-            .output()
-            .unwrap()
+            .arg(out))
+        .output()
+        .unwrap()
     };
+    // The same renders without edits (same seed), and with the colour edit's paths as a layer.
+    for integrator in ["pt", "lt", "sppm"] {
+        let plain = dir.join(format!("plain-{integrator}.exr"));
+        let o = base(integrator).arg("-o").arg(&plain).output().unwrap();
+        assert!(o.status.success(), "{integrator}: {}", stderr(&o));
+        let layered = dir.join(format!("layered-{integrator}.exr"));
+        let o = (base(integrator).args(["--layer", "caustics=L S+ X E", "-o"]))
+            .arg(&layered)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{integrator}: {}", stderr(&o));
+    }
+    let read = |name: &str, layer: Option<&str>| {
+        pathspace_render::read_exr(&dir.join(name), layer).unwrap()
+    };
+    let bytes = |name: &str| std::fs::read(dir.join(name)).unwrap();
+
     let example = workspace().join("docs/examples/caustic-box.edits.json");
     let o = render(&example, &dir.join("ok.exr"), "sppm");
     assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        max_abs_diff(&read("ok.exr", None), &read("plain-sppm.exr", None)) > 0.0,
+        "the example's edits leave the image as it was"
+    );
     let bad = dir.join("bad.edits.json");
     std::fs::write(
         &bad,
@@ -618,12 +790,14 @@ fn edits_documents_render_and_bad_ones_write_nothing() {
     // Light-side retargets render with the path tracer too (the moved paths by light
     // tracing beside it); the example's eye-side edit is disabled, so also with lt.
     for integrator in ["pt", "lt"] {
-        let o = render(
-            &example,
-            &dir.join(format!("moved-{integrator}.exr")),
-            integrator,
-        );
+        let name = format!("moved-{integrator}.exr");
+        let o = render(&example, &dir.join(&name), integrator);
         assert!(o.status.success(), "{integrator}: {}", stderr(&o));
+        let plain = read(&format!("plain-{integrator}.exr"), None);
+        assert!(
+            max_abs_diff(&read(&name, None), &plain) > 0.0,
+            "{integrator}: the example's edits leave the image as it was"
+        );
     }
     let eye = dir.join("eye.edits.json");
     std::fs::write(
@@ -635,7 +809,9 @@ fn edits_documents_render_and_bad_ones_write_nothing() {
     let o = render(&eye, &dir.join("eye-lt.exr"), "lt");
     assert!(!o.status.success() && stderr(&o).contains("--integrator pt or sppm"));
     assert!(!dir.join("eye-lt.exr").exists());
-    // Colour edits alone render with every integrator.
+    // Colour edits alone render with every integrator, and change exactly the light of their
+    // paths: doubling the red of `L S+ X E` adds that layer's red to the unedited image and
+    // leaves green, blue and every pixel without such light as they were.
     let colour = dir.join("colour.edits.json");
     std::fs::write(
         &colour,
@@ -643,8 +819,70 @@ fn edits_documents_render_and_bad_ones_write_nothing() {
     )
     .unwrap();
     for integrator in ["pt", "lt", "sppm"] {
-        let o = render(&colour, &dir.join(format!("{integrator}.exr")), integrator);
+        let name = format!("colour-{integrator}.exr");
+        let o = render(&colour, &dir.join(&name), integrator);
         assert!(o.status.success(), "{integrator}: {}", stderr(&o));
+        let (edited, plain) = (
+            read(&name, None),
+            read(&format!("plain-{integrator}.exr"), None),
+        );
+        let layered = format!("layered-{integrator}.exr");
+        let (beauty, caustics) = (read(&layered, None), read(&layered, Some("caustics")));
+        assert!(
+            beauty == plain,
+            "{integrator}: a layer changes the beauty pass"
+        );
+        for (i, ((e, p), l)) in (edited.pixels.iter().zip(&plain.pixels))
+            .zip(&caustics.pixels)
+            .enumerate()
+        {
+            let expected = *p + pathspace_math::Rgb::new(l.x, 0.0, 0.0);
+            // The edit recolours through luminance and back (y + (c − y)): a few f32
+            // roundings of the values involved.
+            let rounding = 8.0 * f32::EPSILON * (p.max_element() + 2.0 * l.max_element());
+            assert!(
+                if *l == pathspace_math::Rgb::ZERO {
+                    e == p
+                } else {
+                    (*e - expected).abs().max_element() <= rounding
+                },
+                "{integrator}: pixel {i} is {e} with the edit, {p} without, caustic light {l}"
+            );
+        }
+        // The path tracer finds no caustic of the spot light (it is a point).
+        let lit = caustics.pixels.iter().filter(|l| l.x > 0.0).count();
+        assert!(
+            (integrator == "pt") == (lit == 0),
+            "{integrator}: {lit} pixels with caustic light"
+        );
+    }
+    // A document whose edits are all disabled, and an empty one, write what `render` without
+    // edits writes.
+    let disabled = dir.join("disabled.edits.json");
+    std::fs::write(
+        &disabled,
+        r#"{"version": 1, "edits": [
+            {"type": "color", "enabled": false, "filter": "L S+ X E", "scale": [2, 1, 1]},
+            {"type": "retarget", "enabled": false, "side": "light", "mode": "all",
+             "anchor": [0, 0, 0], "filter": "L S+ X", "transform": {"translate": [0.3, 0, 0]}}]}"#,
+    )
+    .unwrap();
+    let empty = dir.join("empty.edits.json");
+    std::fs::write(&empty, r#"{"version": 1, "edits": []}"#).unwrap();
+    for integrator in ["pt", "lt", "sppm"] {
+        for (doc, what) in [(&disabled, "disabled"), (&empty, "empty")] {
+            let name = format!("{what}-{integrator}.exr");
+            let o = render(doc, &dir.join(&name), integrator);
+            assert!(o.status.success(), "{integrator} {what}: {}", stderr(&o));
+            assert!(
+                bytes(&name) == bytes(&format!("plain-{integrator}.exr")),
+                "{integrator}: the {what} document changes the image by up to {}",
+                max_abs_diff(
+                    &read(&name, None),
+                    &read(&format!("plain-{integrator}.exr"), None)
+                )
+            );
+        }
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
