@@ -333,11 +333,15 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let interrupted = Arc::new(AtomicBool::new(false));
     {
         let (c, i) = (cancel.clone(), interrupted.clone());
+        // SIGINT, SIGTERM and SIGHUP (ctrlc's `termination` feature) stop the render; the
+        // image so far is then written (atomically) and the process exits. A later signal
+        // changes nothing: exiting from here could leave a half-written temporary file, and
+        // the write that follows a cancel takes well under a second.
         let _ = ctrlc::set_handler(move || {
-            i.store(true, Ordering::SeqCst);
-            if c.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
+            if i.swap(true, Ordering::SeqCst) {
+                eprintln!("\nstopping: writing the image rendered so far");
             }
+            c.store(true, Ordering::SeqCst);
         });
     }
     // --time-limit: a watcher stops the frame like Ctrl-C, but the frame counts as complete.

@@ -340,56 +340,70 @@ fn compare_prints_rel_mse_and_luminance_ratio_and_rejects_bad_inputs() {
 /// handler is installed), then the image so far is written and the exit status says failure.
 #[test]
 fn interrupt_writes_the_image_rendered_so_far() {
-    let dir = temp_dir("interrupt");
-    let (out, preview) = (dir.join("partial.exr"), dir.join("preview.png"));
-    let mut child = bin()
-        .arg("render")
-        .arg(workspace().join("scenes/cornell-box.xml"))
-        .args([
-            "--spp",
-            "100000",
-            "--width",
-            "64",
-            "--height",
-            "64",
-            "-q",
-            "--preview",
-        ])
-        .arg(&preview)
-        .arg("-o")
-        .arg(&out)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Previews are renamed into place, so the file's existence is the event.
-    while !preview.exists() {
-        if let Some(status) = child.try_wait().unwrap() {
-            panic!("the render ended before its first iteration: {status}");
+    // SIGINT, SIGTERM and SIGHUP stop the render and write the image so far; a second signal
+    // (here right after the first, while the image is being written) lets the write finish.
+    for signals in [
+        &["INT"][..],
+        &["TERM"],
+        &["HUP"],
+        &["INT", "INT"],
+        &["TERM", "INT"],
+    ] {
+        let dir = temp_dir(&format!("interrupt-{}", signals.join("-")));
+        let (out, preview) = (dir.join("partial.exr"), dir.join("preview.png"));
+        let mut child = bin()
+            .arg("render")
+            .arg(workspace().join("scenes/cornell-box.xml"))
+            .args(["--spp", "100000", "--width", "64", "--height", "64", "-q"])
+            .arg("--preview")
+            .arg(&preview)
+            .arg("-o")
+            .arg(&out)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Previews are renamed into place after the handler is installed, so the file's
+        // existence is the event.
+        while !preview.exists() {
+            if let Some(status) = child.try_wait().unwrap() {
+                panic!("the render ended before its first iteration: {status}");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
         }
-        std::thread::sleep(std::time::Duration::from_millis(5));
+        for s in signals {
+            let killed = Command::new("kill")
+                .args([&format!("-{s}"), &child.id().to_string()])
+                .status()
+                .unwrap();
+            assert!(killed.success());
+        }
+        let o = child.wait_with_output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(
+            o.status.code(),
+            Some(1),
+            "{signals:?}: an interrupted render reports failure: {err}"
+        );
+        assert!(
+            err.contains("interrupted; wrote the image rendered so far"),
+            "{signals:?}: {err}"
+        );
+        let img = pathspace_render::read_exr(&out, None).unwrap();
+        assert!(
+            img.mean().min_element() > 0.0,
+            "{signals:?}: the partial image has the samples rendered so far"
+        );
+        // No temporary file is left behind.
+        let names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert!(
+            names.iter().all(|n| !n.ends_with(".tmp")),
+            "{signals:?}: {names:?}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
-    let killed = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(killed.success());
-    let o = child.wait_with_output().unwrap();
-    let err = stderr(&o);
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "an interrupted render reports failure: {err}"
-    );
-    assert!(
-        err.contains("interrupted; wrote the image rendered so far"),
-        "{err}"
-    );
-    let img = pathspace_render::read_exr(&out, None).unwrap();
-    assert!(
-        img.mean().min_element() > 0.0,
-        "the partial image has the samples rendered so far"
-    );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

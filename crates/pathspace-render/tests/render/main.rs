@@ -10,5 +10,6 @@ mod linking;
 mod proxies;
 mod records;
 mod reference;
+mod robust;
 mod session;
 mod walk;
