@@ -1,6 +1,7 @@
 //! The `pathspace` command line: a thin layer over the library crates.
 
 mod compare;
+mod edit;
 mod expr;
 mod info;
 mod inspect;
@@ -30,6 +31,8 @@ enum Command {
     Expr(expr::ExprArgs),
     /// Where does the light in a region come from? Rank its path classes.
     Inspect(inspect::InspectArgs),
+    /// The interactive editor: a local web page with a progressive preview and the edit stack.
+    Edit(edit::EditArgs),
 }
 
 fn main() -> ExitCode {
@@ -66,6 +69,7 @@ fn main() -> ExitCode {
         Command::Compare(a) => compare::run(a),
         Command::Expr(a) => expr::run(a),
         Command::Inspect(a) => inspect::run(a),
+        Command::Edit(a) => edit::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

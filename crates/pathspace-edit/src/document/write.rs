@@ -9,18 +9,25 @@ use serde_json::{Map, Value, json};
 use std::path::Path;
 
 fn v3(v: Vec3) -> Value {
-    json!([v.x, v.y, v.z])
+    json!([f(v.x), f(v.y), f(v.z)])
 }
 
+/// An f32 as the shortest decimal that reads back to it (0.2, not 0.20000000298023224), and
+/// integral values as integers.
 fn f(x: f32) -> Value {
-    json!(x)
+    if x.fract() == 0.0 && x.abs() < 1e15 {
+        return json!(x as i64);
+    }
+    x.to_string()
+        .parse::<f64>()
+        .map_or_else(|_| json!(x), |d| json!(d))
 }
 
 fn track_json<T: Copy>(t: &Track<T>, value: impl Fn(T) -> Value) -> Value {
     match t {
         Track::Constant(v) => value(*v),
         Track::Keys { keys, interp } => json!({
-            "keys": keys.iter().map(|(t, v)| json!({"t": t, "v": value(*v)})).collect::<Vec<_>>(),
+            "keys": keys.iter().map(|(t, v)| json!({"t": f(*t), "v": value(*v)})).collect::<Vec<_>>(),
             "interp": interp.keyword(),
         }),
     }

@@ -1,0 +1,452 @@
+//! Protocol tests of the editor's server (docs/editor-protocol.md): every message type, bad
+//! messages, the HTTP side, and many clients at once, over real sockets on 127.0.0.1.
+
+use futures_util::{SinkExt, StreamExt};
+use pathspace_editor::{Editor, EditorConfig, Preview, Tonemap};
+use pathspace_render::{Estimator, RenderScene};
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio_tungstenite::tungstenite::Message;
+
+type Ws =
+    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
+
+fn scene() -> Arc<RenderScene> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-box.xml");
+    Arc::new(RenderScene::new(
+        pathspace_scene::io::load_mitsuba(&path, &[]).unwrap(),
+    ))
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("pathspace-editor-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d.join("scene.edits.json")
+}
+
+async fn editor(name: &str, estimator: Estimator) -> Editor {
+    Editor::start(EditorConfig {
+        scene: scene(),
+        size: (48, 36),
+        edits: temp(name),
+        addr: "127.0.0.1:0".parse().unwrap(),
+        preview: Preview {
+            estimator,
+            exposure: 0.0,
+            tonemap: Tonemap::Srgb,
+            scale: 1,
+            seed: 7,
+        },
+    })
+    .await
+    .unwrap()
+}
+
+async fn connect(e: &Editor) -> Ws {
+    let (ws, _) = tokio_tungstenite::connect_async(format!("ws://{}/ws", e.addr))
+        .await
+        .unwrap();
+    ws
+}
+
+async fn send(ws: &mut Ws, v: Value) {
+    ws.send(Message::Text(v.to_string().into())).await.unwrap();
+}
+
+/// The next JSON message of type `ty` (skipping frames and other messages), within 20 s.
+async fn next_of(ws: &mut Ws, ty: &str) -> Value {
+    tokio::time::timeout(Duration::from_secs(20), async {
+        loop {
+            match ws.next().await.expect("the connection stays open").unwrap() {
+                Message::Text(t) => {
+                    let v: Value = serde_json::from_str(&t).unwrap();
+                    if v["type"] == ty {
+                        return v;
+                    }
+                }
+                _ => continue,
+            }
+        }
+    })
+    .await
+    .unwrap_or_else(|_| panic!("no '{ty}' message"))
+}
+
+/// The next binary frame: (generation, iterations, width, height, pixels).
+async fn next_frame(ws: &mut Ws) -> (u64, u32, u32, u32, Vec<u8>) {
+    let (g, _, i, w, h, px) = next_frame_rev(ws).await;
+    (g, i, w, h, px)
+}
+
+/// The next binary frame: (generation, revision, iterations, width, height, pixels).
+async fn next_frame_rev(ws: &mut Ws) -> (u64, u64, u32, u32, u32, Vec<u8>) {
+    tokio::time::timeout(Duration::from_secs(20), async {
+        loop {
+            if let Message::Binary(b) = ws.next().await.unwrap().unwrap() {
+                let u32_at = |i: usize| u32::from_le_bytes(b[i..i + 4].try_into().unwrap());
+                let generation = u64::from_le_bytes(b[0..8].try_into().unwrap());
+                let revision = u64::from_le_bytes(b[8..16].try_into().unwrap());
+                assert_eq!(u32_at(28), 1, "RGBA8");
+                return (
+                    generation,
+                    revision,
+                    u32_at(16),
+                    u32_at(20),
+                    u32_at(24),
+                    b[32..].to_vec(),
+                );
+            }
+        }
+    })
+    .await
+    .expect("a frame")
+}
+
+async fn http(addr: std::net::SocketAddr, path: &str) -> (u16, Vec<u8>) {
+    let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
+    s.write_all(format!("GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes())
+        .await
+        .unwrap();
+    let mut buf = vec![];
+    s.read_to_end(&mut buf).await.unwrap();
+    let text = String::from_utf8_lossy(&buf);
+    let status = text.split(' ').nth(1).unwrap().parse().unwrap();
+    let body = buf
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .map_or(vec![], |i| buf[i + 4..].to_vec());
+    (status, body)
+}
+
+const RETARGET: &str = r#"{"type": "retarget", "name": "move", "region": "Q", "filter": "L D_floor@Q",
+    "transform": {"translate": [-0.3, 0, 0.2]}}"#;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn hello_state_frames_and_document_operations() {
+    let e = editor("ops", Estimator::Path).await;
+    let mut ws = connect(&e).await;
+    send(&mut ws, json!({"type": "hello"})).await;
+    let state = next_of(&mut ws, "state").await;
+    assert_eq!(state["document"]["version"], 1);
+    assert_eq!(state["scene"]["width"], 48);
+    assert!(
+        state["scene"]["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|o| o["name"] == "floor")
+    );
+    // Frames arrive and accumulate.
+    let (g0, i0, w, h, px) = next_frame(&mut ws).await;
+    assert_eq!((w, h), (48, 36));
+    assert_eq!(px.len(), 48 * 36 * 4);
+    let (_, i1, ..) = next_frame(&mut ws).await;
+    assert!(i1 > i0, "iterations accumulate: {i0} → {i1}");
+    // A region, then a retarget: every change is answered by a state.
+    let region = json!({"type": "sphere", "center": [0.1, -1, 0.4], "radius": 0.35});
+    send(
+        &mut ws,
+        json!({"type": "op", "op": {"kind": "set_region", "name": "Q", "region": region}}),
+    )
+    .await;
+    assert!(next_of(&mut ws, "state").await["document"]["regions"]["Q"].is_object());
+    let edit: Value = serde_json::from_str(RETARGET).unwrap();
+    send(
+        &mut ws,
+        json!({"type": "op", "op": {"kind": "insert_edit", "index": 0, "edit": edit}}),
+    )
+    .await;
+    let s = next_of(&mut ws, "state").await;
+    assert_eq!(s["document"]["edits"][0]["name"], "move");
+    assert_eq!(s["dirty"], true);
+    assert_eq!(s["can_undo"], true);
+    // The preview restarts: a frame of the state's revision comes, with a newer generation.
+    let revision = s["revision"].as_u64().unwrap();
+    let g = loop {
+        let (g, r, ..) = next_frame_rev(&mut ws).await;
+        if r >= revision {
+            break g;
+        }
+    };
+    assert!(g > g0);
+    // A parameter change by JSON path, a bad filter refused with the loader's message.
+    send(&mut ws, json!({"type": "op", "op": {"kind": "set", "path": "edits[0].transform.translate", "value": [0.2, 0, 0]}})).await;
+    let s = next_of(&mut ws, "state").await;
+    assert_eq!(
+        s["document"]["edits"][0]["transform"]["translate"],
+        json!([0.2, 0, 0])
+    );
+    send(&mut ws, json!({"type": "op", "op": {"kind": "set", "path": "edits[0].filter", "value": "L D_flor@Q"}})).await;
+    let err = next_of(&mut ws, "error").await;
+    assert!(err["message"].as_str().unwrap().contains("flor"), "{err}");
+    assert_eq!(err["request"], "op");
+    assert_eq!(e.document()["edits"][0]["filter"], "L D_floor@Q");
+    // Keyframes, undo and redo.
+    send(&mut ws, json!({"type": "op", "op": {"kind": "set_key", "path": "edits[0].transform.translate", "t": 2, "value": [0.5, 0, 0]}})).await;
+    let s = next_of(&mut ws, "state").await;
+    assert_eq!(
+        s["document"]["edits"][0]["transform"]["translate"]["keys"]
+            .as_array()
+            .unwrap()
+            .len(),
+        2
+    );
+    send(&mut ws, json!({"type": "undo"})).await;
+    let s = next_of(&mut ws, "state").await;
+    assert_eq!(
+        s["document"]["edits"][0]["transform"]["translate"],
+        json!([0.2, 0, 0])
+    );
+    send(&mut ws, json!({"type": "redo"})).await;
+    let s = next_of(&mut ws, "state").await;
+    assert!(s["document"]["edits"][0]["transform"]["translate"]["keys"].is_array());
+    // Move and remove.
+    let colour =
+        json!({"type": "color", "name": "warm", "filter": "L D_floor E", "scale": [1.2, 1, 0.8]});
+    send(
+        &mut ws,
+        json!({"type": "op", "op": {"kind": "insert_edit", "edit": colour}}),
+    )
+    .await;
+    next_of(&mut ws, "state").await;
+    send(
+        &mut ws,
+        json!({"type": "op", "op": {"kind": "move_edit", "from": 1, "to": 0}}),
+    )
+    .await;
+    assert_eq!(
+        next_of(&mut ws, "state").await["document"]["edits"][0]["name"],
+        "warm"
+    );
+    send(
+        &mut ws,
+        json!({"type": "op", "op": {"kind": "remove_edit", "index": 0}}),
+    )
+    .await;
+    assert_eq!(
+        next_of(&mut ws, "state").await["document"]["edits"]
+            .as_array()
+            .unwrap()
+            .len(),
+        1
+    );
+    // Time, settings.
+    send(&mut ws, json!({"type": "time", "t": 1.0})).await;
+    assert_eq!(next_of(&mut ws, "state").await["time"], 1.0);
+    send(
+        &mut ws,
+        json!({"type": "settings", "exposure": 1.0, "tonemap": "filmic", "scale": 2}),
+    )
+    .await;
+    let s = next_of(&mut ws, "state").await;
+    assert_eq!(s["settings"]["scale"], 2);
+    let (_, _, w, _, _) = loop {
+        let f = next_frame(&mut ws).await;
+        if f.2 == 24 {
+            break f;
+        }
+    };
+    assert_eq!(w, 24);
+    // Save writes exactly the document; revert reloads it.
+    send(&mut ws, json!({"type": "save"})).await;
+    let saved = next_of(&mut ws, "saved").await;
+    let on_disk: Value =
+        serde_json::from_str(&std::fs::read_to_string(saved["path"].as_str().unwrap()).unwrap())
+            .unwrap();
+    assert_eq!(on_disk, e.document());
+    assert!(!e.dirty());
+    send(
+        &mut ws,
+        json!({"type": "op", "op": {"kind": "remove_edit", "index": 0}}),
+    )
+    .await;
+    next_of(&mut ws, "state").await;
+    assert!(e.dirty());
+    send(&mut ws, json!({"type": "revert"})).await;
+    let s = next_of(&mut ws, "state").await;
+    assert_eq!(s["document"], on_disk);
+    e.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn pick_and_select_answer_from_the_scene_and_the_records() {
+    let e = editor("select", Estimator::Sppm).await;
+    let mut ws = connect(&e).await;
+    // The pixel below the image centre sees the floor.
+    send(
+        &mut ws,
+        json!({"type": "pick", "x": 24, "y": 34, "w": 48, "h": 36}),
+    )
+    .await;
+    let p = next_of(&mut ws, "picked").await;
+    assert_eq!(p["object"], "floor", "{p}");
+    let point = p["point"].clone();
+    assert!((point[1].as_f64().unwrap() + 1.0).abs() < 1e-3, "{point}");
+    // After an SPPM iteration the records answer a selection around that point.
+    next_frame(&mut ws).await;
+    send(&mut ws, json!({"type": "select", "region": {"type": "sphere", "center": point, "radius": 0.3}, "side": "light", "top": 5})).await;
+    let r = next_of(&mut ws, "ranking").await;
+    let entries = r["entries"].as_array().unwrap();
+    assert!(!entries.is_empty(), "{r}");
+    assert!(
+        entries[0]["expression"].as_str().unwrap().contains("floor"),
+        "{r}"
+    );
+    send(&mut ws, json!({"type": "select", "region": {"type": "sphere", "center": point, "radius": 0.3}, "side": "eye"})).await;
+    assert!(
+        !next_of(&mut ws, "ranking").await["entries"]
+            .as_array()
+            .unwrap()
+            .is_empty()
+    );
+    send(
+        &mut ws,
+        json!({"type": "pick", "x": 24, "y": 1000, "w": 48, "h": 36}),
+    )
+    .await;
+    // Off the image: the camera ray still exists; far below the box it leaves the scene or
+    // hits nothing useful — either way a well-formed answer.
+    assert!(next_of(&mut ws, "picked").await.get("point").is_some());
+    e.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_messages_get_errors_and_change_nothing() {
+    let e = editor("bad", Estimator::Path).await;
+    let mut ws = connect(&e).await;
+    let before = e.document();
+    for (msg, expect) in [
+        ("{not json", "not valid JSON"),
+        ("[1, 2]", "JSON object"),
+        (r#"{"no": "type"}"#, "'type'"),
+        (r#"{"type": "teleport"}"#, "unknown message type"),
+        (r#"{"type": "op"}"#, "missing 'op'"),
+        (
+            r#"{"type": "op", "op": {"kind": "explode"}}"#,
+            "unknown operation",
+        ),
+        (
+            r#"{"type": "op", "op": {"kind": "remove_edit", "index": 9}}"#,
+            "no edit 9",
+        ),
+        (
+            r#"{"type": "op", "op": {"kind": "set", "path": "edits[0]..x", "value": 1}}"#,
+            "edits",
+        ),
+        (r#"{"type": "settings", "scale": 3}"#, "'scale'"),
+        (r#"{"type": "time", "t": "soon"}"#, "finite number"),
+        (r#"{"type": "pick", "x": 1}"#, "pick"),
+        (
+            r#"{"type": "select", "region": {"type": "cone"}}"#,
+            "region",
+        ),
+        (r#"{"type": "undo"}"#, "nothing to undo"),
+    ] {
+        ws.send(Message::Text(msg.into())).await.unwrap();
+        let err = next_of(&mut ws, "error").await;
+        assert!(
+            err["message"].as_str().unwrap().contains(expect),
+            "{msg}: {err}"
+        );
+    }
+    ws.send(Message::Binary(vec![1, 2, 3].into()))
+        .await
+        .unwrap();
+    next_of(&mut ws, "error").await;
+    assert_eq!(e.document(), before);
+    // An oversized message closes that connection only; the server goes on.
+    let huge = format!(r#"{{"type": "hello", "pad": "{}"}}"#, "x".repeat(2 << 20));
+    let _ = ws.send(Message::Text(huge.into())).await;
+    let closed = tokio::time::timeout(Duration::from_secs(10), async {
+        loop {
+            match ws.next().await {
+                None | Some(Err(_)) | Some(Ok(Message::Close(_))) => return true,
+                _ => continue,
+            }
+        }
+    })
+    .await
+    .unwrap_or(false);
+    assert!(closed, "the oversized message's connection was not closed");
+    let mut again = connect(&e).await;
+    send(&mut again, json!({"type": "hello"})).await;
+    next_of(&mut again, "state").await;
+    e.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn only_embedded_assets_are_served() {
+    let e = editor("http", Estimator::Path).await;
+    let (status, body) = http(e.addr, "/").await;
+    assert_eq!(status, 200);
+    assert_eq!(body, pathspace_editor::assets::get("index.html").unwrap().0);
+    for name in pathspace_editor::assets::names() {
+        assert_eq!(
+            http(e.addr, &format!("/assets/{name}")).await.0,
+            200,
+            "{name}"
+        );
+    }
+    for path in [
+        "/assets/../Cargo.toml",
+        "/assets/..%2f..%2fCargo.toml",
+        "/assets/%2e%2e/src/lib.rs",
+        "/../../etc/passwd",
+        "/Cargo.toml",
+        "/assets/",
+        "/assets/app.js/../../Cargo.toml",
+    ] {
+        let (status, body) = http(e.addr, path).await;
+        assert_ne!(status, 200, "{path} served");
+        assert!(
+            !String::from_utf8_lossy(&body).contains("[package]"),
+            "{path}"
+        );
+    }
+    e.stop().await;
+}
+
+/// 100 clients connect and disconnect in a loop while one client applies edits; nothing is
+/// lost: the final document holds every edit, in order.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn many_clients_come_and_go_while_edits_are_applied() {
+    let e = editor("clients", Estimator::Path).await;
+    let addr = e.addr;
+    let churn = tokio::spawn(async move {
+        for k in 0..100 {
+            let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws"))
+                .await
+                .unwrap();
+            ws.send(Message::Text(json!({"type": "hello"}).to_string().into()))
+                .await
+                .unwrap();
+            if k % 3 == 0 {
+                next_of(&mut ws, "state").await;
+            }
+            let _ = ws.close(None).await;
+        }
+    });
+    let mut ws = connect(&e).await;
+    for k in 0..20 {
+        let edit = json!({"type": "color", "name": format!("c{k}"), "filter": "L D_floor E", "scale": 1.0 + k as f64 / 100.0});
+        send(
+            &mut ws,
+            json!({"type": "op", "op": {"kind": "insert_edit", "edit": edit}}),
+        )
+        .await;
+        next_of(&mut ws, "state").await;
+    }
+    churn.await.unwrap();
+    let names: Vec<String> = e.document()["edits"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["name"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(names, (0..20).map(|k| format!("c{k}")).collect::<Vec<_>>());
+    e.stop().await;
+}
