@@ -64,6 +64,10 @@ impl DocState {
         let doc = self.check(&json)?;
         // Held in the document's own written form, so that what is saved is what is held.
         let json = doc.to_json();
+        // A change to what is already there (a slider's repeated value) is no undo step.
+        if json == self.json {
+            return Ok(());
+        }
         let old = std::mem::replace(&mut self.json, json);
         self.doc = doc;
         self.undo.push(old);

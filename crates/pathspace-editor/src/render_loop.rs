@@ -175,6 +175,7 @@ impl RenderLoop {
                     }));
                 };
                 let mut pending: Vec<Command> = vec![];
+                let mut deferred: Vec<(Selection, oneshot::Sender<Result<Value, String>>)> = vec![];
                 loop {
                     let resting = session.stats().iterations >= MAX_ITERATIONS;
                     if pending.is_empty() {
@@ -205,6 +206,11 @@ impl RenderLoop {
                                 retone = true;
                                 preview = p;
                             }
+                            // Right after a restart there are no records yet: answer once the
+                            // next iteration has made them.
+                            Command::Select(sel, reply) if needs_records(&session, &sel) => {
+                                deferred.push((sel, reply));
+                            }
                             Command::Select(sel, reply) => {
                                 let _ = reply.send(select(&session, &sel));
                             }
@@ -219,6 +225,9 @@ impl RenderLoop {
                     }
                     if session.iterate() {
                         publish(&session, &preview, revision);
+                        for (sel, reply) in deferred.drain(..) {
+                            let _ = reply.send(select(&session, &sel));
+                        }
                     }
                     pending.extend(rx.try_iter());
                 }
@@ -248,6 +257,13 @@ impl Drop for RenderLoop {
             let _ = t.join();
         }
     }
+}
+
+/// Whether a light-side selection must wait for the SPPM session's first records.
+fn needs_records(session: &Session, sel: &Selection) -> bool {
+    sel.side == Side::Light
+        && session.settings().estimator == Estimator::Sppm
+        && session.records().is_none_or(|r| r.is_empty())
 }
 
 /// Rank the classes of a selection from the session's path records (light side) or from

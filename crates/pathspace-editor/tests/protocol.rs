@@ -106,6 +106,16 @@ async fn next_frame_rev(ws: &mut Ws) -> (u64, u64, u32, u32, u32, Vec<u8>) {
     .expect("a frame")
 }
 
+/// The pixels of the first frame of `revision` or later with at least `iterations`.
+async fn frame_at(ws: &mut Ws, revision: u64, iterations: u32) -> Vec<u8> {
+    loop {
+        let (_, r, it, _, _, px) = next_frame_rev(ws).await;
+        if r >= revision && it >= iterations {
+            return px;
+        }
+    }
+}
+
 async fn http(addr: std::net::SocketAddr, path: &str) -> (u16, Vec<u8>) {
     let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
     s.write_all(format!("GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes())
@@ -448,5 +458,64 @@ async fn many_clients_come_and_go_while_edits_are_applied() {
         .map(|x| x["name"].as_str().unwrap().to_string())
         .collect();
     assert_eq!(names, (0..20).map(|k| format!("c{k}")).collect::<Vec<_>>());
+    e.stop().await;
+}
+
+/// An edit changes the preview: a retarget moving the spot's pool of light on the caustic box
+/// darkens the pool's centre in the frames of the new revision.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_retarget_changes_the_preview() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/caustic-box.xml");
+    let scene = Arc::new(RenderScene::new(
+        pathspace_scene::io::load_mitsuba(&path, &[]).unwrap(),
+    ));
+    let e = Editor::start(EditorConfig {
+        scene,
+        size: (128, 96),
+        edits: temp("pool"),
+        addr: "127.0.0.1:0".parse().unwrap(),
+        preview: Preview {
+            estimator: Estimator::Sppm,
+            exposure: 0.0,
+            tonemap: Tonemap::Srgb,
+            scale: 1,
+            seed: 7,
+        },
+    })
+    .await
+    .unwrap();
+    let mut ws = connect(&e).await;
+    // The pool's centre, (0, 0, 0.7), as the preview sees it.
+    send(
+        &mut ws,
+        json!({"type": "pick", "x": 64, "y": 66, "w": 128, "h": 96}),
+    )
+    .await;
+    let p = next_of(&mut ws, "picked").await;
+    assert_eq!(p["object"], "floor");
+    let mean = |px: &[u8]| -> f64 {
+        let mut s = 0.0;
+        for y in 62..70 {
+            for x in 58..70 {
+                s += px[(y * 128 + x) * 4 + 1] as f64;
+            }
+        }
+        s / 96.0
+    };
+    let before = mean(&frame_at(&mut ws, 0, 6).await);
+    send(&mut ws, json!({"type": "op", "op": {"kind": "set_region", "name": "P", "region": {"type": "sphere", "center": p["point"], "radius": 0.25}}})).await;
+    next_of(&mut ws, "state").await;
+    let edit = json!({"type": "retarget", "filter": "L_key_spot X_floor@P", "region": "P", "transform": {"translate": [0.6, 0, 0]}});
+    send(
+        &mut ws,
+        json!({"type": "op", "op": {"kind": "insert_edit", "edit": edit}}),
+    )
+    .await;
+    let s = next_of(&mut ws, "state").await;
+    let after = mean(&frame_at(&mut ws, s["revision"].as_u64().unwrap(), 6).await);
+    assert!(
+        after < 0.8 * before,
+        "the pool did not move: {before} → {after}"
+    );
     e.stop().await;
 }
