@@ -32,6 +32,8 @@ pub struct Setup {
     pub max_depth: i32,
     /// SPPM's initial radius (`None`: two pixel footprints).
     pub radius: Option<f32>,
+    /// Path tracing with proxies: shadow rays pick a representation at random.
+    pub random_proxy_shadows: bool,
 }
 
 impl Setup {
@@ -44,6 +46,7 @@ impl Setup {
             size: (w, h),
             max_depth: 12,
             radius: None,
+            random_proxy_shadows: false,
         }
     }
 }
@@ -86,21 +89,6 @@ pub fn renders(
         .collect()
 }
 
-/// [`renders`] with the path tracer's shadow rays picking proxy representations at random.
-pub fn renders_random_proxy_shadows(
-    scene: &Arc<RenderScene>,
-    edits: Option<Arc<FrameEdits>>,
-    setup: Setup,
-    seeds: std::ops::Range<u64>,
-) -> Vec<Vec<f64>> {
-    seeds
-        .map(|seed| {
-            let img = session_with(scene, edits.clone(), setup, seed, None, true).image();
-            img.pixels.iter().map(|p| luminance(*p) as f64).collect()
-        })
-        .collect()
-}
-
 /// One render.
 pub fn render(
     scene: &Arc<RenderScene>,
@@ -119,18 +107,6 @@ fn session(
     seed: u64,
     layers: Option<Arc<Layers>>,
 ) -> Session {
-    session_with(scene, edits, setup, seed, layers, false)
-}
-
-/// [`session`], choosing how the path tracer's shadow rays meet proxies.
-fn session_with(
-    scene: &Arc<RenderScene>,
-    edits: Option<Arc<FrameEdits>>,
-    setup: Setup,
-    seed: u64,
-    layers: Option<Arc<Layers>>,
-    random_proxy_shadows: bool,
-) -> Session {
     let camera = PerspectiveCamera::new(&scene.scene.camera, setup.size.0, setup.size.1, 0.0);
     let settings = SessionSettings {
         path: PathSettings::from_mitsuba(setup.max_depth, 5),
@@ -138,7 +114,7 @@ fn session_with(
         photons: setup.photons,
         radius: setup.radius,
         records: 0,
-        random_proxy_shadows,
+        random_proxy_shadows: setup.random_proxy_shadows,
         ..SessionSettings::new(setup.estimator)
     };
     let mut s = Session::new(scene.clone(), camera, layers, settings);

@@ -140,7 +140,15 @@ fn owned_proxy_shadows_agree_with_random_ones_with_less_variance() {
     );
     let setup = Setup::new(Estimator::Path, 16, SIZE);
     let owned = renders(&scene, Some(edited.clone()), setup, SEEDS);
-    let random = crate::agree::renders_random_proxy_shadows(&scene, Some(edited), setup, SEEDS);
+    let random = renders(
+        &scene,
+        Some(edited),
+        Setup {
+            random_proxy_shadows: true,
+            ..setup
+        },
+        SEEDS,
+    );
     assert_pixels_agree("owned vs random shadows", &owned, &random);
     let floor = object_mask(&scene, SIZE, Some("floor"), &|_| true);
     // Summed per-pixel variances of the floor (each pixel's variance from the 8 seeds).
