@@ -54,13 +54,13 @@ pub fn unreachable_edits(
             .collect()
     };
     let f = &edits.filters;
-    // Whether a filter can still match after `tokens`, read in `dir`.
-    let alive_after = |dir: Direction, tokens: &[Token]| -> u64 {
-        let st = tokens
+    // The filters' state after `tokens`, read in `dir`.
+    let state_after = |dir: Direction, tokens: &[Token]| {
+        tokens
             .iter()
-            .fold(f.start(dir), |st, &t| f.step(dir, st, t));
-        f.alive(dir, st)
+            .fold(f.start(dir), |st, &t| f.step(dir, st, t))
     };
+    let alive_after = |dir: Direction, tokens: &[Token]| f.alive(dir, state_after(dir, tokens));
     let specular_tokens = || {
         specular
             .iter()
@@ -94,11 +94,7 @@ pub fn unreachable_edits(
             }
             for l in lights_where(false) {
                 let light = Token::new(Kind::L, Event::None, l);
-                let st = [eye, light]
-                    .iter()
-                    .fold(f.start(Direction::FromEye), |st, &t| {
-                        f.step(Direction::FromEye, st, t)
-                    });
+                let st = state_after(Direction::FromEye, &[eye, light]);
                 mask |= f.matched(Direction::FromEye, st);
             }
         }
@@ -113,9 +109,7 @@ pub fn unreachable_edits(
             for o in rough {
                 for k in [Kind::D, Kind::G] {
                     let t = Token::new(k, Event::R, o);
-                    let st = [eye, t].iter().fold(f.start(Direction::FromEye), |st, &x| {
-                        f.step(Direction::FromEye, st, x)
-                    });
+                    let st = state_after(Direction::FromEye, &[eye, t]);
                     mask |= f.alive(Direction::FromEye, st) & !f.completed(Direction::FromEye, st);
                 }
             }

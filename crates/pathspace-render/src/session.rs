@@ -434,11 +434,10 @@ impl Session {
             photons,
             seed,
             layers,
-            edits: self.edits.as_deref().map(|frame| LightEdits {
-                frame,
-                retargets: path_edits.light,
-                only_moved,
-            }),
+            edits: self
+                .edits
+                .as_deref()
+                .map(|frame| LightEdits { frame, only_moved }),
         };
         let (done, samples, invalid) = match &mut self.state {
             State::Path(film, moved) => {

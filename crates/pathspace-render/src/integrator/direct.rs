@@ -33,26 +33,9 @@ impl DirectLight {
     }
 }
 
-/// Visibility of a shadow ray (`true`: unblocked), with the path's random stream.
-pub type Visible<'a> = &'a mut dyn FnMut(&pathspace_math::Ray, &mut Pcg32) -> bool;
-
-/// Sample one light at `si`; `mis` weights against BSDF sampling (off when nothing else
-/// estimates direct light, as in SPPM's eye pass).
-#[inline]
-pub fn sample_light(
-    scene: &RenderScene,
-    si: &SurfaceInteraction,
-    bsdf: &Bsdf,
-    wo: Vec3,
-    rng: &mut Pcg32,
-    mis: bool,
-    visible: Visible,
-) -> Option<DirectLight> {
-    let (d, shadow) = sample_light_ray(scene, si, bsdf, wo, rng, mis)?;
-    visible(&shadow, rng).then_some(d)
-}
-
-/// [`sample_light`] before the visibility test: the light sample and its shadow ray.
+/// Sample one light at `si`: the unoccluded light sample and its shadow ray (the caller tests
+/// visibility: proxies and shadow links decide what blocks it); `mis` weights against BSDF
+/// sampling (off when nothing else estimates direct light, as in SPPM's eye pass).
 #[inline]
 pub fn sample_light_ray(
     scene: &RenderScene,

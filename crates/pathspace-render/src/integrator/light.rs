@@ -10,7 +10,6 @@ use crate::bsdf::Mode;
 use crate::camera::PerspectiveCamera;
 use crate::interaction::SurfaceInteraction;
 use crate::layers::{EYE, LayerValues, Layers, MAX_LAYERS, scatter_token};
-use crate::retarget::Retargets;
 use crate::scene::RenderScene;
 use pathspace_edit::FrameEdits;
 use pathspace_math::ray::{spawn_ray, spawn_ray_to};
@@ -24,14 +23,12 @@ pub struct LightTracer {
     pub settings: PathSettings,
 }
 
-/// The edits a light tracer applies: light-side retargets (optionally splatting only the
-/// paths they move) and proxies.
+/// The edits a light tracer applies (light-side retargets and proxies, through the walk's edit
+/// state), optionally splatting only the paths a retarget applied to.
 #[derive(Clone, Copy)]
 pub struct LightEdits<'a> {
     /// The frame's edits.
     pub frame: &'a FrameEdits,
-    /// Its light-side retargets.
-    pub retargets: Option<Retargets<'a>>,
     /// Splat only paths at which some retarget applied, identity maps included (the path
     /// tracer renders the rest, §5.1.1; both test the same set).
     pub only_moved: bool,

@@ -19,6 +19,7 @@ use crate::interaction::SurfaceInteraction;
 use crate::layers::{EYE, LayerValues, Layers, light_token, scatter_token};
 use crate::retarget::Retargeted;
 use crate::scene::RenderScene;
+use arrayvec::ArrayVec;
 use pathspace_edit::FrameEdits;
 use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Pcg32, Ray, Rgb, Vec3};
@@ -262,8 +263,9 @@ impl<'a> SubPath<'a> {
         let t_end = beyond
             .as_ref()
             .map_or(f32::INFINITY, |b| (b.p - ray.o).length());
-        let mut passed = vec![h];
-        while passed.len() < MAX_PASSED {
+        let mut passed: ArrayVec<SurfaceInteraction, MAX_PASSED> = ArrayVec::new();
+        passed.push(h);
+        while !passed.is_full() {
             let last = &passed[passed.len() - 1];
             let r = spawn_ray(last.p, last.ng, ray.d);
             match hit(&r, &[], rng) {
