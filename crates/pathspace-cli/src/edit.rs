@@ -51,6 +51,7 @@ pub fn run(a: EditArgs) -> Result<()> {
                 tonemap: Tonemap::Srgb,
                 scale: 1,
                 seed: a.view.seed,
+                iterations: 0,
             },
         })
         .await?;

@@ -233,7 +233,6 @@ pub fn run(a: RenderArgs) -> Result<()> {
         bail!("{}: the output folder does not exist", dir.display());
     }
     let scene = a.view.load()?;
-    let film_settings = scene.settings.film;
     let (width, height) = a.view.size(&scene);
     let spp = a.spp.unwrap_or(scene.settings.spp);
     let max_depth = a.max_depth.unwrap_or(scene.settings.integrator.max_depth);
@@ -267,13 +266,12 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let settings = SessionSettings {
         path: settings,
         seed: a.view.seed,
-        filter: film_settings.filter.into(),
         photons: a.photons.unwrap_or(npix),
         radius: a.radius,
         direct_nee: a.nee,
         records: (a.records_mib as usize) << 20,
         random_proxy_shadows: a.proxy_shadows == ProxyShadows::Random,
-        ..SessionSettings::new(estimator)
+        ..SessionSettings::for_scene(&rscene.scene.settings, estimator)
     };
     let doc = match &a.edits {
         None => None,

@@ -23,16 +23,23 @@ const ctx = {
     top: Number($('top').value) || 10,
     selectedEdit: null,
     time: 0,
+    query: 'region', // what `select` ranks: the selected region, or `objects` in order
+    objects: [],
   },
   send: (msg) => client.send(msg),
   op: (op) => client.send({ type: 'op', op }),
   select() {
-    const { selection, side, rank, top } = ctx.ui;
-    if (selection) ctx.send({ type: 'select', region: selection.region, side, rank, top });
+    const { selection, side, rank, top, query, objects } = ctx.ui;
+    if (query === 'objects') ctx.send({ type: 'select', objects, side, rank, top });
+    else if (selection) ctx.send({ type: 'select', region: selection.region, side, rank, top });
   },
   showError,
   translateTarget: () => panels.translateTarget(),
-  onSelectEdit: () => timeline.refresh(),
+  onSelectEdit: () => { timeline.refresh(); view.redraw(); },
+  highlight: (index) => {
+    if (index === null) view.clearHighlight();
+    else ctx.send({ type: 'highlight', index });
+  },
 };
 
 const view = createView(ctx);
@@ -42,6 +49,9 @@ const timeline = createTimeline(ctx);
 window.pathspace = {
   get state() { return ctx.state; },
   get lastFrame() { return ctx.lastFrame; },
+  // The last preview's RGBA8 pixels, as sent (what `pathspace render` writes at the same
+  // seed and iterations, for the browser test).
+  get lastPixels() { return ctx.lastPixels; },
   send: ctx.send,
   ctx,
 };
@@ -55,6 +65,7 @@ function renderStatus() {
   if (s) {
     parts.push(`generation ${s.generation}`, `${s.iterations} iterations`);
     if (typeof s.ms_per_iteration === 'number') parts.push(`${s.ms_per_iteration.toFixed(1)} ms/iteration`);
+    if (s.cached) parts.push('cached');
   }
   if (ctx.state) {
     parts.push(ctx.state.dirty ? 'unsaved changes' : ctx.savedPath ? `saved to ${ctx.savedPath}` : 'saved');
@@ -98,7 +109,10 @@ client.on('frame', (frame) => {
   view.drawFrame(frame);
   const { generation, revision, iterations, width, height } = frame;
   ctx.lastFrame = { generation, revision, iterations, width, height };
+  ctx.lastPixels = frame.pixels;
 });
+
+client.on('highlight', (frame) => view.showHighlight(frame));
 
 client.on('picked', (msg) => view.onPicked(msg));
 client.on('ranking', (msg) => panels.showRanking(msg));

@@ -54,9 +54,9 @@ export function createPanels(ctx) {
 
   // ---- settings ----
 
-  const settingInputs = { integrator: $('integrator'), exposure: $('exposure'), tonemap: $('tonemap'), scale: $('scale') };
+  const settingInputs = { integrator: $('integrator'), exposure: $('exposure'), tonemap: $('tonemap'), scale: $('scale'), iterations: $('iterations') };
   for (const [key, input] of Object.entries(settingInputs)) {
-    const numeric = key === 'exposure' || key === 'scale';
+    const numeric = key === 'exposure' || key === 'scale' || key === 'iterations';
     input.addEventListener(key === 'exposure' ? 'input' : 'change', () => {
       if (key === 'exposure') $('exposure-value').textContent = `${Number(input.value).toFixed(1)} EV`;
       ctx.send({ type: 'settings', [key]: numeric ? Number(input.value) : input.value });
@@ -89,8 +89,17 @@ export function createPanels(ctx) {
     $('ranking-info').textContent = entries.length
       ? `${entries.length} classes${msg.photons ? ` · ${msg.photons} records` : ''} · ${ctx.ui.side} side, by ${ctx.ui.rank}`
       : 'no path classes in the selection';
+    ctx.highlight(null);
     rankingList.replaceChildren(...entries.map(rankEntry));
   }
+
+  // Objects in the order light (or the eye) meets them: a ranking without a region.
+  $('objects-order').addEventListener('change', (ev) => {
+    const objects = ev.target.value.split(',').map((x) => x.trim()).filter(Boolean);
+    ctx.ui.query = objects.length ? 'objects' : 'region';
+    ctx.ui.objects = objects;
+    ctx.select();
+  });
 
   function rankEntry(entry, i) {
     const share = (100 * (entry.share ?? 0)).toFixed(1);
@@ -98,7 +107,12 @@ export function createPanels(ctx) {
     const discrimination = ctx.ui.rank === 'discrimination' && typeof entry.discrimination === 'number'
       ? el('span', { class: 'discrimination', title: 'flux inside / flux in the enlarged region' }, `disc. ${entry.discrimination.toFixed(2)}`)
       : null;
-    return el('li', { class: 'rank-entry', 'data-index': i, 'data-expression': entry.expression },
+    return el('li', {
+      class: 'rank-entry', 'data-index': i, 'data-expression': entry.expression,
+      title: 'hover: where this class lands',
+      onmouseenter: () => ctx.highlight(i),
+      onmouseleave: () => ctx.highlight(null),
+    },
       el('div', { class: 'rank-head' },
         el('span', { class: 'share' }, `${share} %`),
         el('span', { class: `reliability ${entry.reliable ? 'reliable' : 'unreliable'}`, title: entry.reliable ? 'enough records to trust' : 'too few records to trust' },
@@ -282,8 +296,74 @@ export function createPanels(ctx) {
       setParam(i, tail, v.length === 1 ? v[0] : v);
     };
     inputs.forEach((n) => n.addEventListener('change', commit));
-    return el('label', { class: 'param' }, el('span', {}, tail.split('.').pop(), keyed ? el('em', { class: 'keyed', title: 'a keyframe track: changes set a key at the current time' }, ' keyed') : null), ...inputs);
+    const key = el('button', {
+      type: 'button', class: `key${keyed ? ' on' : ''}`, 'data-field': tail,
+      title: `set a key of ${tail} at t = ${ctx.ui.time.toFixed(2)} s`,
+      onclick: () => {
+        const v = inputs.map((n) => Number(n.value));
+        if (v.some((x) => !Number.isFinite(x))) return ctx.showError(`${tail}: not a number`);
+        ctx.op({ kind: 'set_key', path: `edits[${i}].${tail}`, t: ctx.ui.time, value: v.length === 1 ? v[0] : v });
+      },
+    }, '◆');
+    return el('label', { class: 'param' }, el('span', {}, tail.split('.').pop(), keyed ? el('em', { class: 'keyed', title: 'a keyframe track: changes set a key at the current time' }, ' keyed') : null), ...inputs, key);
   }
+
+  function choice(i, field, options, current) {
+    const select = el('select', { id: `param-${field}`, onchange: (ev) => ctx.op({ kind: 'set', path: `edits[${i}].${field}`, value: ev.target.value }) },
+      ...options.map((o) => el('option', { value: o, selected: o === current }, o)));
+    return el('label', { class: 'param' }, el('span', {}, field), select);
+  }
+
+  // The anchor: the source region's centre, an object's origin, or a point.
+  function anchorSelect(i, e) {
+    const a = e.anchor ?? 'region';
+    const objects = ctx.state?.scene?.objects ?? [];
+    const current = a === 'region' ? 'region' : a.object !== undefined ? `object:${a.object}` : 'point';
+    const set = (value) => ctx.op({ kind: 'set', path: `edits[${i}].anchor`, value });
+    const select = el('select', {
+      id: 'param-anchor',
+      onchange: (ev) => {
+        const v = ev.target.value;
+        if (v === 'region') set('region');
+        else if (v === 'point') {
+          const h = ctx.state?.handles?.find((x) => x.edit === i);
+          set(h ? h.anchor.world.map((x) => Math.round(x * 1e4) / 1e4) : [0, 0, 0]);
+        } else set({ object: v.slice(7) });
+      },
+    },
+    el('option', { value: 'region', selected: current === 'region', disabled: !e.region }, 'region centre'),
+    el('option', { value: 'point', selected: current === 'point' }, 'point'),
+    ...objects.map((o) => el('option', { value: `object:${o.name}`, selected: current === `object:${o.name}` }, `origin of ${o.name}`)));
+    const rows = [el('label', { class: 'param' }, el('span', {}, 'anchor'), select)];
+    if (current === 'point') rows.push(numbers(i, 'anchor', ['x', 'y', 'z'], rgb(evaluate(a, ctx.ui.time), 0), 'anchor'));
+    return rows;
+  }
+
+  function bendRows(i, e) {
+    const t = ctx.ui.time;
+    const toggle = el('input', {
+      type: 'checkbox', id: 'param-bend', checked: Boolean(e.bend), 'aria-label': 'bend',
+      onchange: (ev) => {
+        if (!ev.target.checked) return ctx.op({ kind: 'set', path: `edits[${i}]`, value: withoutKey(e, 'bend') });
+        // The control point starts half-way, lifted: a visible arc to drag from.
+        const h = ctx.state?.handles?.find((x) => x.edit === i);
+        const [a, b] = h ? [h.anchor.world, h.target.world] : [[0, 0, 0], [0, 0, 0]];
+        const lift = Math.max(0.25, 0.5 * Math.hypot(...b.map((x, k) => x - a[k])));
+        const control = a.map((x, k) => Math.round(((x + b[k]) / 2 + (k === 1 ? lift : 0)) * 1e4) / 1e4);
+        ctx.op({ kind: 'set', path: `edits[${i}].bend`, value: { control, segments: 8 } });
+      },
+    });
+    const rows = [el('label', { class: 'param' }, el('span', {}, 'bend'), toggle)];
+    if (e.bend) {
+      rows.push(numbers(i, 'bend.control', ['x', 'y', 'z'], rgb(evaluate(e.bend.control, t), 0), 'control'));
+      const seg = el('input', { type: 'number', id: 'param-segments', min: 1, max: 256, step: 1, value: e.bend.segments ?? 8, 'aria-label': 'bend segments' });
+      seg.addEventListener('change', () => ctx.op({ kind: 'set', path: `edits[${i}].bend.segments`, value: Math.round(Number(seg.value)) }));
+      rows.push(el('label', { class: 'param' }, el('span', {}, 'segments'), seg));
+    }
+    return rows;
+  }
+
+  const withoutKey = (obj, key) => Object.fromEntries(Object.entries(obj).filter(([k]) => k !== key));
 
   function objectSelect(i, field, current) {
     const objects = ctx.state?.scene?.objects ?? [];
@@ -303,10 +383,19 @@ export function createPanels(ctx) {
       return;
     }
     const rows = [el('h3', {}, `edits[${i}] · ${TYPE_LABEL[e.type] ?? e.type}`)];
-    if (e.type === 'retarget') rows.push(el('p', { class: 'hint' }, `${e.side ?? 'light'} side · mode ${e.mode ?? 'region'}${e.region ? ` · region ${e.region}` : ''}`));
+    if (e.type === 'retarget') {
+      rows.push(el('p', { class: 'hint' }, `${e.side ?? 'light'} side${e.region ? ` · region ${e.region}` : ''} · drag the target on the preview`));
+      rows.push(choice(i, 'mode', ['region', 'all'], e.mode ?? 'region'));
+      rows.push(...anchorSelect(i, e));
+    }
     if (e.type === 'light_link' || e.type === 'shadow_link') rows.push(objectSelect(i, 'light', e.light));
     if (e.type === 'light_link' || e.type === 'shadow_link' || e.type === 'proxy' || e.type === 'shadow_proxy') rows.push(objectSelect(i, 'object', e.object));
-    if (MOVABLE.has(e.type)) rows.push(numbers(i, 'transform.translate', ['x', 'y', 'z'], rgb(evaluate(at(e, 'transform.translate'), t), 0), 'translate'));
+    if (MOVABLE.has(e.type)) {
+      rows.push(numbers(i, 'transform.translate', ['x', 'y', 'z'], rgb(evaluate(at(e, 'transform.translate'), t), 0), 'translate'));
+      rows.push(numbers(i, 'transform.rotate', ['x', 'y', 'z'], rgb(evaluate(at(e, 'transform.rotate'), t), 0), 'rotate'));
+      rows.push(numbers(i, 'transform.scale', ['x', 'y', 'z'], rgb(evaluate(at(e, 'transform.scale'), t), 1), 'scale'));
+    }
+    if (e.type === 'retarget') rows.push(...bendRows(i, e));
     if (e.type === 'color') {
       rows.push(numbers(i, 'scale', ['r', 'g', 'b'], rgb(evaluate(e.scale, t), 1), 'scale'));
       rows.push(numbers(i, 'offset', ['r', 'g', 'b'], rgb(evaluate(e.offset, t), 0), 'offset'));

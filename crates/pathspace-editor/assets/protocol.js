@@ -3,9 +3,11 @@
 
 export const HEADER_BYTES = 32;
 export const FORMAT_RGBA8 = 1;
+export const FORMAT_OVERLAY = 2;
 
-// Decode a binary preview frame: generation u64, iterations u32, width u32, height u32,
-// format u32, then width × height × 4 bytes of sRGB RGBA8.
+// Decode a binary frame: generation u64, revision u64, iterations u32, width u32, height u32,
+// format u32 (1: an opaque preview, 2: a highlight overlay with alpha), then width × height × 4
+// bytes of sRGB RGBA8.
 export function decodeFrame(buffer) {
   if (buffer.byteLength < HEADER_BYTES) {
     throw new Error(`a frame of ${buffer.byteLength} bytes is shorter than its header`);
@@ -19,8 +21,8 @@ export function decodeFrame(buffer) {
     height: header.getUint32(24, true),
     format: header.getUint32(28, true),
   };
-  if (frame.format !== FORMAT_RGBA8) {
-    throw new Error(`frame format ${frame.format} is not RGBA8 (1)`);
+  if (frame.format !== FORMAT_RGBA8 && frame.format !== FORMAT_OVERLAY) {
+    throw new Error(`frame format ${frame.format} is neither a preview (1) nor an overlay (2)`);
   }
   const bytes = frame.width * frame.height * 4;
   if (buffer.byteLength - HEADER_BYTES !== bytes) {
@@ -32,7 +34,7 @@ export function decodeFrame(buffer) {
 
 // Connect to the editor's socket, reconnecting with back-off. Handlers are registered with
 // `on(type, fn)`: server message types (`state`, `stats`, `picked`, `ranking`, `saved`,
-// `error`), `frame` for decoded images, and `open`, `close` and `client_error` (a problem
+// `error`), `frame` for decoded previews, `highlight` for decoded overlays, and `open`, `close` and `client_error` (a problem
 // found here, e.g. an undecodable frame or a message sent while disconnected).
 export function connect(url = `ws://${location.host}/ws`) {
   const handlers = new Map();
@@ -46,7 +48,8 @@ export function connect(url = `ws://${location.host}/ws`) {
   function receive(event) {
     if (typeof event.data !== 'string') {
       try {
-        emit('frame', decodeFrame(event.data));
+        const frame = decodeFrame(event.data);
+        emit(frame.format === FORMAT_OVERLAY ? 'highlight' : 'frame', frame);
       } catch (e) {
         emit('client_error', { message: e.message });
       }

@@ -43,6 +43,13 @@ export function lastKeyTime(value) {
   return Object.values(value).reduce((t, v) => Math.max(t, lastKeyTime(v)), 0);
 }
 
+// Every key time in a document, sorted, without repeats.
+export function keyTimes(value, out = new Set()) {
+  if (isTrack(value)) value.keys.forEach((k) => out.add(k.t));
+  else if (value !== null && typeof value === 'object') Object.values(value).forEach((v) => keyTimes(v, out));
+  return out;
+}
+
 export function createTimeline(ctx) {
   const slider = document.getElementById('time');
   const label = document.getElementById('time-label');
@@ -127,7 +134,16 @@ export function createTimeline(ctx) {
     ctx.op({ kind: 'set_key', path: target.path, t: ctx.ui.time, value: target.value });
   });
 
+  // Key times show as ticks on the slider; their converged previews are cached by the server,
+  // so scrubbing onto one shows it at once.
+  const ticks = document.getElementById('key-times');
+  function markKeys(doc) {
+    const times = [...keyTimes(doc)].sort((a, b) => a - b);
+    ticks.replaceChildren(...times.map((t) => Object.assign(document.createElement('option'), { value: String(t) })));
+  }
+
   function update(state) {
+    markKeys(state.document);
     if (!durationTouched) {
       const T = Math.max(lastKeyTime(state.document), 4);
       duration.value = String(T);

@@ -1,8 +1,9 @@
 // End-to-end test of the editor as a person uses it: headless Chromium (Debian's `chromium`)
 // driven through the page by playwright-core. Runs `pathspace edit` on the caustic box, clicks
-// by the bunny's caustic and finds it ranked first, then makes the spot's pool of light a
-// retarget, moves it, undoes, redoes, saves, and renders the saved document with
-// `pathspace render --edits`.
+// by the bunny's caustic and finds it ranked first (hovering it highlights where it lands),
+// then makes the spot's pool of light a retarget, drags its target across the floor on the
+// preview, undoes (the whole drag is one step), redoes, saves, and renders the saved document
+// with `pathspace render --edits`: the same image as the editor's frame at the same iterations.
 // PATHSPACE_BIN: the binary (default target/release/pathspace); CHROMIUM: the browser
 // (default /usr/bin/chromium); PATHSPACE_SCREENSHOTS=1 rewrites docs/editor*.png.
 
@@ -11,6 +12,7 @@ import assert from 'node:assert/strict';
 import { spawn, spawnSync } from 'node:child_process';
 import { mkdtempSync, readFileSync, existsSync } from 'node:fs';
 import { tmpdir } from 'node:os';
+import { PNG } from 'pngjs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
@@ -122,6 +124,15 @@ test('select the bunny caustic, retarget it, undo, redo, save, render the saved 
     await page.waitForFunction(() => /0\.69|0\.70|0\.71/.test(document.querySelector('#selection').innerText), null, { timeout: 30000 });
     const direct = await firstEntry(caustic);
     assert.match(direct, /L_key_spot X_floor@P/, `first entry: ${direct}`);
+    // Hovering the entry overlays where the class lands: on the pool.
+    await page.locator('#ranking .rank-entry').first().hover();
+    await page.waitForFunction(() => {
+      const o = document.querySelector('#overlay');
+      const d = o.getContext('2d').getImageData(0, 0, o.width, o.height).data;
+      let lit = 0;
+      for (let i = 3; i < d.length; i += 4) if (d[i] > 200) lit++;
+      return lit > 20;
+    }, null, { timeout: 30000 });
     await page.locator('#ranking .rank-entry').first().locator('button[data-action=retarget]').click();
     await page.locator('#edits .edit-entry').first().waitFor();
     assert.equal(await page.locator('#edits .edit-entry').count(), 1);
@@ -130,11 +141,19 @@ test('select the bunny caustic, retarget it, undo, redo, save, render the saved 
     const patch = [Math.floor(cx) - 6, Math.floor(cy) - 4, Math.floor(cx) + 6, Math.floor(cy) + 4];
     const before = await canvasMean(page, patch);
     await page.locator('#edits .edit-entry').first().click();
-    await page.locator('#translate-x').fill('0.6');
-    await page.locator('#translate-x').dispatchEvent('change');
+    // Drag the target handle (at the pool) across the floor to x ≈ 0.6, in steps as a hand
+    // would: each step is an op, the drag one undo step.
+    await page.waitForFunction(() => window.pathspace.state?.handles?.length === 1, null, { timeout: 30000 });
+    const screen = ([x, y]) => [box.x + x * box.width / W, box.y + y * box.height / H];
+    const [sx, sy] = screen(project(pool));
+    const [ex, ey] = screen(project([0.6, 0, 0.7]));
+    await page.mouse.move(sx, sy);
+    await page.mouse.down();
+    await page.mouse.move(ex, ey, { steps: 8 });
+    await page.mouse.up();
     await page.waitForFunction(() => {
-      const e = window.pathspace.state?.document?.edits?.[0];
-      return e && JSON.stringify(e.transform?.translate).startsWith('[0.6');
+      const t = window.pathspace.state?.document?.edits?.[0]?.transform?.translate;
+      return Array.isArray(t) && Math.abs(t[0] - 0.6) < 0.06 && Math.abs(t[1]) < 0.02 && Math.abs(t[2]) < 0.06;
     }, null, { timeout: 30000 });
     await settled(page);
     const moved = await canvasMean(page, patch);
@@ -143,25 +162,42 @@ test('select the bunny caustic, retarget it, undo, redo, save, render the saved 
     }
     const dbg = await page.evaluate(() => JSON.stringify({ doc: window.pathspace.state.document, frame: window.pathspace.lastFrame, rev: window.pathspace.state.revision }));
     assert.ok(moved < before * 0.8, `the light did not move: ${before} → ${moved} ${dbg}`);
-    // Undo brings it back, redo moves it again.
+    // Undo brings it back in one step (the drag), redo moves it again.
+    const movedTo = await page.evaluate(() => window.pathspace.state.document.edits[0].transform.translate);
     await page.locator('#undo').click();
-    await page.waitForFunction(() => JSON.stringify(window.pathspace.state.document.edits[0].transform.translate).startsWith('[0,'), null, { timeout: 30000 });
+    await page.waitForFunction(() => JSON.stringify(window.pathspace.state.document.edits[0].transform.translate) === '[0,0,0]', null, { timeout: 30000 });
     await settled(page);
     const undone = await canvasMean(page, patch);
     assert.ok(undone > moved * 1.2, `undo did not bring it back: ${moved} → ${undone}`);
     await page.locator('#redo').click();
-    await page.waitForFunction(() => JSON.stringify(window.pathspace.state.document.edits[0].transform.translate).startsWith('[0.6'), null, { timeout: 30000 });
+    await page.waitForFunction((t) => JSON.stringify(window.pathspace.state.document.edits[0].transform.translate) === JSON.stringify(t), movedTo, { timeout: 30000 });
     // Save: the file holds exactly the editor's document, and renders.
     await page.locator('#save').click();
     await page.waitForFunction(() => window.pathspace.state && window.pathspace.state.dirty === false, null, { timeout: 30000 });
     const saved = JSON.parse(readFileSync(edits, 'utf8'));
     const held = await page.evaluate(() => window.pathspace.state.document);
     assert.deepEqual(saved, held);
+    // Stop the preview at N iterations: its frame is what `pathspace render` writes for the
+    // saved document at the same seed and iterations, byte for byte.
+    const N = 4;
+    await page.locator('#iterations').fill(String(N));
+    await page.locator('#iterations').dispatchEvent('change');
+    await page.waitForFunction((n) => {
+      const p = window.pathspace;
+      return p.state?.settings?.iterations === n && p.lastFrame.revision >= p.state.revision && p.lastFrame.iterations === n;
+    }, N, { timeout: 60000 });
+    const frame = Buffer.from(await page.evaluate(() => Array.from(window.pathspace.lastPixels)));
     const out = path.join(dir, 'saved.png');
-    const r = spawnSync(bin, ['render', 'scenes/caustic-box.xml', '--integrator', 'sppm', '--spp', '2',
-      '--width', '64', '--height', '48', '--edits', edits, '-q', '-o', out], { cwd: root, encoding: 'utf8' });
+    const r = spawnSync(bin, ['render', 'scenes/caustic-box.xml', '--integrator', 'sppm', '--iterations', String(N),
+      '--width', String(W), '--height', String(H), '--edits', edits, '-q', '-o', out], { cwd: root, encoding: 'utf8' });
     assert.equal(r.status, 0, r.stderr);
-    assert.ok(existsSync(out));
+    const png = PNG.sync.read(readFileSync(out));
+    assert.equal(png.width, W);
+    let differing = 0;
+    for (let i = 0; i < W * H; i++) {
+      for (let c = 0; c < 3; c++) if (png.data[4 * i + c] !== frame[4 * i + c]) differing++;
+    }
+    assert.equal(differing, 0, `${differing} of ${W * H * 3} channel values differ from pathspace render's image`);
     assert.deepEqual(errors, [], 'no errors in the page');
   } finally {
     await browser.close();

@@ -33,6 +33,7 @@ async fn main() {
             tonemap: Tonemap::Srgb,
             scale: 1,
             seed: 1,
+            iterations: 0,
         },
     })
     .await

@@ -19,6 +19,9 @@ pub struct DocState {
     saved: Value,
     names: Names,
     lights: Vec<u32>,
+    /// The merge key of the last operation: a following one with the same key (the rest of
+    /// a drag) changes that undo step instead of adding one.
+    merging: Option<String>,
 }
 
 /// Most undo steps kept.
@@ -36,6 +39,7 @@ impl DocState {
             redo: vec![],
             names,
             lights,
+            merging: None,
         }
     }
 
@@ -59,17 +63,24 @@ impl DocState {
         EditDocument::parse(&json.to_string(), &self.names, &self.lights).map_err(|e| e.to_string())
     }
 
-    /// Replace the document by `json` if it is valid, recording the old one for undo.
-    fn commit(&mut self, json: Value) -> Result<(), String> {
+    /// Replace the document by `json` if it is valid, recording the old one for undo unless
+    /// the operation continues the last one (same `merge` key).
+    fn commit(&mut self, json: Value, merge: Option<&str>) -> Result<(), String> {
         let doc = self.check(&json)?;
         // Held in the document's own written form, so that what is saved is what is held.
         let json = doc.to_json();
+        let continues = merge.is_some() && self.merging.as_deref() == merge;
+        self.merging = merge.map(str::to_string);
         // A change to what is already there (a slider's repeated value) is no undo step.
         if json == self.json {
             return Ok(());
         }
         let old = std::mem::replace(&mut self.json, json);
         self.doc = doc;
+        self.redo.clear();
+        if continues && !self.undo.is_empty() {
+            return Ok(());
+        }
         self.undo.push(old);
         if self.undo.len() > UNDO_DEPTH {
             self.undo.remove(0);
@@ -78,8 +89,9 @@ impl DocState {
         Ok(())
     }
 
-    /// Apply operation `op` (see docs/editor-protocol.md).
-    pub fn apply(&mut self, op: &Value) -> Result<(), String> {
+    /// Apply operation `op` (see docs/editor-protocol.md); operations with the same `merge`
+    /// key in a row make one undo step.
+    pub fn apply(&mut self, op: &Value, merge: Option<&str>) -> Result<(), String> {
         let kind = op
             .get("kind")
             .and_then(Value::as_str)
@@ -165,7 +177,7 @@ impl DocState {
             }
             other => return Err(format!("unknown operation '{other}'")),
         }
-        self.commit(json)
+        self.commit(json, merge)
     }
 
     /// Undo the last operation; false when there is none.
@@ -173,6 +185,7 @@ impl DocState {
         let Some(prev) = self.undo.pop() else {
             return false;
         };
+        self.merging = None;
         let cur = std::mem::replace(&mut self.json, prev);
         self.redo.push(cur);
         self.doc = self
@@ -186,6 +199,7 @@ impl DocState {
         let Some(next) = self.redo.pop() else {
             return false;
         };
+        self.merging = None;
         let cur = std::mem::replace(&mut self.json, next);
         self.undo.push(cur);
         self.doc = self
@@ -201,6 +215,7 @@ impl DocState {
 
     /// Replace the document by one loaded from disk (an undoable change).
     pub fn revert_to(&mut self, doc: EditDocument) {
+        self.merging = None;
         let json = doc.to_json();
         let old = std::mem::replace(&mut self.json, json);
         self.doc = doc;
@@ -315,6 +330,38 @@ mod tests {
         assert_eq!(v["edits"][0]["transform"]["translate"], json!([1, 2, 3]));
         assert!(slot(&mut v, "edits[3].x").is_err());
         assert!(slot(&mut v, "edits[x]").is_err());
+    }
+
+    fn state() -> DocState {
+        let names = Names::default();
+        DocState::new(EditDocument::new(), names, vec![])
+    }
+
+    #[test]
+    fn a_drag_is_one_undo_step() {
+        let mut s = state();
+        let color = |v: f64| json!({"kind": "insert_edit", "index": 0, "edit": {"type": "color", "filter": "L D E", "scale": [v, 1, 1]}});
+        s.apply(&color(2.0), None).unwrap();
+        let set = |v: f64| json!({"kind": "set", "path": "edits[0].scale", "value": [v, 1, 1]});
+        for v in [3.0, 4.0, 5.0] {
+            s.apply(&set(v), Some("drag 1")).unwrap();
+        }
+        assert_eq!(s.json["edits"][0]["scale"], json!([5, 1, 1]));
+        assert!(s.undo());
+        assert_eq!(s.json["edits"][0]["scale"], json!([2, 1, 1]));
+        assert!(s.redo());
+        assert_eq!(s.json["edits"][0]["scale"], json!([5, 1, 1]));
+        // A new drag (another key), or the same key after an undo, is a step of its own.
+        s.apply(&set(6.0), Some("drag 2")).unwrap();
+        s.apply(&set(7.0), Some("drag 2")).unwrap();
+        assert!(s.undo());
+        assert_eq!(s.json["edits"][0]["scale"], json!([5, 1, 1]));
+        s.apply(&set(8.0), Some("drag 2")).unwrap();
+        assert!(s.undo());
+        assert_eq!(s.json["edits"][0]["scale"], json!([5, 1, 1]));
+        assert!(s.undo());
+        assert!(s.undo());
+        assert!(!s.can_undo());
     }
 
     #[test]

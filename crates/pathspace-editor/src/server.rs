@@ -4,7 +4,7 @@
 
 use crate::assets;
 use crate::ops::DocState;
-use crate::render_loop::{Command, Preview, RenderLoop, Selection};
+use crate::render_loop::{Command, MAX_ITERATIONS, Preview, RenderLoop, Selection, Target};
 use crate::tone::Tonemap;
 use axum::Router;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
@@ -107,7 +107,8 @@ impl Editor {
         };
         let state = DocState::new(doc, names, lights);
         let edits = compile(&scene, &state.doc, 0.0).ok();
-        let render = RenderLoop::start(scene.clone(), config.size, config.preview, edits);
+        let key = state_key(&state.json, 0.0);
+        let render = RenderLoop::start(scene.clone(), config.size, config.preview, edits, key);
         let shared = Arc::new(Shared {
             scene,
             size: config.size,
@@ -259,8 +260,11 @@ async fn client(socket: WebSocket, shared: Arc<Shared>) {
             .ok()
             .and_then(|v| v.get("type").and_then(Value::as_str).map(str::to_string));
         match answer {
-            Ok(Some(v)) => {
+            Ok(Some(Answer::Json(v))) => {
                 let _ = reply.send(Message::Text(v.to_string().into()));
+            }
+            Ok(Some(Answer::Binary(b))) => {
+                let _ = reply.send(Message::Binary(b.into()));
             }
             Ok(None) => {}
             Err(e) => {
@@ -304,19 +308,83 @@ fn state_message(shared: &Shared, inner: &Inner) -> Value {
         "dirty": inner.doc.dirty(),
         "settings": inner.preview.to_json(),
         "time": inner.time,
+        "handles": handles(shared, inner),
         "scene": {"objects": objects, "width": shared.size.0, "height": shared.size.1},
     })
 }
 
+/// The points the image view draws and drags: for each enabled retarget and proxy (by its
+/// index in the document), its anchor, where the transform takes the anchor (the target), and
+/// a bend's control point, in world space and projected to the image ([0, 1]², null when
+/// behind the camera).
+fn handles(shared: &Shared, inner: &Inner) -> Vec<Value> {
+    let Ok(frame) = compile(&shared.scene, &inner.doc.doc, inner.time) else {
+        return vec![];
+    };
+    let (w, h) = shared.size;
+    let camera = PerspectiveCamera::new(&shared.scene.scene.camera, w, h, 0.0);
+    let point = |p: Vec3| {
+        let image = camera
+            .connect(p)
+            .map(|c| json!([c.raster.x / w as f32, c.raster.y / h as f32]));
+        json!({"world": p.to_array(), "image": image})
+    };
+    let enabled = inner
+        .doc
+        .doc
+        .edits
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.enabled)
+        .map(|(i, _)| i);
+    enabled
+        .zip(&frame.edits)
+        .filter_map(|(i, (_, e))| match e {
+            pathspace_edit::FrameEdit::Retarget {
+                anchor,
+                transform,
+                bend,
+                ..
+            } => Some(json!({
+                "edit": i,
+                "anchor": point(*anchor),
+                "target": point(transform.transform_point3(*anchor)),
+                "control": bend.map(|(c, _)| point(c)),
+            })),
+            pathspace_edit::FrameEdit::Proxy { object, transform } => {
+                let id = shared.scene.scene.find_object(object)?;
+                let origin = shared.scene.scene.object_center(id)?;
+                Some(json!({
+                    "edit": i,
+                    "anchor": point(origin),
+                    "target": point(transform.transform_point3(origin)),
+                    "control": null,
+                }))
+            }
+            _ => None,
+        })
+        .collect()
+}
+
 /// After a document change: new edits to the render loop, the new state to every client.
-fn changed(shared: &Shared, inner: &mut Inner) -> Result<Option<Value>, String> {
+fn changed(shared: &Shared, inner: &mut Inner) -> Result<Option<Answer>, String> {
     let edits = compile(&shared.scene, &inner.doc.doc, inner.time)?;
     inner.revision += 1;
-    shared
-        .render
-        .send(Command::Edits(Some(edits), inner.revision));
+    shared.render.send(Command::Edits(
+        Some(edits),
+        inner.revision,
+        state_key(&inner.doc.json, inner.time),
+    ));
     broadcast(shared, inner);
     Ok(None)
+}
+
+/// What a document at a time renders, as a cache key.
+fn state_key(doc: &Value, time: f32) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    (doc.to_string(), time.to_bits()).hash(&mut h);
+    h.finish()
 }
 
 /// Send the state to every client.
@@ -329,8 +397,16 @@ fn broadcast(shared: &Shared, inner: &Inner) {
         .retain(|c| c.send(Message::Text(text.clone().into())).is_ok());
 }
 
-/// Handle one message; `Ok(Some(v))` is a reply to this client only.
-async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Value>, String> {
+/// A reply to one client.
+enum Answer {
+    /// A JSON message.
+    Json(Value),
+    /// A binary frame.
+    Binary(Vec<u8>),
+}
+
+/// Handle one message; `Ok(Some(a))` is a reply to this client only.
+async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Answer>, String> {
     let ty = msg
         .get("type")
         .and_then(Value::as_str)
@@ -338,12 +414,17 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Value>, String> {
     match ty {
         "hello" => {
             let inner = shared.inner.lock().unwrap();
-            Ok(Some(state_message(shared, &inner)))
+            Ok(Some(Answer::Json(state_message(shared, &inner))))
         }
         "op" => {
             let op = msg.get("op").ok_or("op: missing 'op'")?;
+            let merge = match msg.get("merge") {
+                None | Some(Value::Null) => None,
+                Some(Value::String(s)) if !s.is_empty() => Some(s.as_str()),
+                _ => return Err("op: 'merge' is a non-empty string".into()),
+            };
             let mut inner = shared.inner.lock().unwrap();
-            inner.doc.apply(op)?;
+            inner.doc.apply(op, merge)?;
             changed(shared, &mut inner)
         }
         "undo" | "redo" => {
@@ -367,9 +448,9 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Value>, String> {
                 .map_err(|e| format!("{}: cannot save: {e}", shared.edits_path.display()))?;
             inner.doc.mark_saved();
             broadcast(shared, &inner);
-            Ok(Some(
+            Ok(Some(Answer::Json(
                 json!({"type": "saved", "path": shared.edits_path.display().to_string()}),
-            ))
+            )))
         }
         "revert" => {
             let names = pathspace_scene::scene_names(&shared.scene.scene, &[]);
@@ -420,6 +501,14 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Value>, String> {
                     .filter(|s| [1, 2, 4].contains(s))
                     .ok_or("settings: 'scale' is 1, 2 or 4")? as u32;
             }
+            if let Some(n) = msg.get("iterations") {
+                p.iterations = n
+                    .as_u64()
+                    .filter(|n| *n <= MAX_ITERATIONS as u64)
+                    .ok_or(format!(
+                        "settings: 'iterations' is 0 (no limit) to {MAX_ITERATIONS}"
+                    ))? as u32;
+            }
             inner.preview = p;
             inner.revision += 1;
             shared.render.send(Command::Preview(p, inner.revision));
@@ -435,7 +524,7 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Value>, String> {
             let camera =
                 PerspectiveCamera::new(&shared.scene.scene.camera, w as u32, h as u32, 0.0);
             let ray = camera.generate_ray(pathspace_math::Vec2::new(x as f32, y as f32));
-            Ok(Some(match shared.scene.intersect(&ray) {
+            Ok(Some(Answer::Json(match shared.scene.intersect(&ray) {
                 Some(si) => json!({
                     "type": "picked",
                     "point": si.p.to_array(),
@@ -443,10 +532,14 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Value>, String> {
                     "object": shared.scene.scene.objects[si.object.0 as usize].name,
                 }),
                 None => json!({"type": "picked", "point": null, "normal": null, "object": null}),
-            }))
+            })))
         }
         "select" => {
-            let region = region(msg.get("region").ok_or("select: missing 'region'")?)?;
+            let target = match (msg.get("region"), msg.get("objects")) {
+                (Some(r), None) => Target::Region(region(r)?),
+                (None, Some(o)) => Target::Objects(objects(&shared.scene, o)?),
+                _ => return Err("select: give a 'region' or 'objects' (not both)".into()),
+            };
             let side = match msg.get("side").and_then(Value::as_str).unwrap_or("light") {
                 "light" => Side::Light,
                 "eye" => Side::Eye,
@@ -469,7 +562,7 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Value>, String> {
             let (tx, rx) = oneshot::channel();
             shared.render.send(Command::Select(
                 Selection {
-                    region,
+                    target,
                     side,
                     ranking,
                     top,
@@ -478,10 +571,45 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Value>, String> {
             ));
             rx.await
                 .map_err(|_| "the render loop stopped".to_string())?
-                .map(Some)
+                .map(|v| Some(Answer::Json(v)))
+        }
+        "highlight" => {
+            let index = msg
+                .get("index")
+                .and_then(Value::as_u64)
+                .ok_or("highlight: 'index' is an entry of the last ranking")?;
+            let (tx, rx) = oneshot::channel();
+            shared.render.send(Command::Highlight(index as usize, tx));
+            let frame = rx
+                .await
+                .map_err(|_| "the render loop stopped".to_string())??;
+            Ok(Some(Answer::Binary(frame.encode())))
         }
         other => Err(format!("unknown message type '{other}'")),
     }
+}
+
+/// Object ids from names or ids, in order.
+fn objects(scene: &RenderScene, v: &Value) -> Result<Vec<u32>, String> {
+    let list = v
+        .as_array()
+        .filter(|a| !a.is_empty() && a.len() <= 16)
+        .ok_or("select: 'objects' is a list of 1 to 16 object names or ids")?;
+    list.iter()
+        .map(|o| {
+            let found = match o {
+                Value::String(name) => scene.scene.find_object(name),
+                Value::Number(n) => n
+                    .as_u64()
+                    .filter(|&i| (i as usize) < scene.scene.objects.len())
+                    .map(|i| pathspace_scene::ObjectId(i as u32)),
+                _ => None,
+            };
+            found
+                .map(|id| id.0)
+                .ok_or(format!("select: no object {o} in the scene"))
+        })
+        .collect()
 }
 
 /// A region in the document's syntax.

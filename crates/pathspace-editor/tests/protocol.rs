@@ -40,6 +40,7 @@ async fn editor(name: &str, estimator: Estimator) -> Editor {
             tonemap: Tonemap::Srgb,
             scale: 1,
             seed: 7,
+            iterations: 0,
         },
     })
     .await
@@ -90,7 +91,9 @@ async fn next_frame_rev(ws: &mut Ws) -> (u64, u64, u32, u32, u32, Vec<u8>) {
                 let u32_at = |i: usize| u32::from_le_bytes(b[i..i + 4].try_into().unwrap());
                 let generation = u64::from_le_bytes(b[0..8].try_into().unwrap());
                 let revision = u64::from_le_bytes(b[8..16].try_into().unwrap());
-                assert_eq!(u32_at(28), 1, "RGBA8");
+                if u32_at(28) != 1 {
+                    continue; // an overlay, answering a highlight
+                }
                 return (
                     generation,
                     revision,
@@ -480,6 +483,7 @@ async fn a_retarget_changes_the_preview() {
             tonemap: Tonemap::Srgb,
             scale: 1,
             seed: 7,
+            iterations: 0,
         },
     })
     .await
@@ -516,6 +520,156 @@ async fn a_retarget_changes_the_preview() {
     assert!(
         after < 0.8 * before,
         "the pool did not move: {before} → {after}"
+    );
+    e.stop().await;
+}
+
+/// The next highlight overlay (binary format 2): (width, height, RGBA8).
+async fn next_overlay(ws: &mut Ws) -> (u32, u32, Vec<u8>) {
+    tokio::time::timeout(Duration::from_secs(20), async {
+        loop {
+            if let Message::Binary(b) = ws.next().await.unwrap().unwrap() {
+                let u32_at = |i: usize| u32::from_le_bytes(b[i..i + 4].try_into().unwrap());
+                if u32_at(28) == 2 {
+                    return (u32_at(20), u32_at(24), b[32..].to_vec());
+                }
+            }
+        }
+    })
+    .await
+    .expect("an overlay")
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn limits_drags_objects_highlights_handles_and_cached_times() {
+    let e = editor("extras", Estimator::Sppm).await;
+    let mut ws = connect(&e).await;
+    send(&mut ws, json!({"type": "hello"})).await;
+    next_of(&mut ws, "state").await;
+
+    // An iteration limit: the preview stops there.
+    send(&mut ws, json!({"type": "settings", "iterations": 10})).await;
+    let rev = next_of(&mut ws, "state").await["revision"]
+        .as_u64()
+        .unwrap();
+    frame_at(&mut ws, rev, 10).await;
+    // A while later, a re-tone (no restart) shows the same iteration count.
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    // (Frames may come before the state message: wait for frames alone.)
+    send(&mut ws, json!({"type": "settings", "exposure": 1.0})).await;
+    let (_, r, it, ..) = next_frame_rev(&mut ws).await;
+    assert_eq!((r, it), (rev + 1, 10), "resting at the limit");
+    send(&mut ws, json!({"type": "settings", "iterations": 5000})).await;
+    assert!(
+        next_of(&mut ws, "error").await["message"]
+            .as_str()
+            .unwrap()
+            .contains("iterations")
+    );
+
+    // Coming back to a time already rendered shows its image at once: the first frame of
+    // the new revision has the iterations the state had when it was left.
+    send(&mut ws, json!({"type": "time", "t": 1.0})).await;
+    let rev = next_of(&mut ws, "state").await["revision"]
+        .as_u64()
+        .unwrap();
+    frame_at(&mut ws, rev, 1).await;
+    // (The cached frame may come before the state message: wait for frames alone.)
+    send(&mut ws, json!({"type": "time", "t": 0.0})).await;
+    let rev = rev + 1;
+    let first = loop {
+        let (_, r, it, ..) = next_frame_rev(&mut ws).await;
+        if r >= rev {
+            break it;
+        }
+    };
+    assert_eq!(first, 10, "the cached image of t = 0 comes first");
+
+    // Ops with one merge key make one undo step.
+    let color = json!({"name": "c", "type": "color", "filter": "L D E", "scale": [2, 1, 1]});
+    send(
+        &mut ws,
+        json!({"type": "op", "op": {"kind": "insert_edit", "edit": color}}),
+    )
+    .await;
+    next_of(&mut ws, "state").await;
+    for v in [3, 4, 5] {
+        send(&mut ws, json!({"type": "op", "merge": "drag 1", "op": {"kind": "set", "path": "edits[0].scale", "value": [v, 1, 1]}})).await;
+        next_of(&mut ws, "state").await;
+    }
+    send(&mut ws, json!({"type": "undo"})).await;
+    let st = next_of(&mut ws, "state").await;
+    assert_eq!(
+        st["document"]["edits"][0]["scale"],
+        json!([2, 1, 1]),
+        "{st}"
+    );
+    send(
+        &mut ws,
+        json!({"type": "op", "merge": 3, "op": {"kind": "remove_edit", "index": 0}}),
+    )
+    .await;
+    assert!(
+        next_of(&mut ws, "error").await["message"]
+            .as_str()
+            .unwrap()
+            .contains("merge")
+    );
+
+    // A retarget's handles: its anchor (the region's centre) and target (moved by translate).
+    send(&mut ws, json!({"type": "op", "op": {"kind": "set_region", "name": "P", "region": {"type": "sphere", "center": [0, -1, 0], "radius": 0.4}}})).await;
+    next_of(&mut ws, "state").await;
+    let retarget = json!({"type": "retarget", "filter": "L D@P", "region": "P", "transform": {"translate": [0.25, 0, 0]}});
+    send(
+        &mut ws,
+        json!({"type": "op", "op": {"kind": "insert_edit", "index": 1, "edit": retarget}}),
+    )
+    .await;
+    let st = next_of(&mut ws, "state").await;
+    let h = &st["handles"][0];
+    assert_eq!(h["edit"], 1, "{st}");
+    assert_eq!(h["anchor"]["world"], json!([0.0, -1.0, 0.0]));
+    assert_eq!(h["target"]["world"], json!([0.25, -1.0, 0.0]));
+    let (u, v) = (
+        h["target"]["image"][0].as_f64().unwrap(),
+        h["target"]["image"][1].as_f64().unwrap(),
+    );
+    assert!(
+        (0.5..1.0).contains(&u) && (0.5..1.0).contains(&v),
+        "right of centre, below: {h}"
+    );
+
+    // Objects in order rank without a region; a highlight answers with an overlay.
+    send(
+        &mut ws,
+        json!({"type": "select", "objects": ["light", "floor"], "side": "light", "top": 3}),
+    )
+    .await;
+    let r = next_of(&mut ws, "ranking").await;
+    let first = r["entries"][0]["expression"].as_str().unwrap().to_string();
+    assert!(first.contains("light") && first.contains("floor"), "{r}");
+    send(&mut ws, json!({"type": "highlight", "index": 0})).await;
+    let (w, hgt, rgba) = next_overlay(&mut ws).await;
+    assert_eq!((w, hgt), (48, 36));
+    let lit = rgba.chunks(4).filter(|p| p[3] > 0).count();
+    assert!(lit > 20, "the floor lit by the light shows: {lit} pixels");
+    send(&mut ws, json!({"type": "highlight", "index": 99})).await;
+    assert!(
+        next_of(&mut ws, "error").await["message"]
+            .as_str()
+            .unwrap()
+            .contains("no entry")
+    );
+    send(
+        &mut ws,
+        json!({"type": "select", "objects": ["no_such"], "side": "light"}),
+    )
+    .await;
+    assert!(
+        next_of(&mut ws, "error").await["message"]
+            .as_str()
+            .unwrap()
+            .contains("no object")
     );
     e.stop().await;
 }

@@ -85,6 +85,17 @@ impl SessionSettings {
             random_proxy_shadows: false,
         }
     }
+
+    /// Defaults for `estimator` with a scene's depth limits and pixel filter: what
+    /// `pathspace render` and the editor start from.
+    pub fn for_scene(scene: &pathspace_scene::RenderSettings, estimator: Estimator) -> Self {
+        let i = &scene.integrator;
+        Self {
+            path: PathSettings::from_mitsuba(i.max_depth, i.rr_depth),
+            filter: scene.film.filter.into(),
+            ..Self::new(estimator)
+        }
+    }
 }
 
 /// Progress of a session since its last restart.

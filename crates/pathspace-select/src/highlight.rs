@@ -8,8 +8,8 @@ use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Ray, Rgb, Vec3, luminance};
 use pathspace_render::{PerspectiveCamera, Record, RenderScene, RgbImage};
 
-/// A perceptual ramp (black → purple → orange → yellow), `t` in [0, 1].
-fn ramp(t: f32) -> Rgb {
+/// A perceptual ramp (black → purple → orange → yellow), `t` in [0, 1], linear RGB.
+pub fn ramp(t: f32) -> Rgb {
     const STOPS: [(f32, [f32; 3]); 5] = [
         (0.0, [0.0, 0.0, 0.0]),
         (0.25, [0.23, 0.04, 0.40]),
@@ -48,17 +48,17 @@ fn seen(scene: &RenderScene, eye: Vec3, p: Vec3) -> bool {
     false
 }
 
-/// Splat the records of `class` (as `grouping` groups them) that `h` selects to the pixels
-/// where they show, and draw their density in false colour over `beauty` dimmed to grey.
-pub fn highlight<'a>(
+/// Where the records of `class` (as `grouping` groups them) that `h` selects show: their
+/// power splatted to the pixels they are seen at, normalised to [0, 1] by a high percentile
+/// (0: nothing there), row-major from the top.
+pub fn heat_map<'a>(
     scene: &RenderScene,
     camera: &PerspectiveCamera,
-    beauty: &RgbImage,
     h: &Histogram,
     records: impl Iterator<Item = Record<'a>>,
     class: &Class,
     grouping: Grouping,
-) -> RgbImage {
+) -> Vec<f32> {
     let (w, hgt) = (camera.width() as usize, camera.height() as usize);
     let mut heat = vec![0.0f32; w * hgt];
     let eye = camera.position();
@@ -87,11 +87,28 @@ pub fn highlight<'a>(
         .or(nonzero.last())
         .copied()
         .unwrap_or(1.0);
-    let mut out = RgbImage::new(w, hgt);
+    for v in &mut heat {
+        *v = (*v / top).min(1.0);
+    }
+    heat
+}
+
+/// The [`heat_map`] of `class` in false colour over `beauty` dimmed to grey.
+pub fn highlight<'a>(
+    scene: &RenderScene,
+    camera: &PerspectiveCamera,
+    beauty: &RgbImage,
+    h: &Histogram,
+    records: impl Iterator<Item = Record<'a>>,
+    class: &Class,
+    grouping: Grouping,
+) -> RgbImage {
+    let heat = heat_map(scene, camera, h, records, class, grouping);
+    let mut out = RgbImage::new(camera.width() as usize, camera.height() as usize);
     for (i, o) in out.pixels.iter_mut().enumerate() {
         let grey = luminance(beauty.pixels[i]).min(1.0) * 0.15;
         *o = if heat[i] > 0.0 {
-            ramp(0.25 + 0.75 * (heat[i] / top).sqrt())
+            ramp(0.25 + 0.75 * heat[i].sqrt())
         } else {
             Rgb::splat(grey)
         };

@@ -11,7 +11,7 @@ pub mod rank;
 pub mod region;
 
 pub use class::{Class, ExactClass, Grouping, Side, Step};
-pub use highlight::highlight;
+pub use highlight::{heat_map, highlight, ramp};
 pub use histogram::{Bin, Histogram, Selector};
 pub use importons::trace_importons;
 pub use rank::{Entry, RankOptions, Ranking, rank};
