@@ -8,8 +8,8 @@ use pathspace_render::{
     Estimator, PathSettings, PerspectiveCamera, RenderScene, Session, SessionSettings, write_image,
 };
 use pathspace_select::{
-    Entry, Grouping, Histogram, RankOptions, Ranking, Region, Selector, Side, StrokeRadius,
-    highlight, rank, stroke_region, trace_importons,
+    BundleOptions, Entry, Grouping, Histogram, RankOptions, Ranking, Region, Selector, Side,
+    StrokeRadius, highlight, rank, selected_paths, stroke_region, trace_importons,
 };
 use serde_json::json;
 use std::path::PathBuf;
@@ -63,6 +63,19 @@ pub struct InspectArgs {
     /// Highlight image (.png or .exr).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// Bundled light paths of the classes printed (--top) (paper §4.3): drawn over the
+    /// rendered image (.png, .exr) or exported as curves (.json).
+    #[arg(long)]
+    pub bundles: Option<PathBuf>,
+    /// Path segments drawn in the bundles (sampled in proportion to flux).
+    #[arg(long, default_value_t = 2000, requires = "bundles")]
+    pub bundle_count: usize,
+    /// Pull of bundled curves towards their bundle's axis, 0 (straight) to 1.
+    #[arg(long, default_value_t = 0.6, requires = "bundles")]
+    pub contraction: f32,
+    /// Bundle segments that differ only in interaction type (contract across types).
+    #[arg(long, requires = "bundles")]
+    pub across_types: bool,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -241,6 +254,12 @@ pub fn run(a: InspectArgs) -> Result<()> {
             );
         }
     }
+    if let Some(b) = &a.bundles {
+        crate::bundles::check_output(b)?;
+    }
+    if !(0.0..=1.0).contains(&a.contraction) {
+        bail!("--contraction must be a number from 0 to 1");
+    }
     if !(a.enlarge > 1.0 && a.enlarge.is_finite()) {
         bail!("--enlarge must be a number above 1");
     }
@@ -293,7 +312,7 @@ pub fn run(a: InspectArgs) -> Result<()> {
     let mut histogram = Histogram::new(side, selector);
     let mut importons = vec![];
     // SPPM gives the photons (with records) and the beauty image for highlights.
-    let need_session = side == Side::Light || a.highlight.is_some();
+    let need_session = side == Side::Light || a.highlight.is_some() || a.bundles.is_some();
     let settings = SessionSettings {
         path,
         seed: a.view.seed,
@@ -321,7 +340,7 @@ pub fn run(a: InspectArgs) -> Result<()> {
                 let block =
                     pool.install(|| trace_importons(&rscene, &camera, 1, 8, a.view.seed, it));
                 histogram.add_block(&block);
-                if a.highlight.is_some() {
+                if a.highlight.is_some() || a.bundles.is_some() {
                     importons.push(block);
                 }
             }
@@ -440,6 +459,47 @@ pub fn run(a: InspectArgs) -> Result<()> {
         };
         write_image(out, &img, &[]).context("cannot write the highlight image")?;
         eprintln!("{}: where '{}' lands", out.display(), e.expression);
+    }
+    if let Some(path) = &a.bundles {
+        let bundle_options = BundleOptions {
+            count: a.bundle_count,
+            contraction: a.contraction,
+            across_types: a.across_types,
+            seed: a.view.seed,
+            ..BundleOptions::default()
+        };
+        let classes: Vec<_> = shown.iter().map(|e| e.class.clone()).collect();
+        let paths = match side {
+            Side::Light => {
+                let records = session.records().expect("records were kept");
+                selected_paths(&histogram, records.iter(), &classes, options.grouping)
+            }
+            Side::Eye => selected_paths(
+                &histogram,
+                importons.iter().flat_map(|b| b.iter()),
+                &classes,
+                options.grouping,
+            ),
+        };
+        // The paths of the classes shown (--top): what the ranking lets one pick.
+        let paths: Vec<_> = paths.into_iter().filter(|p| p.class.is_some()).collect();
+        let bundles = pathspace_select::bundle(&paths, &bundle_options);
+        crate::bundles::write(
+            path,
+            &rscene,
+            &camera,
+            &session.image(),
+            &bundles,
+            &paths,
+            shown,
+        )?;
+        eprintln!(
+            "{}: {} curves in {} bundles from {} segments",
+            path.display(),
+            bundles.curves.len(),
+            bundles.bundles.len(),
+            bundles.segments.len()
+        );
     }
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! The `pathspace` command line: a thin layer over the library crates.
 
+mod bundles;
 mod compare;
 mod edit;
 mod expr;

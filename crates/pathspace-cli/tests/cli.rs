@@ -1112,3 +1112,80 @@ fn edit_arguments_are_checked_and_unreachable_edits_warned_about() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn inspect_bundles_go_from_the_spot_through_the_bunny_to_the_floor() {
+    let dir = temp_dir("bundles");
+    let json_out = dir.join("bundles.json");
+    let (c, r) = ([-0.75f32, 0.0, 0.04], 0.12f32);
+    let region = format!("sphere:{},{},{},{r}", c[0], c[1], c[2]);
+    let o = inspect(&[
+        "--region",
+        &region,
+        "--top",
+        "1",
+        "--bundles",
+        json_out.to_str().unwrap(),
+        "--bundle-count",
+        "300",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json_out).unwrap()).unwrap();
+    let names: Vec<&str> = doc["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    let id = |n: &str| names.iter().position(|x| *x == n).unwrap() as u64;
+    let curves = doc["curves"].as_array().unwrap();
+    assert!(curves.len() > 20, "{} curves", curves.len());
+    let point = |v: &serde_json::Value| -> [f32; 3] {
+        let a = v.as_array().unwrap();
+        [0, 1, 2].map(|k| a[k].as_f64().unwrap() as f32)
+    };
+    let dist = |a: [f32; 3], b: [f32; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
+    let (mut first, mut last) = (0, 0);
+    for curve in curves {
+        let objects = curve["objects"].as_array().unwrap();
+        assert_eq!(curve["class"], 0);
+        assert_eq!(objects[0], id("key_spot"), "{curve}");
+        assert_eq!(objects[1], id("glass_bunny"), "{curve}");
+        let points = curve["points"].as_array().unwrap();
+        let seg = curve["segment"].as_u64().unwrap() as usize;
+        if seg == 0 {
+            // Leaving the spot light, at its position.
+            first += 1;
+            assert!(dist(point(&points[0]), [0.1, 2.9, 0.9]) < 1e-3, "{curve}");
+        }
+        if seg == objects.len() - 2 {
+            // Landing in the region, on the floor.
+            last += 1;
+            let end = point(points.last().unwrap());
+            assert!(dist(end, c) <= r * 1.001 && end[1].abs() < 1e-3, "{curve}");
+        }
+    }
+    assert!(
+        first > 0 && last > 0,
+        "{first} first and {last} last segments"
+    );
+
+    // The same bundles drawn over the image: a picture of the render's size.
+    let png = dir.join("bundles.png");
+    let o = inspect(&[
+        "--region",
+        &region,
+        "--top",
+        "1",
+        "--bundles",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(&png).unwrap();
+    assert_eq!((img.width(), img.height()), (64, 48));
+    let o = inspect(&["--region", &region, "--bundles", "x.txt"]);
+    assert!(!o.status.success() && stderr(&o).contains("--bundles writes"));
+}

@@ -13,7 +13,8 @@ use pathspace_render::{
     Estimator, PerspectiveCamera, RecordBlock, RenderScene, RgbImage, Session, SessionSettings,
 };
 use pathspace_select::{
-    Class, Histogram, RankOptions, Ranking, Region, Selector, Side, heat_map, ramp, rank,
+    BundleOptions, Class, Histogram, RankOptions, Ranking, Region, Selector, Side, bundle,
+    heat_map, object_color, ramp, rank, selected_paths,
 };
 use serde_json::{Value, json};
 use std::collections::{HashMap, VecDeque};
@@ -99,6 +100,8 @@ pub enum Command {
     Select(Selection, Reply<Value>),
     /// The highlight of entry N of the last ranking, as an overlay frame.
     Highlight(usize, Reply<Frame>),
+    /// The bundled paths of the last ranking's classes; the answer is a `bundles` message.
+    Bundles(BundleOptions, Reply<Value>),
     /// Stop the thread.
     Shutdown,
 }
@@ -373,6 +376,9 @@ impl Worker {
                     Command::Highlight(i, reply) => {
                         let _ = reply.send(self.highlight(i));
                     }
+                    Command::Bundles(options, reply) => {
+                        let _ = reply.send(self.bundles(&options));
+                    }
                 }
             }
             self.session.resume();
@@ -577,6 +583,53 @@ impl Worker {
             format: Format::Overlay,
             rgba: overlay(&heat),
         })
+    }
+}
+
+impl Worker {
+    /// The bundles of the last ranking's classes (paper §4.3), from the records so far.
+    fn bundles(&self, options: &BundleOptions) -> Result<Value, String> {
+        let ranked = self
+            .ranked
+            .as_ref()
+            .ok_or("bundles: nothing is ranked yet")?;
+        let (h, classes) = (&ranked.histogram, &ranked.classes);
+        let grouping = RankOptions::default().grouping;
+        let paths = match h.side() {
+            Side::Light => {
+                let records = self.session.records().ok_or("bundles: no path records")?;
+                selected_paths(h, records.iter(), classes, grouping)
+            }
+            Side::Eye => selected_paths(
+                h,
+                ranked.importons.iter().flat_map(|b| b.iter()),
+                classes,
+                grouping,
+            ),
+        };
+        let paths: Vec<_> = paths.into_iter().filter(|p| p.class.is_some()).collect();
+        let b = bundle(&paths, options);
+        let curves: Vec<Value> = b
+            .curves
+            .iter()
+            .map(|c| {
+                let p = &paths[b.segments[c.segment as usize].path as usize];
+                json!({
+                    "class": c.class,
+                    "objects": p.tokens.iter().map(|t| t.object()).collect::<Vec<_>>(),
+                    "object": c.object,
+                    "flux": c.flux,
+                    "color": object_color(c.object),
+                    "points": c.points.iter().map(|q| q.to_array()).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        Ok(json!({
+            "type": "bundles",
+            "curves": curves,
+            "segments": b.segments.len(),
+            "bundles": b.bundles.len(),
+        }))
     }
 }
 

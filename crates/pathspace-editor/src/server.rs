@@ -16,7 +16,7 @@ use pathspace_edit::{EditDocument, FrameEdits};
 use pathspace_math::Vec3;
 use pathspace_math::region::Region;
 use pathspace_render::{Estimator, PerspectiveCamera, RenderScene};
-use pathspace_select::{Ranking, Side};
+use pathspace_select::{BundleOptions, Ranking, Side};
 use serde_json::{Value, json};
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -584,6 +584,35 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Answer>, String> 
                 .await
                 .map_err(|_| "the render loop stopped".to_string())??;
             Ok(Some(Answer::Binary(frame.encode())))
+        }
+        "bundles" => {
+            let num = |k: &str| msg.get(k).and_then(Value::as_f64);
+            let count = match num("count") {
+                None => 2000,
+                Some(n) if (1.0..=20_000.0).contains(&n) => n as usize,
+                _ => return Err("bundles: 'count' is 1 to 20000 segments".into()),
+            };
+            let contraction = match num("contraction") {
+                None => 0.6,
+                Some(c) if (0.0..=1.0).contains(&c) => c as f32,
+                _ => return Err("bundles: 'contraction' is 0 to 1".into()),
+            };
+            let across_types = msg
+                .get("across_types")
+                .and_then(Value::as_bool)
+                .unwrap_or(false);
+            let options = BundleOptions {
+                count,
+                contraction,
+                across_types,
+                seed: shared.inner.lock().unwrap().preview.seed,
+                ..BundleOptions::default()
+            };
+            let (tx, rx) = oneshot::channel();
+            shared.render.send(Command::Bundles(options, tx));
+            rx.await
+                .map_err(|_| "the render loop stopped".to_string())?
+                .map(|v| Some(Answer::Json(v)))
         }
         other => Err(format!("unknown message type '{other}'")),
     }

@@ -598,7 +598,13 @@ async fn limits_drags_objects_highlights_handles_and_cached_times() {
         next_of(&mut ws, "state").await;
     }
     send(&mut ws, json!({"type": "undo"})).await;
-    let st = next_of(&mut ws, "state").await;
+    // (The time change's state may still be queued: skip states until the undo's.)
+    let st = loop {
+        let st = next_of(&mut ws, "state").await;
+        if st["revision"].as_u64() >= Some(rev + 5) {
+            break st;
+        }
+    };
     assert_eq!(
         st["document"]["edits"][0]["scale"],
         json!([2, 1, 1]),
@@ -653,6 +659,26 @@ async fn limits_drags_objects_highlights_handles_and_cached_times() {
     assert_eq!((w, hgt), (48, 36));
     let lit = rgba.chunks(4).filter(|p| p[3] > 0).count();
     assert!(lit > 20, "the floor lit by the light shows: {lit} pixels");
+    // The ranking's bundled paths: curves from the light to the floor.
+    send(
+        &mut ws,
+        json!({"type": "bundles", "count": 50, "contraction": 0.5}),
+    )
+    .await;
+    let b = next_of(&mut ws, "bundles").await;
+    let curves = b["curves"].as_array().unwrap();
+    assert!(!curves.is_empty() && curves.len() <= 50, "{b}");
+    for c in curves {
+        assert!(c["points"].as_array().unwrap().len() >= 2, "{c}");
+        assert!(c["class"].as_u64().unwrap() < 3, "{c}");
+    }
+    send(&mut ws, json!({"type": "bundles", "count": 0})).await;
+    assert!(
+        next_of(&mut ws, "error").await["message"]
+            .as_str()
+            .unwrap()
+            .contains("count")
+    );
     send(&mut ws, json!({"type": "highlight", "index": 99})).await;
     assert!(
         next_of(&mut ws, "error").await["message"]

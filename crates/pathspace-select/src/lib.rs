@@ -3,6 +3,8 @@
 //! selection, and highlight images. Above rendering: it reads SPPM's path records and traces
 //! importons, and turns every ranked class into a filter expression of `pathspace-paths`.
 
+pub mod bundle;
+pub mod bundle_image;
 pub mod class;
 pub mod highlight;
 pub mod histogram;
@@ -10,6 +12,8 @@ pub mod importons;
 pub mod rank;
 pub mod region;
 
+pub use bundle::{BundleOptions, Bundles, SelectedPath, bundle, object_color, selected_paths};
+pub use bundle_image::draw_bundles;
 pub use class::{Class, ExactClass, Grouping, Side, Step};
 pub use highlight::{heat_map, highlight, ramp};
 pub use histogram::{Bin, Histogram, Selector};
