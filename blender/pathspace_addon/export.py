@@ -497,10 +497,12 @@ def _link_states(coll, state=None, out=None):
     """Blender object name -> 'INCLUDE' / 'EXCLUDE' for a light or shadow linking collection
     (objects in child collections take their collection's state)."""
     out = {} if out is None else out
-    for co in coll.collection_objects:
-        out.setdefault(co.object.name, state or co.light_linking.link_state)
-    for cc in coll.collection_children:
-        _link_states(cc.collection, state or cc.light_linking.link_state, out)
+    # collection_objects[i] / collection_children[i] hold the link state of objects[i] /
+    # children[i].
+    for ob, co in zip(coll.objects, coll.collection_objects):
+        out.setdefault(ob.name, state or co.light_linking.link_state)
+    for child, cc in zip(coll.children, coll.collection_children):
+        _link_states(child, state or cc.light_linking.link_state, out)
     return out
 
 
