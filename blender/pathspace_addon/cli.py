@@ -23,6 +23,28 @@ def binary():
     return b
 
 
+_INTEGRATORS = {}
+
+
+def integrators():
+    """The integrators the binary offers (`pathspace render --help`'s possible values of
+    --integrator), e.g. ['pt', 'lt', 'sppm'] (and 'bdpt' where the build has it)."""
+    b = binary()
+    if b not in _INTEGRATORS:
+        rc, out, _err = run([b, "render", "--help"])
+        found, inside = [], False
+        for line in out.splitlines():
+            t = line.strip()
+            if t.startswith("--integrator"):
+                inside = True
+            elif inside and t.startswith("- ") and ":" in t:
+                found.append(t[2:].split(":", 1)[0].strip())
+            elif inside and t.startswith("--"):
+                break
+        _INTEGRATORS[b] = found or ["pt", "lt", "sppm"]
+    return _INTEGRATORS[b]
+
+
 def render_args(settings, scene_xml, output, *, width, height, layers=(), edits=None,
                 frame=None, fps=24.0, time_s=None, preview=None, integrator=None,
                 samples=None, time_limit=None):

@@ -105,6 +105,9 @@ class PathspaceRenderEngine(bpy.types.RenderEngine):
         if self.is_preview:
             return
         try:
+            if st.integrator not in cli.integrators():
+                raise cli.CliError(f"this pathspace binary has no '{st.integrator}' integrator "
+                                   f"(it offers {', '.join(cli.integrators())})")
             directory = cli.workdir(scene, bpy.data.filepath)
             ex, doc = prepare(depsgraph, directory, width=width, height=height)
             for w in ex.warnings:
@@ -125,7 +128,7 @@ class PathspaceRenderEngine(bpy.types.RenderEngine):
         for layer in layers:
             self.add_pass(layer.name, 3, "RGB")
         LAST.clear()
-        LAST.update(dir=directory, args=args, output=out, exported=ex, document=doc)
+        LAST.update(dir=directory, args=args, output=out, exported=ex, document=doc, previews=0)
         result = self.begin_result(0, 0, width, height)
         proc = cli.Process(args, cwd=directory)
         stopped, seen = False, None
@@ -144,6 +147,7 @@ class PathspaceRenderEngine(bpy.types.RenderEngine):
                 if px is not None and px.shape[:2] == (height, width):
                     set_pass(result.layers[0].passes["Combined"], px)
                     self.update_result(result)
+                    LAST["previews"] += 1
             t = proc.elapsed()
             if st.time_limit > 0:
                 self.update_progress(min(t / st.time_limit, 1.0))

@@ -9,6 +9,7 @@ INTEGRATORS = [
     ('pt', "Path tracing", "Path tracing with next-event estimation and MIS (pathspace pt)"),
     ('lt', "Light tracing", "Paths from the lights splatted to the camera (pathspace lt)"),
     ('sppm', "SPPM", "Stochastic progressive photon mapping: renders every caustic (pathspace sppm)"),
+    ('bdpt', "BDPT", "Bidirectional path tracing (only where the pathspace binary offers it)"),
 ]
 
 EDIT_KINDS = [

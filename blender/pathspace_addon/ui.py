@@ -36,6 +36,12 @@ class PATHSPACE_PT_render(_EnginePanel, bpy.types.Panel):
         layout.use_property_decorate = False
         col = layout.column()
         col.prop(st, "integrator")
+        try:
+            offered = cli.integrators()
+        except cli.CliError:
+            offered = None
+        if offered is not None and st.integrator not in offered:
+            col.label(text=f"This pathspace binary offers {', '.join(offered)}", icon='ERROR')
         col.prop(st, "samples", text="Render Samples")
         col.prop(st, "preview_samples")
         col.prop(st, "preview_scale")

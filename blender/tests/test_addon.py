@@ -294,19 +294,20 @@ def test_inspect_ranks_the_caustic_and_makes_edits(addon, workdir):
     assert len(res) > 0
     exprs = [r.expression for r in res]
     print("\n".join(f"{r.rank}. {r.share:.3f} {r.expression}  # {r.description}" for r in res))
-    caustic = next(i for i, r in enumerate(res) if r.expression.startswith("L_spot S")
-                   and "X_floor@P" in r.expression)
-    assert res[caustic].description
+    caustic = 0
+    assert res[0].expression == "L_spot S^T_ball S^T_ball X_floor@P", exprs
+    assert res[0].share > 0.5 and res[0].rank == 1
+    assert "caustic" in res[0].description
     assert all(r.description for r in res)
     region = json.loads(st.inspect_region)
     assert region["type"] == "sphere"
     for kind in ('LAYER', 'RETARGET', 'COLOR'):
         assert bpy.ops.pathspace.make_edit(kind=kind, index=caustic) == {'FINISHED'}
-    direct = next((i for i, e in enumerate(exprs) if e.startswith("L_spot D") or e.startswith("L_spot X")), None)
-    if direct is not None:
-        assert bpy.ops.pathspace.make_edit(kind='LIGHT_LINK', index=direct) == {'FINISHED'}
+    assert bpy.ops.pathspace.make_edit(kind='LIGHT_LINK', index=caustic) == {'FINISHED'}
     kinds = [e.kind for e in st.edits]
-    assert kinds[:2] == ['retarget', 'color']
+    assert kinds == ['retarget', 'color', 'light_link']
+    assert (st.edits[2].light, st.edits[2].object) == ("spot", "ball")
+    st.edits[2].enabled = False
     assert st.edits[0].region == "P" and "@P" in st.edits[0].filter
     assert st.layers[-1].syntax == 'heckbert' and "@" not in st.layers[-1].expression
     st.edits[0].translate = (0.3, 0.0, 0.0)
@@ -323,3 +324,67 @@ def test_inspect_ranks_the_caustic_and_makes_edits(addon, workdir):
     doc = json.load(open(addon.engine.LAST["document"]))
     assert doc["regions"]["P"]["type"] == "sphere"
     assert doc["edits"][0]["transform"]["translate"] == [0.3, 0.0, 0.0]
+
+
+def test_f12_is_progressive_and_stops_at_the_time_limit(addon, workdir):
+    """A long render shows pathspace's preview PNGs in the render result while it runs, and
+    a time limit ends it with the image so far (exit code 0)."""
+    scene = new_scene()
+    scenes.glass_scene(scene)
+    scene.render.engine = 'PATHSPACE'
+    st = scene.pathspace
+    st.samples, st.time_limit = 1000000, 2.5
+    st.work_dir = os.path.join(workdir, "work")
+    t0 = time.monotonic()
+    got = scenes.render_exr(scene, os.path.join(workdir, "long.exr"))
+    took = time.monotonic() - t0
+    last = addon.engine.LAST
+    assert last["returncode"] == 0, last["stderr"]
+    assert "time limit reached" in last["stderr"]
+    assert last["previews"] >= 2, last["previews"]
+    assert 2.0 < took < 10.0
+    assert got[""].max() > 0
+
+
+def test_the_viewport_render_runs_from_the_view(addon, workdir):
+    """The viewport path without a GPU: the view from a 3D view's matrices, a reduced-size
+    pathspace render writing its preview, read back as linear pixels."""
+    import math
+    from mathutils import Matrix
+    scene = new_scene()
+    scenes.glass_scene(scene)
+    scene.render.engine = 'PATHSPACE'
+    st = scene.pathspace
+    st.preview_samples, st.preview_scale = 4, '4'
+    bpy.context.view_layer.update()
+    cam = scene.camera
+    fov_y = math.radians(30)
+    proj = Matrix.Identity(4)
+    proj[1][1] = 1 / math.tan(fov_y / 2)
+    proj[0][0] = proj[1][1] * 300 / 400
+
+    class NS:
+        def __init__(self, **kw):
+            self.__dict__.update(kw)
+    ctx = NS(region=NS(width=400, height=300),
+             region_data=NS(view_matrix=cam.matrix_world.inverted(), window_matrix=proj,
+                            is_perspective=True),
+             space_data=NS(clip_start=0.05, clip_end=100.0))
+    vp = addon.engine.Viewport()
+    try:
+        vp.restart(ctx, bpy.context.evaluated_depsgraph_get())
+        assert vp.proc.wait(timeout=60) == 0, vp.proc.stderr
+        assert os.path.exists(vp.preview)
+        px = addon.engine.load_png_linear(vp.preview)
+        assert px.shape == (75, 100, 4)
+        assert px[..., :3].max() > 0
+        xml = open(os.path.join(vp.dir, "scene.xml")).read()
+        assert '<float name="fov" value="30"/>' in xml and 'value="y"' in xml
+        assert vp.active()
+    finally:
+        vp.close()
+
+
+def test_integrators_come_from_the_binary(addon):
+    offered = addon.cli.integrators()
+    assert {"pt", "lt", "sppm"} <= set(offered)
