@@ -6,6 +6,7 @@ import json
 import os
 import signal
 import subprocess
+import tempfile
 import time
 
 from . import preferences
@@ -89,9 +90,11 @@ class Process:
     def __init__(self, args, cwd=None):
         self.args = list(args)
         self.start = time.monotonic()
-        self.log_path = None
-        self.proc = subprocess.Popen(self.args, cwd=cwd, stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True)
+        # Output goes to files, not pipes: a chatty run cannot block on a full pipe while it
+        # is polled.
+        self._files = (tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+"))
+        self.proc = subprocess.Popen(self.args, cwd=cwd, stdout=self._files[0],
+                                     stderr=self._files[1], stdin=subprocess.DEVNULL, text=True)
         self._out = self._err = None
 
     def running(self):
@@ -101,7 +104,7 @@ class Process:
         return time.monotonic() - self.start
 
     def stop(self):
-        """Ask pathspace to stop and write what it has (SIGINT); kill it if it lingers."""
+        """Ask pathspace to stop and write the image rendered so far (SIGINT)."""
         if self.running():
             try:
                 self.proc.send_signal(signal.SIGINT)
@@ -114,10 +117,17 @@ class Process:
 
     def wait(self, timeout=None):
         try:
-            self._out, self._err = self.proc.communicate(timeout=timeout)
+            self.proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
             self.proc.kill()
-            self._out, self._err = self.proc.communicate()
+            self.proc.wait()
+        if self._out is None:
+            out = []
+            for f in self._files:
+                f.seek(0)
+                out.append(f.read())
+                f.close()
+            self._out, self._err = out
         return self.proc.returncode
 
     @property

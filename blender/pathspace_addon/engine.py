@@ -131,12 +131,14 @@ class PathspaceRenderEngine(bpy.types.RenderEngine):
         LAST.update(dir=directory, args=args, output=out, exported=ex, document=doc, previews=0)
         result = self.begin_result(0, 0, width, height)
         proc = cli.Process(args, cwd=directory)
-        stopped, seen = False, None
+        stopped, seen = None, None
         while proc.running():
             time.sleep(0.1)
-            if not stopped and self.test_break():
+            if stopped is None and test_break(self):
                 proc.stop()
-                stopped = True
+                stopped = time.monotonic()
+            elif stopped is not None and time.monotonic() - stopped > 30:
+                proc.kill()
             try:
                 m = os.stat(preview).st_mtime_ns
             except FileNotFoundError:
@@ -152,7 +154,7 @@ class PathspaceRenderEngine(bpy.types.RenderEngine):
             if st.time_limit > 0:
                 self.update_progress(min(t / st.time_limit, 1.0))
             self.update_stats("", f"pathspace {st.integrator}: {t:.0f} s"
-                              + (" (stopping)" if stopped else ""))
+                              + (" (stopping)" if stopped is not None else ""))
         rc = proc.wait()
         LAST.update(returncode=rc, stderr=proc.stderr)
         if not os.path.exists(out):
@@ -172,7 +174,8 @@ class PathspaceRenderEngine(bpy.types.RenderEngine):
             if p is not None and layer.name in planes:
                 set_pass(p, rgba(planes[layer.name]))
         self.end_result(result)
-        if rc != 0 and not stopped:
+        LAST["stopped"] = stopped is not None
+        if rc != 0 and stopped is None:
             self.report({'ERROR'}, f"pathspace: {proc.error_line()}")
         summary = [ln for ln in proc.stderr.splitlines() if ln.strip()]
         if summary:
@@ -213,6 +216,11 @@ class PathspaceRenderEngine(bpy.types.RenderEngine):
         vp = getattr(self, "_vp", None)
         if vp is not None:
             vp.close()
+
+
+def test_break(engine):
+    """Whether the user asked the render to stop (Escape); a seam for the tests."""
+    return engine.test_break()
 
 
 def _keep_files():

@@ -388,3 +388,23 @@ def test_the_viewport_render_runs_from_the_view(addon, workdir):
 def test_integrators_come_from_the_binary(addon):
     offered = addon.cli.integrators()
     assert {"pt", "lt", "sppm"} <= set(offered)
+
+
+def test_escape_stops_pathspace_and_keeps_the_image_so_far(addon, workdir, monkeypatch):
+    """Escape (the engine's test_break) stops pathspace with SIGINT: it writes the image
+    rendered so far, which comes back as the render result."""
+    scene = new_scene()
+    scenes.glass_scene(scene)
+    scene.render.engine = 'PATHSPACE'
+    st = scene.pathspace
+    st.samples = 1000000
+    st.work_dir = os.path.join(workdir, "work")
+    t0 = time.monotonic()
+    monkeypatch.setattr(addon.engine, "test_break", lambda engine: time.monotonic() - t0 > 1.5)
+    got = scenes.render_exr(scene, os.path.join(workdir, "stopped.exr"))
+    took = time.monotonic() - t0
+    last = addon.engine.LAST
+    assert last["stopped"] and last["returncode"] == 1, last["stderr"]
+    assert "interrupted" in last["stderr"]
+    assert took < 10.0
+    assert got[""].max() > 0
