@@ -170,19 +170,6 @@ def inspect(scene_xml, *, region=None, objects=None, side="light", rank="contrib
     return json.loads(out)
 
 
-def check_expression(expr, scene_xml, syntax="heckbert"):
-    """`pathspace expr`: (ok, canonical form or error line)."""
-    args = [binary(), "expr", expr, "--syntax", syntax, "--scene", scene_xml, "--json"]
-    rc, out, err = run(args)
-    if rc != 0:
-        lines = [ln for ln in err.splitlines() if ln.strip()]
-        return False, lines[-1] if lines else "invalid"
-    try:
-        return True, json.loads(out).get("canonical", out.strip())
-    except json.JSONDecodeError:
-        return True, out.strip()
-
-
 def workdir(scene, blend_path):
     """The folder renders export into: the setting, a `pathspace` folder beside the .blend, or
     a `pathspace` folder in the temporary directory."""

@@ -110,6 +110,8 @@ class PathspaceRenderEngine(bpy.types.RenderEngine):
                                    f"(it offers {', '.join(cli.integrators())})")
             directory = cli.workdir(scene, bpy.data.filepath)
             ex, doc = prepare(depsgraph, directory, width=width, height=height)
+            if scene.render.use_border:
+                ex.warnings.append("render border is not supported: rendering the whole frame")
             for w in ex.warnings:
                 self.report({'WARNING'}, w)
             layers = [l for l in st.layers if l.enabled]
@@ -196,8 +198,13 @@ class PathspaceRenderEngine(bpy.types.RenderEngine):
         region, rv3d = context.region, context.region_data
         key = (region.width, region.height, tuple(map(tuple, rv3d.view_matrix)),
                tuple(map(tuple, rv3d.window_matrix)), context.scene.pathspace.preview_scale)
-        if vp.dirty or key != vp.key:
-            vp.key = key
+        now = time.monotonic()
+        if key != vp.key:
+            # The view is moving: restart once it has held still for a moment.
+            vp.key, vp.moved = key, now
+            vp.dirty = True
+            _ensure_timer()
+        if vp.dirty and now - vp.moved >= 0.15:
             vp.dirty = False
             try:
                 vp.restart(context, depsgraph)
@@ -251,6 +258,7 @@ class Viewport:
     def __init__(self):
         self.proc = None
         self.key = None
+        self.moved = 0.0
         self.dirty = True
         self.error = None
         self.seen = None
@@ -294,7 +302,7 @@ class Viewport:
         _VIEWPORTS.discard(self)
 
     def active(self):
-        return self.proc is not None and (self.proc.running() or self._changed())
+        return self.dirty or (self.proc is not None and (self.proc.running() or self._changed()))
 
     def _changed(self):
         try:
@@ -313,6 +321,11 @@ class Viewport:
                 buf = gpu.types.Buffer('FLOAT', w * h * 4, px.reshape(-1).tolist())
                 self.texture = gpu.types.GPUTexture((w, h), format='RGBA16F', data=buf)
         if self.texture is None:
+            if self.error:
+                import blf
+                blf.position(0, 12, 12, 0)
+                blf.size(0, 12)
+                blf.draw(0, f"pathspace: {self.error}")
             return
         region = context.region
         gpu.state.blend_set('ALPHA_PREMULT')
@@ -331,7 +344,7 @@ def _tick():
         for area in window.screen.areas:
             if area.type == 'VIEW_3D':
                 area.tag_redraw()
-    return 0.5
+    return 0.2 if any(vp.dirty for vp in live) else 0.5
 
 
 def _ensure_timer():

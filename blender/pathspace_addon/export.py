@@ -94,8 +94,13 @@ class _Writer:
         self.depsgraph = depsgraph
         self.warnings = warnings
         self.used = set()
+        self.files = set()
         self.images = {}
-        os.makedirs(os.path.join(directory, "meshes"), exist_ok=True)
+        meshes = os.path.join(directory, "meshes")
+        os.makedirs(meshes, exist_ok=True)
+        for f in os.listdir(meshes):  # meshes of an earlier export
+            if f.endswith(".ply"):
+                os.remove(os.path.join(meshes, f))
 
     def unique(self, name):
         base, n, k = clean_name(name), clean_name(name), 1
@@ -103,6 +108,15 @@ class _Writer:
             k += 1
             n = f"{base}.{k}"
         self.used.add(n)
+        return n
+
+    def file_base(self, key):
+        """A mesh file name base of its own for a geometry (names that clean alike differ)."""
+        base, n, k = clean_name(key), clean_name(key), 1
+        while n in self.files:
+            k += 1
+            n = f"{base}.{k}"
+        self.files.add(n)
         return n
 
     def warn(self, msg):
@@ -346,10 +360,8 @@ def _vec(*v):
     return Vector(v)
 
 
-def light_xml(w, name, ob):
-    ld = ob.data
+def light_xml(w, name, ld, m):
     c = tuple(ld.color)
-    m = ob.matrix_world
     loc, fwd, up = _axes(m)
     ind = "    "
     if ld.type == 'POINT':
@@ -391,7 +403,7 @@ def light_xml(w, name, ob):
                 f'{ind}    <bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf>\n'
                 f'{ind}    <emitter type="area"><rgb name="radiance" value="{fmts(rad)}"/></emitter>\n'
                 f'{ind}</shape>\n')
-    w.warn(f"light '{ob.name}' of type {ld.type} is not supported")
+    w.warn(f"light '{name}' of type {ld.type} is not supported")
     return ""
 
 
@@ -568,53 +580,65 @@ def export(depsgraph, directory, *, view=None, width=None, height=None, spp=16, 
              '<!-- Exported from Blender by the pathspace add-on. Blender coordinates (z up). -->\n'
              '<scene version="3.0.0">\n',
              camera_xml(view, width, height, spp, max_depth, filt)]
-    instances = []
+    # The instances' objects are valid only while the iterator is on them: geometry,
+    # materials and light data are taken here, the XML is written in name order below.
+    instances, geometry = [], {}
     for inst in depsgraph.object_instances:
         ob = inst.object
         if ob.type not in {'MESH', 'CURVE', 'SURFACE', 'FONT', 'META', 'LIGHT'}:
             continue
         orig = ob.original
-        if inst.is_instance:
+        is_inst = inst.is_instance
+        if is_inst:
             parent = inst.parent.original.name if inst.parent else ""
             key = f"{parent}.{orig.name}.{inst.random_id & 0xffffffff:08x}"
         else:
             key = orig.name
-        instances.append((key, orig.name, inst.is_instance, ob, inst.matrix_world.copy()))
-    instances.sort(key=lambda t: t[0])
-    written = {}
-    for key, bname, is_inst, ob, matrix in instances:
+        matrix = inst.matrix_world.copy()
         if ob.type == 'LIGHT':
-            pname = w.unique(key)
-            parts.append(light_xml(w, pname, _Proxy(ob, matrix)))
-            if not is_inst:
-                ex.objects.setdefault(bname, []).append(pname)
-                ex.lights.setdefault(bname, []).append(pname)
+            instances.append((key, orig.name, is_inst, matrix, "light", _LightData(ob.data)))
             continue
-        geo_key = (bname, is_inst and ob.data.name)
-        if geo_key not in written:
+        geo_key = (orig.name, ob.data.name if is_inst and ob.data is not None else None)
+        if geo_key not in geometry:
             try:
                 mesh = ob.to_mesh()
             except RuntimeError:
                 mesh = None
-            if mesh is None or len(mesh.polygons) == 0:
-                if mesh is not None:
-                    ob.to_mesh_clear()
-                written[geo_key] = []
-                continue
-            pos, nrm, uvs, mat_idx = mesh_arrays(mesh)
-            ob.to_mesh_clear()
+            arrays = None
+            if mesh is not None:
+                if len(mesh.polygons):
+                    arrays = mesh_arrays(mesh)
+                ob.to_mesh_clear()
+            geometry[geo_key] = (key, arrays)
+        mats = [slot.material for slot in ob.material_slots]
+        instances.append((key, orig.name, is_inst, matrix, "mesh", (geo_key, mats)))
+    instances.sort(key=lambda t: t[0])
+    written = {}
+    for key, bname, is_inst, matrix, kind, data in instances:
+        if kind == "light":
+            pname = w.unique(key)
+            parts.append(light_xml(w, pname, data, matrix))
+            if not is_inst:
+                ex.objects.setdefault(bname, []).append(pname)
+                ex.lights.setdefault(bname, []).append(pname)
+            continue
+        geo_key, mats = data
+        if geo_key not in written:
+            first_key, arrays = geometry[geo_key]
             files = []
-            for slot in sorted(set(mat_idx.tolist())):
-                sel = np.repeat(mat_idx == slot, 3)
-                fname = f"meshes/{clean_name(key)}.{slot}.ply"
-                write_ply(os.path.join(directory, fname), pos[sel], nrm[sel],
-                          None if uvs is None else uvs[sel])
-                files.append((slot, fname))
+            if arrays is not None:
+                pos, nrm, uvs, mat_idx = arrays
+                base = w.file_base(first_key)
+                for slot in sorted(set(mat_idx.tolist())):
+                    sel = np.repeat(mat_idx == slot, 3)
+                    fname = f"meshes/{base}.{slot}.ply"
+                    write_ply(os.path.join(directory, fname), pos[sel], nrm[sel],
+                              None if uvs is None else uvs[sel])
+                    files.append((slot, fname))
             written[geo_key] = files
         files = written[geo_key]
-        slots = ob.material_slots
         for slot, fname in files:
-            mat = slots[slot].material if slot < len(slots) else None
+            mat = mats[slot] if slot < len(mats) else None
             pname = w.unique(key if len(files) == 1 else f"{key}.m{slot}")
             bsdf, emission = material_xml(w, mat)
             em = ""
@@ -634,8 +658,12 @@ def export(depsgraph, directory, *, view=None, width=None, height=None, spp=16, 
     return ex
 
 
-class _Proxy:
-    """An evaluated light object with an instance's world matrix."""
+class _LightData:
+    """The light parameters the export uses, copied while the instance is valid."""
 
-    def __init__(self, ob, matrix):
-        self.data, self.matrix_world, self.name = ob.data, matrix, ob.name
+    FIELDS = ("type", "color", "energy", "spot_size", "spot_blend", "shape", "size", "size_y")
+
+    def __init__(self, ld):
+        for f in self.FIELDS:
+            v = getattr(ld, f, None)
+            setattr(self, f, tuple(v) if f == "color" else v)

@@ -408,3 +408,15 @@ def test_escape_stops_pathspace_and_keeps_the_image_so_far(addon, workdir, monke
     assert "interrupted" in last["stderr"]
     assert took < 10.0
     assert got[""].max() > 0
+
+
+def test_a_bad_edit_is_reported_with_its_json_path(addon, workdir):
+    """pathspace's error line (the document's JSON path) becomes the render's error."""
+    scene = new_scene()
+    scenes.glass_scene(scene)
+    scene.render.engine = 'PATHSPACE'
+    st = scene.pathspace
+    st.work_dir = os.path.join(workdir, "work")
+    bpy.ops.pathspace.edit_add(kind='color', filter="L D_flor E")
+    with pytest.raises(RuntimeError, match=r"edits\[0\]\.filter.*unknown object 'flor'"):
+        scenes.render_exr(scene, os.path.join(workdir, "bad.exr"))

@@ -148,3 +148,48 @@ def test_panels_draw(addon):
                 for p in panels:
                     assert p.poll(ctx)
                     p.draw(types.SimpleNamespace(layout=_Layout()), ctx)
+
+
+def test_names_materials_and_instances(addon, workdir):
+    """Names pathspace cannot take are cleaned and kept apart, a mesh with two materials
+    becomes one object per slot, collection instances are exported with their matrices, and
+    the result loads in pathspace."""
+    import subprocess
+    from conftest import pathspace_binary
+    scene = new_scene()
+    scenes.glass_scene(scene)
+    for name, x in (("a b", -1.5), ("a_b", 1.5)):
+        bpy.ops.mesh.primitive_cube_add(size=0.4, location=(x, 0, 0.2))
+        bpy.context.object.name = name
+    bpy.ops.mesh.primitive_cube_add(size=0.4, location=(0, 1.5, 0.2))
+    two = bpy.context.object
+    two.name = "two"
+    two.data.materials.append(scenes.principled("red", (0.8, 0.1, 0.1)))
+    two.data.materials.append(scenes.principled("blue", (0.1, 0.1, 0.8)))
+    for i, poly in enumerate(two.data.polygons):
+        poly.material_index = i % 2
+    coll = bpy.data.collections.new("props")
+    bpy.ops.mesh.primitive_cone_add(radius1=0.2, depth=0.4, location=(0, 0, 0))
+    cone = bpy.context.object
+    cone.name = "cone"
+    for c in cone.users_collection:
+        c.objects.unlink(cone)
+    coll.objects.link(cone)
+    for k, x in enumerate((-1.0, 1.0)):
+        inst = bpy.data.objects.new(f"inst{k}", None)
+        inst.instance_type, inst.instance_collection = 'COLLECTION', coll
+        inst.location = (x, -1.0, 0.2)
+        scene.collection.objects.link(inst)
+    ex = addon.export.export(bpy.context.evaluated_depsgraph_get(), workdir)
+    assert ex.objects["a b"] == ["a_b"] and ex.objects["a_b"] == ["a_b.2"]
+    assert ex.objects["two"] == ["two.m0", "two.m1"]
+    meshes = sorted(os.listdir(os.path.join(workdir, "meshes")))
+    assert len(meshes) == len(set(meshes)) == 7, meshes  # floor, ball, a b, a_b, two x 2, cone
+    info = subprocess.run([pathspace_binary(), "info", ex.path], capture_output=True, text=True,
+                          check=True).stdout
+    names = [ln.split()[1] for ln in info.split("objects:")[1].split("lights:")[0].splitlines()[2:]]
+    assert sum(n.startswith("inst") for n in names) == 2, names
+    for n in ("a_b", "a_b.2", "two.m0", "two.m1", "ball", "floor", "spot"):
+        assert n in names
+    xml = open(ex.path).read()
+    assert 'value="0.8, 0.1, 0.1"' in xml and 'value="0.1, 0.1, 0.8"' in xml
