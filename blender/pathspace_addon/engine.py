@@ -115,6 +115,11 @@ class PathspaceRenderEngine(bpy.types.RenderEngine):
             for w in ex.warnings:
                 self.report({'WARNING'}, w)
             layers = [l for l in st.layers if l.enabled]
+            names = [l.name for l in layers]
+            for n in names:
+                if n in {"Combined", "R", "G", "B"} or names.count(n) > 1:
+                    raise ValueError(f"LPE layer name '{n}' is taken (Combined, R, G, B and "
+                                     "the other layers' names)")
             out = os.path.join(directory, "render.exr")
             preview = os.path.join(directory, "preview.png")
             for f in (out, preview):

@@ -233,6 +233,8 @@ def test_edits_keyframes_round_trip_through_the_document(addon, workdir):
                                                          {"t": 1, "v": [0.5, 0, 0]}],
                                                 "interp": "smooth"}}}]}
     addon.edits.load_document(scene, d)
+    assert not addon.edits._fcurves(scene, 'pathspace.edits[0].color_scale')  # old curves gone
+    assert len(addon.edits._fcurves(scene, 'pathspace.edits[0].translate')) == 3
     scene.frame_set(12)
     assert st.edits[0].translate[0] == pytest.approx(0.25, abs=0.02)
     out = addon.edits.document(scene)["edits"][0]
