@@ -104,10 +104,14 @@ class Process:
         return time.monotonic() - self.start
 
     def stop(self):
-        """Ask pathspace to stop and write the image rendered so far (SIGINT)."""
+        """Ask pathspace to stop and write the image rendered so far (SIGINT; on Windows,
+        where a child cannot be sent one, it is terminated)."""
         if self.running():
             try:
-                self.proc.send_signal(signal.SIGINT)
+                if os.name == "nt":
+                    self.proc.terminate()
+                else:
+                    self.proc.send_signal(signal.SIGINT)
             except (ProcessLookupError, OSError):
                 pass
 

@@ -188,8 +188,10 @@ class PathspaceRenderEngine(bpy.types.RenderEngine):
         if summary:
             self.update_stats("", summary[-1][:200])
         if not _keep_files():
-            for f in (preview,):
-                if os.path.exists(f):
+            import shutil
+            shutil.rmtree(os.path.join(directory, "meshes"), ignore_errors=True)
+            for f in (preview, out, ex.path, doc):
+                if f and os.path.exists(f):
                     os.remove(f)
 
     # ------------------------------------------------------------------------------ viewport

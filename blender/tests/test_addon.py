@@ -422,3 +422,20 @@ def test_a_bad_edit_is_reported_with_its_json_path(addon, workdir):
     bpy.ops.pathspace.edit_add(kind='color', filter="L D_flor E")
     with pytest.raises(RuntimeError, match=r"edits\[0\]\.filter.*unknown object 'flor'"):
         scenes.render_exr(scene, os.path.join(workdir, "bad.exr"))
+
+
+def test_without_keep_files_the_work_folder_is_cleaned(addon, workdir):
+    scene = new_scene()
+    scenes.glass_scene(scene)
+    scene.render.engine = 'PATHSPACE'
+    st = scene.pathspace
+    st.samples = 2
+    st.work_dir = os.path.join(workdir, "work")
+    prefs = bpy.context.preferences.addons["bl_ext.user_default.pathspace"].preferences
+    prefs.keep_files = False
+    try:
+        got = scenes.render_exr(scene, os.path.join(workdir, "clean.exr"))
+    finally:
+        prefs.keep_files = True
+    assert got[""].max() > 0
+    assert os.listdir(st.work_dir) == []

@@ -1,5 +1,8 @@
 # Blender 4.5 (bpy) headless: sphere over a plane, one point light, rendered with Cycles with and
 # without shadow linking (the sphere excluded as a blocker of the light). Linear EXR out.
+# blender/tests/test_addon.py (test_shadow_linking_matches_cycles) builds the same scene and
+# compares Cycles with the pathspace add-on's render engine, where the linking becomes a
+# shadow_link preset.
 import bpy, math, sys
 out = sys.argv[sys.argv.index("--") + 1]
 def scene(link):
