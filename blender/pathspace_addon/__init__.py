@@ -12,7 +12,8 @@ RenderEngine), ui (panels), inspect_op (Inspect and make-edit operators).
 import bpy
 from bpy.app.handlers import persistent
 
-from . import cli, edits, engine, export, exr, inspect_op, preferences, props, ui
+# cli, export and exr are imported for scripts and tests (pathspace.export.export(...)).
+from . import cli, edits, engine, export, exr, inspect_op, preferences, props, ui  # noqa: F401
 
 _modules = (preferences, props, engine, ui, inspect_op)
 

@@ -33,7 +33,6 @@ What is exported, and how (see also the README's "Blender add-on" section):
 import math
 import os
 import re
-import struct
 from dataclasses import dataclass, field
 from xml.sax.saxutils import quoteattr
 

@@ -2,12 +2,11 @@
 """Panels: render settings, LPE layers (View Layer properties), the edit stack (Scene
 properties and the 3D view's sidebar), and the operators behind their buttons."""
 
-import json
 import os
 
 import bpy
 
-from . import cli, edits, engine, export
+from . import cli, edits, engine
 from .props import EDIT_KINDS, TRANSFORM_KINDS
 
 
