@@ -78,10 +78,11 @@ def glass_scene(scene, size=(64, 48)):
     return floor, ball, spot
 
 
-def shadow_scene(scene, link, size=(128, 96)):
+def shadow_scene(scene, link, size=(128, 96), kind="shadow"):
     """tools/blender/shadowlink.py's scene: a diffuse ball over a diffuse plane and one point
     light of 1000 W; with `link`, the ball is excluded as a blocker of the light (shadow
-    linking)."""
+    linking), or with kind "light" as a receiver (light linking: the light does not light
+    it)."""
     scene.render.resolution_x, scene.render.resolution_y = size
     scene.render.resolution_percentage = 100
     black_world(scene)
@@ -96,7 +97,10 @@ def shadow_scene(scene, link, size=(128, 96)):
     if link:
         blockers = bpy.data.collections.new("blockers")
         blockers.objects.link(ball)
-        light.light_linking.blocker_collection = blockers
+        if kind == "shadow":
+            light.light_linking.blocker_collection = blockers
+        else:
+            light.light_linking.receiver_collection = blockers
         blockers.collection_objects[0].light_linking.link_state = 'EXCLUDE'
     camera(scene)
     return floor, ball, light
@@ -182,4 +186,14 @@ def floor_under_ball(w, h, within=1.0):
             t = np.where(d[..., 2] < 0, -EYE[2] / np.minimum(d[..., 2], -1e-12), np.inf)
             p = EYE + t[..., None] * d
             acc &= (~hits_ball(EYE, d)) & np.isfinite(t) & (np.hypot(p[..., 0], p[..., 1]) < within)
+    return acc
+
+
+def ball_pixels(w, h):
+    """Pixels all of whose 9 sub-points see the ball."""
+    j, i = np.mgrid[0:h, 0:w]
+    acc = np.ones((h, w), bool)
+    for du in (-0.5, 0.0, 0.5):
+        for dv in (-0.5, 0.0, 0.5):
+            acc &= hits_ball(EYE, camera_rays(i + 0.5 + du, j + 0.5 + dv, w, h))
     return acc

@@ -88,19 +88,21 @@ def _mean_ratio(plain, linked, mask):
     return a / b, a, b
 
 
-def test_shadow_linking_matches_cycles(addon, workdir):
+@pytest.mark.parametrize("kind", ["shadow", "light"])
+def test_linking_matches_cycles(addon, workdir, kind):
     """tools/blender/shadowlink.py through the add-on: Cycles with and without shadow linking
     (the ball excluded as a blocker of the key light), and the same Blender scenes rendered by
-    the pathspace engine, where the linking becomes a shadow_link preset. The floor under the
-    ball (plain / linked mean luminance) agrees within 5%."""
+    the pathspace engine, where the linking becomes a shadow_link preset: the floor under the
+    ball (plain / linked mean luminance) agrees within 5%. Likewise light linking (the ball
+    excluded as a receiver: a light_link preset), on the ball."""
     w, h = 128, 96
-    mask = scenes.floor_under_ball(w, h)
+    mask = scenes.floor_under_ball(w, h) if kind == "shadow" else scenes.ball_pixels(w, h)
     assert mask.sum() > 300
     res = {}
     for engine in ("cycles", "pathspace"):
         for link in (False, True):
             scene = new_scene()
-            scenes.shadow_scene(scene, link, size=(w, h))
+            scenes.shadow_scene(scene, link, size=(w, h), kind=kind)
             if engine == "cycles":
                 scenes.cycles(scene, samples=64)
             else:
@@ -115,15 +117,19 @@ def test_shadow_linking_matches_cycles(addon, workdir):
                 doc = addon.engine.LAST["document"]
                 if link:
                     edits = json.load(open(doc))["edits"]
-                    assert [e["type"] for e in edits] == ["shadow_link"]
+                    assert [e["type"] for e in edits] == [f"{kind}_link"]
                     assert (edits[0]["light"], edits[0]["object"]) == ("key", "ball")
                 else:
                     assert doc is None
     rc, pc, lc = _mean_ratio(res["cycles", False], res["cycles", True], mask)
     rp, pp, lp = _mean_ratio(res["pathspace", False], res["pathspace", True], mask)
-    print(f"floor under the ball, plain / linked: Cycles {pc:.4f} / {lc:.4f} = {rc:.4f}; "
+    region = "floor under the ball" if kind == "shadow" else "ball"
+    print(f"{kind} link, {region}, plain / linked: Cycles {pc:.4f} / {lc:.4f} = {rc:.4f}; "
           f"pathspace {pp:.4f} / {lp:.4f} = {rp:.4f}; ratio of ratios {rp / rc:.4f}")
-    assert lp > 1.5 * pp, "the shadow link did not light the shadow"
+    if kind == "shadow":
+        assert lp > 1.5 * pp, "the shadow link did not light the shadow"
+    else:
+        assert lp < 0.5 * pp, "the light link did not darken the ball"
     assert abs(rp / rc - 1) < 0.05
 
 
