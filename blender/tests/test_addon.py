@@ -445,3 +445,29 @@ def test_without_keep_files_the_work_folder_is_cleaned(addon, workdir):
         prefs.keep_files = True
     assert got[""].max() > 0
     assert os.listdir(st.work_dir) == []
+
+
+def test_keyframed_edits_animate_the_render(addon, workdir):
+    """The colour edit on `L D_floor E`, keyed from (1, 1, 1) at frame 1 to (2, 1, 0.5) at
+    frame 25, renders through `--frame N --fps 24`: the red / blue ratio of the lit pixels at
+    frames 13 and 25 is what frame 1's image and its `L D_floor E` layer predict for the keyed
+    scale (1.5, 1, 0.75) and (2, 1, 0.5), within 3%."""
+    scene = _edit_scene(addon, workdir)
+    scene.pathspace.export_links = False
+    bpy.ops.pathspace.layer_add(name="direct", expression="L D_floor E", syntax="heckbert")
+    got = {}
+    for frame in (1, 13, 25):
+        scene.frame_set(frame)
+        got[frame] = scenes.render_exr(scene, os.path.join(workdir, f"f{frame}.exr"), multilayer=True)
+        args = addon.engine.LAST["args"]
+        assert addon.engine.LAST["returncode"] == 0, addon.engine.LAST["stderr"]
+        assert args[args.index("--frame") + 1] == str(frame)
+    lit = scenes.luminance(got[1][""]) > 0.05
+    beauty, direct = got[1][""][lit].sum(0), got[1]["direct"][lit].sum(0)
+    for frame, scale in ((13, (1.5, 1.0, 0.75)), (25, (2.0, 1.0, 0.5))):
+        predicted = [scale[c] * direct[c] + beauty[c] - direct[c] for c in range(3)]
+        measured = got[frame][""][lit].sum(0)
+        r_pred, r_meas = predicted[0] / predicted[2], measured[0] / measured[2]
+        print(f"frame {frame}: red / blue {r_meas:.4f}, predicted {r_pred:.4f}")
+        assert r_meas == pytest.approx(r_pred, rel=0.03)
+        assert r_meas > 1.5
