@@ -76,13 +76,14 @@ impl Names {
         &self.background
     }
 
-    /// Id of an object name, or of a decimal id.
+    /// Id of an object name, or of a decimal id below the number of objects (any decimal id
+    /// in a permissive table).
     pub fn object(&self, name: &str) -> Option<u32> {
         if let Some(&id) = self.by_name.borrow().get(name) {
             return Some(id);
         }
         if let Ok(id) = name.parse::<u32>() {
-            return Some(id);
+            return (self.permissive || (id as usize) < self.objects.borrow().len()).then_some(id);
         }
         if self.permissive {
             let mut objects = self.objects.borrow_mut();
@@ -114,13 +115,15 @@ impl Names {
         self.objects.borrow().get(id as usize).cloned()
     }
 
-    /// Id of a region name (or of a decimal region id).
+    /// Id of a region name (or of a decimal region id: below the number of regions unless the
+    /// table accepts any region).
     pub fn region(&self, name: &str) -> Option<u32> {
         if let Some(i) = self.regions.borrow().iter().position(|r| r == name) {
             return Some(i as u32);
         }
         if let Ok(id) = name.parse::<u32>() {
-            return Some(id);
+            let known = (id as usize) < self.regions.borrow().len();
+            return (self.permissive || self.any_region || known).then_some(id);
         }
         if self.permissive || self.any_region {
             let mut regions = self.regions.borrow_mut();
@@ -166,4 +169,22 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
         prev = cur;
     }
     prev[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimal_ids_beyond_the_tables_are_unknown() {
+        let names = Names::new(vec!["key".into(), "floor".into()], vec!["P".into()]);
+        assert_eq!(names.object("1"), Some(1));
+        assert_eq!(names.object("2"), None);
+        assert_eq!(names.object("4294967295"), None);
+        assert_eq!(names.region("0"), Some(0));
+        assert_eq!(names.region("1"), None);
+        assert_eq!(Names::permissive().object("99"), Some(99));
+        let any = Names::new(vec![], vec![]).with_any_regions();
+        assert_eq!(any.region("3"), Some(3));
+    }
 }
