@@ -6,6 +6,7 @@ pub mod camera;
 pub mod error;
 pub mod io;
 pub mod light;
+pub mod limits;
 pub mod material;
 pub mod mesh;
 pub mod names;

@@ -150,10 +150,12 @@ pub struct MaterialParams {
 impl MaterialParams {
     /// Precompute what does not vary over the surface.
     pub fn new(material: &Material) -> Self {
-        let (material, two_sided) = match material {
-            Material::TwoSided(inner) => ((**inner).clone(), true),
-            m => (m.clone(), false),
-        };
+        // Nested two-sided wrappers are one: the inner model is what scatters.
+        let (mut material, mut two_sided) = (material, false);
+        while let Material::TwoSided(inner) = material {
+            (material, two_sided) = (&**inner, true);
+        }
+        let material = material.clone();
         let (fdr_int, specular_weight) = match &material {
             Material::Plastic {
                 diffuse_reflectance: d,

@@ -642,3 +642,23 @@ fn smooth_dielectric_conserves_energy_and_classifies_lobes() {
     let sigma = (n as f64 * f * (1.0 - f)).sqrt();
     assert!((refl as f64 - n as f64 * f).abs() < 5.0 * sigma);
 }
+
+#[test]
+fn nested_twosided_scatters_like_one_twosided() {
+    let diffuse = Material::Diffuse {
+        reflectance: Texture::Constant(Rgb::splat(0.5)),
+    };
+    let once = Material::TwoSided(Box::new(diffuse));
+    let twice = Material::TwoSided(Box::new(once.clone()));
+    let (a, b) = (
+        MaterialParams::new(&once).bsdf(Vec2::ZERO),
+        MaterialParams::new(&twice).bsdf(Vec2::ZERO),
+    );
+    let (wo, wi) = (
+        Vec3::new(0.3, -0.4, -0.6).normalize(),
+        Vec3::new(-0.2, 0.1, -0.9).normalize(),
+    );
+    assert_eq!(a.lobes(), b.lobes());
+    assert_eq!(a.eval(wo, wi, Mode::Radiance), b.eval(wo, wi, Mode::Radiance));
+    assert!(b.eval(wo, wi, Mode::Radiance).x > 0.0, "the back side scatters");
+}

@@ -4,4 +4,6 @@ pub mod mitsuba;
 pub mod obj;
 pub mod ply;
 
-pub use mitsuba::{load_mitsuba, load_mitsuba_str};
+pub use mitsuba::{
+    LoadOptions, load_mitsuba, load_mitsuba_str, load_mitsuba_str_with, load_mitsuba_with,
+};

@@ -4,6 +4,7 @@ use super::elements::SceneBuilder;
 use super::props::Props;
 use super::tables::{CONDUCTOR_NAMES, IOR_NAMES, lookup_conductor, lookup_ior};
 use crate::error::SceneError;
+use crate::limits::{ALPHA_RANGE, IOR_RANGE, MAX_CONDUCTOR_IOR};
 use crate::material::{Distribution, Material};
 use crate::texture::{Bitmap, Texture};
 use pathspace_math::Rgb;
@@ -22,7 +23,10 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
         name: &str,
         default: Rgb,
     ) -> Result<Texture, SceneError> {
-        if let Some(c) = props.rgb(self.ctx, name)? {
+        // Reflectances and transmittances are albedos: more than 1 creates energy, less than 0
+        // makes negative pixels.
+        let albedo = |v: f32| (0.0..=1.0).contains(&v);
+        if let Some(c) = props.rgb_where(self.ctx, name, albedo, "in [0, 1] in every channel")? {
             return Ok(Texture::Constant(c));
         }
         for child in node
@@ -57,7 +61,7 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
                         .invalid(node, "bitmap texture needs a 'filename' string")
                 })?;
                 let raw = props.bool(self.ctx, "raw", false)?;
-                let path = self.ctx.resolve(&file);
+                let path = self.ctx.resolve(fnode, &file)?;
                 let bitmap = Bitmap::load(&path, !raw).map_err(|message| SceneError::Asset {
                     at: self.ctx.loc(fnode),
                     path: path.clone(),
@@ -83,7 +87,14 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
                 )
             });
         }
-        props.float(self.ctx, name, default)
+        let (lo, hi) = IOR_RANGE;
+        props.float_where(
+            self.ctx,
+            name,
+            default,
+            |v| (lo..=hi).contains(&v),
+            &format!("from {lo} to {hi} (or a material name)"),
+        )
     }
 
     fn eta_ratio(&self, node: Node, props: &Props, int_default: f32) -> Result<f32, SceneError> {
@@ -94,6 +105,7 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
                 .ctx
                 .invalid(node, "int_ior and ext_ior must be positive"));
         }
+        // Named IORs (a table of real materials) are within the same range as numbers.
         Ok(int_ior / ext_ior)
     }
 
@@ -112,9 +124,12 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
     }
 
     fn alpha(&self, node: Node, props: &Props) -> Result<(f32, f32), SceneError> {
-        let a = props.float(self.ctx, "alpha", 0.1)?;
-        let au = props.float(self.ctx, "alpha_u", a)?;
-        let av = props.float(self.ctx, "alpha_v", a)?;
+        let (lo, hi) = ALPHA_RANGE;
+        let ok = |v: f32| (lo..=hi).contains(&v);
+        let expected = format!("a roughness from {lo:e} to {hi}");
+        let a = props.float_where(self.ctx, "alpha", 0.1, ok, &expected)?;
+        let au = props.float_where(self.ctx, "alpha_u", a, ok, &expected)?;
+        let av = props.float_where(self.ctx, "alpha_v", a, ok, &expected)?;
         if !(au > 0.0 && av > 0.0) {
             return Err(self.ctx.invalid(node, "roughness 'alpha' must be positive"));
         }
@@ -133,10 +148,12 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
                 )
             })?,
         };
-        if let Some(e) = props.rgb(self.ctx, "eta")? {
+        let ok = |v: f32| (0.0..=MAX_CONDUCTOR_IOR).contains(&v);
+        let expected = format!("from 0 to {MAX_CONDUCTOR_IOR} in every channel");
+        if let Some(e) = props.rgb_where(self.ctx, "eta", ok, &expected)? {
             eta = e;
         }
-        if let Some(kk) = props.rgb(self.ctx, "k")? {
+        if let Some(kk) = props.rgb_where(self.ctx, "k", ok, &expected)? {
             k = kk;
         }
         Ok((eta, k))
@@ -226,7 +243,11 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
                 match inner.as_slice() {
                     [one] => {
                         let m = if one.tag_name().name() == "ref" { self.material_ref(*one)?.1 } else { self.bsdf(*one)? };
-                        Material::TwoSided(Box::new(m))
+                        // A two-sided BSDF is already two-sided: nesting adds nothing.
+                        match m {
+                            Material::TwoSided(_) => m,
+                            m => Material::TwoSided(Box::new(m)),
+                        }
                     }
                     [] => return Err(self.ctx.invalid(node, "twosided needs one nested <bsdf>")),
                     _ => return Err(self.ctx.invalid(node, "twosided with different front and back BSDFs is not supported; give one nested <bsdf>")),

@@ -6,6 +6,7 @@ use super::props::Props;
 use crate::camera::{Camera, FovAxis};
 use crate::error::SceneError;
 use crate::light::{Light, LightKind};
+use crate::limits::{MAX_COORDINATE, MAX_EMISSION, MAX_FILTER_STDDEV};
 use crate::material::{Material, MaterialId};
 use crate::mesh::TriangleMesh;
 use crate::object::ObjectKind;
@@ -164,12 +165,12 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         let props = Props::parse(self.ctx, node)?;
         let s = &mut self.scene.settings.integrator;
         s.kind = ty;
-        s.max_depth = props.int(self.ctx, "max_depth", -1)? as i32;
-        let rr = props.int(self.ctx, "rr_depth", 5)?;
-        if s.max_depth < -1 || s.max_depth == 0 || rr < 1 {
+        s.max_depth = props.int_in(self.ctx, "max_depth", -1, -1..=i32::MAX as i64)? as i32;
+        let rr = props.int_in(self.ctx, "rr_depth", 5, 1..=i32::MAX as i64)?;
+        if s.max_depth == 0 {
             return Err(self.ctx.invalid(
                 node,
-                "max_depth must be -1 (unlimited) or positive, rr_depth positive",
+                "max_depth must be -1 (unlimited) or positive, found 0",
             ));
         }
         s.rr_depth = rr as u32;
@@ -206,12 +207,14 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         let fov = if props.has("fov") {
             props.float(self.ctx, "fov", 45.0)?
         } else if let Some((fl, n)) = props.string(self.ctx, "focal_length")? {
-            let mm: f32 = fl.trim_end_matches("mm").parse().map_err(|_| {
-                self.ctx.invalid(
-                    n,
-                    format!("expected a focal length like '50mm', found '{fl}'"),
-                )
-            })?;
+            let mm = super::props::parse_f32(fl.trim_end_matches("mm"))
+                .filter(|&mm| mm > 0.0)
+                .ok_or_else(|| {
+                    self.ctx.invalid(
+                        n,
+                        format!("expected a positive focal length like '50mm', found '{fl}'"),
+                    )
+                })?;
             // Mitsuba: focal length on a 36 x 24 mm film, measured along the diagonal.
             return self.finish_sensor(
                 node,
@@ -239,8 +242,20 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         fov_axis: FovAxis,
     ) -> Result<(), SceneError> {
         let to_world = props.transform(self.ctx, "to_world")?;
-        let near_clip = props.float(self.ctx, "near_clip", 1e-2)?;
-        let far_clip = props.float(self.ctx, "far_clip", 1e4)?;
+        let near_clip = props.float_where(
+            self.ctx,
+            "near_clip",
+            1e-2,
+            |v| v > 0.0,
+            "a positive distance",
+        )?;
+        let far_clip = props.float_where(
+            self.ctx,
+            "far_clip",
+            1e4,
+            |v| v > near_clip,
+            "a distance beyond near_clip",
+        )?;
         props.float(self.ctx, "focus_distance", 0.0)?;
         props.warn_unused(self.ctx);
         self.scene.camera = Camera {
@@ -254,13 +269,7 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
             match child.tag_name().name() {
                 "sampler" => {
                     let p = Props::parse(self.ctx, child)?;
-                    let spp = p.int(self.ctx, "sample_count", 4)?;
-                    if spp < 1 {
-                        return Err(self.ctx.invalid(
-                            child,
-                            format!("sample_count must be positive, found {spp}"),
-                        ));
-                    }
+                    let spp = p.int_in(self.ctx, "sample_count", 4, 1..=u32::MAX as i64)?;
                     self.scene.settings.spp = spp as u32;
                     p.int(self.ctx, "seed", 0)?;
                     p.warn_unused(self.ctx);
@@ -309,7 +318,13 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
             film.filter = match ty.as_str() {
                 "box" => ReconstructionFilter::Box,
                 "gaussian" => ReconstructionFilter::Gaussian {
-                    stddev: p.float(self.ctx, "stddev", 0.5)?,
+                    stddev: p.float_where(
+                        self.ctx,
+                        "stddev",
+                        0.5,
+                        |v| v > 0.0 && v <= MAX_FILTER_STDDEV,
+                        &format!("positive and at most {MAX_FILTER_STDDEV} pixels"),
+                    )?,
                 },
                 other => return Err(self.unknown(rf, "rfilter", other, "box, gaussian")),
             };
@@ -323,7 +338,7 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
             self.ctx
                 .invalid(node, format!("{ty} shape needs a 'filename' string"))
         })?;
-        let path = self.ctx.resolve(&file);
+        let path = self.ctx.resolve(fnode, &file)?;
         if !path.is_file() {
             return Err(SceneError::Asset {
                 at: self.ctx.loc(fnode),
@@ -341,6 +356,16 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
             path: path.clone(),
             message,
         })?;
+        if let Some(i) = mesh.positions.iter().position(|p| !in_range(*p)) {
+            return Err(SceneError::Asset {
+                at: self.ctx.loc(fnode),
+                path,
+                message: format!(
+                    "vertex {i} is {} (coordinates must be finite and within ±{MAX_COORDINATE:e})",
+                    mesh.positions[i]
+                ),
+            });
+        }
         let removed = mesh.remove_degenerate();
         if removed > 0 {
             tracing::debug!("{}: dropped {removed} degenerate triangles", path.display());
@@ -364,6 +389,14 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         let flip_normals = props.bool(self.ctx, "flip_normals", false)?;
         let mesh_shape = |mut mesh: TriangleMesh, face_normals: bool| {
             mesh.transform(&to_world);
+            if !mesh.positions.iter().all(|p| in_range(*p)) {
+                return Err(self.ctx.invalid(
+                    node,
+                    format!(
+                        "to_world moves vertices beyond ±{MAX_COORDINATE:e} (or to non-finite positions)"
+                    ),
+                ));
+            }
             if face_normals {
                 mesh.normals = None;
             } else if mesh.normals.is_none() {
@@ -375,18 +408,24 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
                     ns.iter_mut().for_each(|n| *n = -*n);
                 }
             }
-            Shape::Mesh(Arc::new(mesh))
+            Ok(Shape::Mesh(Arc::new(mesh)))
         };
         let shape = match ty.as_str() {
             "obj" | "ply" => {
                 let mesh = self.load_mesh(&props, node, &ty)?;
-                mesh_shape(mesh, props.bool(self.ctx, "face_normals", false)?)
+                mesh_shape(mesh, props.bool(self.ctx, "face_normals", false)?)?
             }
-            "rectangle" => mesh_shape(TriangleMesh::rectangle(), false),
-            "cube" => mesh_shape(TriangleMesh::cube(), true),
+            "rectangle" => mesh_shape(TriangleMesh::rectangle(), false)?,
+            "cube" => mesh_shape(TriangleMesh::cube(), true)?,
             "sphere" => {
-                let c = props.vec3(self.ctx, "center")?.unwrap_or(Vec3::ZERO);
-                let r = props.float(self.ctx, "radius", 1.0)?;
+                let c = props.vec3_in_range(self.ctx, "center")?.unwrap_or(Vec3::ZERO);
+                let r = props.float_where(
+                    self.ctx,
+                    "radius",
+                    1.0,
+                    |r| r > 0.0 && r <= MAX_COORDINATE,
+                    &format!("positive and at most {MAX_COORDINATE:e}"),
+                )?;
                 let axes = [Vec3::X, Vec3::Y, Vec3::Z].map(|a| to_world.vector(a).length());
                 if (axes[0] - axes[1]).abs() > 1e-4 * axes[0]
                     || (axes[0] - axes[2]).abs() > 1e-4 * axes[0]
@@ -396,14 +435,18 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
                         "a sphere's to_world must scale uniformly (use a mesh for ellipsoids)",
                     ));
                 }
-                if r.is_nan() || r <= 0.0 {
-                    return Err(self
-                        .ctx
-                        .invalid(node, format!("sphere radius must be positive, found {r}")));
+                let (center, radius) = (to_world.point(c), r * axes[0]);
+                if !(in_range(center) && radius > 0.0 && radius <= MAX_COORDINATE) {
+                    return Err(self.ctx.invalid(
+                        node,
+                        format!(
+                            "the sphere's world-space centre {center} or radius {radius} is out of range (positive radius, coordinates within ±{MAX_COORDINATE:e})"
+                        ),
+                    ));
                 }
                 Shape::Sphere {
-                    center: to_world.point(c),
-                    radius: r * axes[0],
+                    center,
+                    radius,
                     flip_normals,
                 }
             }
@@ -486,7 +529,7 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
             return Err(self.unknown(node, "emitter inside a shape", &ty, "area"));
         }
         let props = Props::parse(self.ctx, node)?;
-        let radiance = props.rgb(self.ctx, "radiance")?.unwrap_or(Rgb::ONE);
+        let radiance = emission(self.ctx, &props, "radiance")?;
         props.warn_unused(self.ctx);
         Ok(radiance)
     }
@@ -500,11 +543,11 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         let kind = match ty.as_str() {
             "point" => {
                 let position = props
-                    .vec3(self.ctx, "position")?
+                    .vec3_in_range(self.ctx, "position")?
                     .unwrap_or_else(|| to_world.point(Vec3::ZERO));
                 LightKind::Point {
                     position,
-                    intensity: props.rgb(self.ctx, "intensity")?.unwrap_or(Rgb::ONE),
+                    intensity: emission(self.ctx, &props, "intensity")?,
                 }
             }
             "spot" => {
@@ -521,14 +564,14 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
                 }
                 LightKind::Spot {
                     to_world,
-                    intensity: props.rgb(self.ctx, "intensity")?.unwrap_or(Rgb::ONE),
+                    intensity: emission(self.ctx, &props, "intensity")?,
                     cutoff_angle,
                     beam_width,
                 }
             }
             "directional" => {
                 let d = props
-                    .vec3(self.ctx, "direction")?
+                    .vec3_in_range(self.ctx, "direction")?
                     .unwrap_or_else(|| to_world.vector(Vec3::Z));
                 let direction = d.try_normalize().ok_or_else(|| {
                     self.ctx
@@ -536,11 +579,11 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
                 })?;
                 LightKind::Directional {
                     direction,
-                    irradiance: props.rgb(self.ctx, "irradiance")?.unwrap_or(Rgb::ONE),
+                    irradiance: emission(self.ctx, &props, "irradiance")?,
                 }
             }
             "constant" => LightKind::Constant {
-                radiance: props.rgb(self.ctx, "radiance")?.unwrap_or(Rgb::ONE),
+                radiance: emission(self.ctx, &props, "radiance")?,
             },
             "area" => {
                 return Err(self
@@ -555,4 +598,21 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
         self.scene.lights.push(Light { object, kind });
         Ok(())
     }
+}
+
+/// Whether a point is finite with coordinates within ±[`MAX_COORDINATE`].
+fn in_range(p: Vec3) -> bool {
+    p.to_array().iter().all(|x| x.abs() <= MAX_COORDINATE)
+}
+
+/// A light's radiance, intensity or irradiance (white when absent), each channel in
+/// [0, [`MAX_EMISSION`]].
+fn emission(ctx: &super::Ctx, props: &Props, name: &str) -> Result<Rgb, SceneError> {
+    let c = props.rgb_where(
+        ctx,
+        name,
+        |v| (0.0..=MAX_EMISSION).contains(&v),
+        &format!("between 0 and {MAX_EMISSION:e} in every channel"),
+    )?;
+    Ok(c.unwrap_or(Rgb::ONE))
 }

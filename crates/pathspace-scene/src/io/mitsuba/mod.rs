@@ -12,7 +12,12 @@
 //!
 //! `<default>` values and `$name` substitution, `<ref>`, `id` as object and material names
 //! and `to_world` transforms are supported. Anything else is an error naming the file, line and
-//! column; parameters pathspace does not use are skipped with a logged warning.
+//! column; parameters pathspace does not use are skipped with a logged warning. Numbers must
+//! be finite and within the ranges of [`crate::limits`].
+//!
+//! Mesh and texture file names are resolved relative to the scene file's folder, and may
+//! leave it (`../meshes/bunny.ply`, absolute paths), as in Mitsuba; [`LoadOptions::confine`]
+//! refuses any file outside that folder (symbolic links are followed before the check).
 
 mod bsdf;
 mod elements;
@@ -21,6 +26,7 @@ pub mod tables;
 
 use crate::Scene;
 use crate::error::{SceneError, SourceLocation};
+use crate::limits::MAX_NESTING;
 use roxmltree::{Document, Node};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -31,6 +37,14 @@ pub struct Ctx<'a, 'input> {
     base_dir: PathBuf,
     doc: &'a Document<'input>,
     params: HashMap<String, String>,
+    confine: bool,
+}
+
+/// How a scene file is read.
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// Refuse mesh and texture files outside the scene file's folder.
+    pub confine: bool,
 }
 
 impl<'a, 'input> Ctx<'a, 'input> {
@@ -97,24 +111,60 @@ impl<'a, 'input> Ctx<'a, 'input> {
         Ok(out)
     }
 
-    /// Resolve a file name relative to the scene file's folder.
-    pub fn resolve(&self, name: &str) -> PathBuf {
+    /// Resolve a file name (given at `node`) relative to the scene file's folder; in confined
+    /// mode, a name outside that folder is an error.
+    pub fn resolve(&self, node: Node, name: &str) -> Result<PathBuf, SceneError> {
         let p = Path::new(name);
-        if p.is_absolute() {
+        let path = if p.is_absolute() {
             p.to_path_buf()
         } else {
             self.base_dir.join(p)
+        };
+        if self.confine && !self.is_inside(&path) {
+            return Err(self.invalid(
+                node,
+                format!(
+                    "'{name}' is outside the scene's folder (refused by --confine: use a relative path without '..')"
+                ),
+            ));
+        }
+        Ok(path)
+    }
+
+    /// Whether `path` is within the scene's folder: after following links when it exists,
+    /// else lexically (relative, no `..`).
+    fn is_inside(&self, path: &Path) -> bool {
+        let base = if self.base_dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            &self.base_dir
+        };
+        match (base.canonicalize(), path.canonicalize()) {
+            (Ok(b), Ok(p)) => p.starts_with(b),
+            _ => path.strip_prefix(&self.base_dir).is_ok_and(|rest| {
+                rest.components()
+                    .all(|c| matches!(c, std::path::Component::Normal(_)))
+            }),
         }
     }
 }
 
 /// Load a Mitsuba 3 XML scene; `params` override `<default>` values (like `mitsuba -D`).
 pub fn load_mitsuba(path: &Path, params: &[(String, String)]) -> Result<Scene, SceneError> {
+    load_mitsuba_with(path, params, &LoadOptions::default())
+}
+
+/// [`load_mitsuba`] with options.
+pub fn load_mitsuba_with(
+    path: &Path,
+    params: &[(String, String)],
+    options: &LoadOptions,
+) -> Result<Scene, SceneError> {
     let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
         file: path.to_path_buf(),
         source,
     })?;
-    load_mitsuba_str(&text, path, params)
+    load_mitsuba_str_with(&text, path, params, options)
 }
 
 /// Load a scene from XML text; `path` names the file for messages and resolves relative paths.
@@ -122,6 +172,16 @@ pub fn load_mitsuba_str(
     text: &str,
     path: &Path,
     params: &[(String, String)],
+) -> Result<Scene, SceneError> {
+    load_mitsuba_str_with(text, path, params, &LoadOptions::default())
+}
+
+/// [`load_mitsuba_str`] with options.
+pub fn load_mitsuba_str_with(
+    text: &str,
+    path: &Path,
+    params: &[(String, String)],
+    options: &LoadOptions,
 ) -> Result<Scene, SceneError> {
     let opts = roxmltree::ParsingOptions {
         allow_dtd: true,
@@ -143,7 +203,9 @@ pub fn load_mitsuba_str(
         base_dir,
         doc: &doc,
         params: HashMap::new(),
+        confine: options.confine,
     };
+    check_nesting(&ctx)?;
     let root = doc.root_element();
     if root.tag_name().name() != "scene" {
         return Err(ctx.invalid(
@@ -167,6 +229,23 @@ pub fn load_mitsuba_str(
         ctx.params.insert(k.clone(), v.clone());
     }
     elements::SceneBuilder::new(&ctx).build(root)
+}
+
+/// Refuse documents nested deeper than [`MAX_NESTING`] elements (the loader recurses through
+/// nested BSDFs); depths are counted in one pass over the nodes, parents before children.
+fn check_nesting(ctx: &Ctx) -> Result<(), SceneError> {
+    let mut depth = vec![0usize; ctx.doc.descendants().count()];
+    for node in ctx.doc.descendants() {
+        let d = node.parent().map_or(0, |p| depth[p.id().get_usize()] + 1);
+        depth[node.id().get_usize()] = d;
+        if d > MAX_NESTING {
+            return Err(ctx.invalid(
+                node,
+                format!("elements are nested more than {MAX_NESTING} deep"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 
 use super::Ctx;
 use crate::error::SceneError;
+use crate::limits::MAX_COORDINATE;
 use pathspace_math::{Mat4, Rgb, Transform, Vec3};
 use roxmltree::Node;
 use std::cell::Cell;
@@ -51,11 +52,16 @@ const VALUE_TAGS: &[&str] = &[
     "transform",
 ];
 
-/// Split a list of numbers separated by commas and/or whitespace.
+/// A finite `f32` (`inf`, `nan` and numbers beyond ±3.4e38 are not).
+pub fn parse_f32(s: &str) -> Option<f32> {
+    s.trim().parse::<f32>().ok().filter(|x| x.is_finite())
+}
+
+/// Split a list of finite numbers separated by commas and/or whitespace.
 pub fn parse_numbers(s: &str) -> Option<Vec<f32>> {
     s.split(|c: char| c == ',' || c.is_whitespace())
         .filter(|t| !t.is_empty())
-        .map(|t| t.parse::<f32>().ok())
+        .map(parse_f32)
         .collect()
 }
 
@@ -118,6 +124,78 @@ impl<'a, 'input> Props<'a, 'input> {
             Some((_, Value::Int(i))) => Ok(*i as f32),
             Some((n, v)) => Err(Self::wrong_type(ctx, n, name, v, "a float")),
         }
+    }
+
+    /// A float that passes `ok` (`expected` says what passes, for the message).
+    pub fn float_where(
+        &self,
+        ctx: &Ctx,
+        name: &str,
+        default: f32,
+        ok: impl Fn(f32) -> bool,
+        expected: &str,
+    ) -> Result<f32, SceneError> {
+        let v = self.float(ctx, name, default)?;
+        if ok(v) {
+            return Ok(v);
+        }
+        Err(self.out_of_range(ctx, name, &v.to_string(), expected))
+    }
+
+    /// An RGB colour whose every channel passes `ok`.
+    pub fn rgb_where(
+        &self,
+        ctx: &Ctx,
+        name: &str,
+        ok: impl Fn(f32) -> bool,
+        expected: &str,
+    ) -> Result<Option<Rgb>, SceneError> {
+        let v = self.rgb(ctx, name)?;
+        match v {
+            Some(c) if !c.to_array().into_iter().all(ok) => {
+                let found = format!("{}, {}, {}", c.x, c.y, c.z);
+                Err(self.out_of_range(ctx, name, &found, expected))
+            }
+            _ => Ok(v),
+        }
+    }
+
+    /// A point or vector whose every coordinate is within ±[`MAX_COORDINATE`].
+    pub fn vec3_in_range(&self, ctx: &Ctx, name: &str) -> Result<Option<Vec3>, SceneError> {
+        let v = self.vec3(ctx, name)?;
+        match v {
+            Some(p) if !p.to_array().iter().all(|x| x.abs() <= MAX_COORDINATE) => {
+                let found = format!("{}, {}, {}", p.x, p.y, p.z);
+                let expected = format!("within ±{MAX_COORDINATE:e}");
+                Err(self.out_of_range(ctx, name, &found, &expected))
+            }
+            _ => Ok(v),
+        }
+    }
+
+    /// An integer in `range`.
+    pub fn int_in(
+        &self,
+        ctx: &Ctx,
+        name: &str,
+        default: i64,
+        range: std::ops::RangeInclusive<i64>,
+    ) -> Result<i64, SceneError> {
+        let v = self.int(ctx, name, default)?;
+        if range.contains(&v) {
+            return Ok(v);
+        }
+        let expected = format!("from {} to {}", range.start(), range.end());
+        Err(self.out_of_range(ctx, name, &v.to_string(), &expected))
+    }
+
+    /// "'name' must be ..., found ..." at the property's node (else at the element).
+    fn out_of_range(&self, ctx: &Ctx, name: &str, found: &str, expected: &str) -> SceneError {
+        let node = (self.entries.iter().find(|e| e.0 == name)).map_or(self.owner, |e| e.1);
+        ctx.invalid(
+            node,
+            format!("'{name}' must be {expected}, found {found}"),
+        )
     }
 
     /// An integer.
@@ -203,11 +281,12 @@ fn parse_value(ctx: &Ctx, node: Node, tag: &str) -> Result<Value, SceneError> {
     Ok(match tag {
         "float" => {
             let s = value()?;
-            Value::Float(
-                s.trim()
-                    .parse()
-                    .map_err(|_| ctx.invalid(node, format!("expected a number, found '{s}'")))?,
-            )
+            Value::Float(parse_f32(&s).ok_or_else(|| {
+                ctx.invalid(
+                    node,
+                    format!("expected a finite number (within ±3.4e38), found '{s}'"),
+                )
+            })?)
         }
         "integer" => {
             let s = value()?;
@@ -225,13 +304,14 @@ fn parse_value(ctx: &Ctx, node: Node, tag: &str) -> Result<Value, SceneError> {
         "string" => Value::Str(value()?),
         "rgb" => {
             let s = value()?;
-            match nums(&s, "one or three numbers")?.as_slice() {
+            match nums(&s, "one or three finite numbers")?.as_slice() {
                 [g] => Value::Rgb(Rgb::splat(*g)),
                 [r, g, b] => Value::Rgb(Rgb::new(*r, *g, *b)),
                 _ => {
-                    return Err(
-                        ctx.invalid(node, format!("expected one or three numbers, found '{s}'"))
-                    );
+                    return Err(ctx.invalid(
+                        node,
+                        format!("expected one or three finite numbers, found '{s}'"),
+                    ));
                 }
             }
         }
@@ -242,7 +322,7 @@ fn parse_value(ctx: &Ctx, node: Node, tag: &str) -> Result<Value, SceneError> {
                 _ => {
                     return Err(ctx.invalid(
                         node,
-                        format!("expected a single uniform value, found '{s}' (spectral curves are not supported; use <rgb>)"),
+                        format!("expected a single finite uniform value, found '{s}' (spectral curves are not supported; use <rgb>)"),
                     ));
                 }
             }
@@ -261,15 +341,18 @@ fn vec3_attrs(ctx: &Ctx, node: Node, default: f32) -> Result<Vec3, SceneError> {
             Some([s]) => Ok(Vec3::splat(*s)),
             _ => Err(ctx.invalid(
                 node,
-                format!("expected three numbers 'x, y, z', found '{s}'"),
+                format!("expected three finite numbers 'x, y, z', found '{s}'"),
             )),
         };
     }
     let mut v = Vec3::splat(default);
     for (i, axis) in ["x", "y", "z"].iter().enumerate() {
         if let Some(s) = ctx.attr(node, axis)? {
-            v[i] = s.trim().parse().map_err(|_| {
-                ctx.invalid(node, format!("expected a number for '{axis}', found '{s}'"))
+            v[i] = parse_f32(&s).ok_or_else(|| {
+                ctx.invalid(
+                    node,
+                    format!("expected a finite number for '{axis}', found '{s}'"),
+                )
             })?;
         }
     }
@@ -284,7 +367,7 @@ fn vec3_attr(ctx: &Ctx, node: Node, name: &str) -> Result<Option<Vec3>, SceneErr
         Some([x, y, z]) => Ok(Some(Vec3::new(*x, *y, *z))),
         _ => Err(ctx.invalid(
             node,
-            format!("expected three numbers for '{name}', found '{s}'"),
+            format!("expected three finite numbers for '{name}', found '{s}'"),
         )),
     }
 }
@@ -305,10 +388,10 @@ pub fn parse_transform(ctx: &Ctx, node: Node) -> Result<Transform, SceneError> {
             "rotate" => {
                 let axis = vec3_attrs(ctx, op, 0.0)?;
                 let angle = ctx.required_attr(op, "angle")?;
-                let angle: f32 = angle.trim().parse().map_err(|_| {
+                let angle = parse_f32(&angle).ok_or_else(|| {
                     ctx.invalid(
                         op,
-                        format!("expected a number for 'angle', found '{angle}'"),
+                        format!("expected a finite number for 'angle', found '{angle}'"),
                     )
                 })?;
                 Transform::rotate(axis, angle).ok_or_else(singular)?
@@ -357,6 +440,24 @@ pub fn parse_transform(ctx: &Ctx, node: Node) -> Result<Transform, SceneError> {
             }
         };
         t = next.compose(&t);
+        if !transform_in_range(&t) {
+            return Err(ctx.invalid(
+                op,
+                format!(
+                    "the transform is out of range: its matrix and inverse must be finite with entries within ±{MAX_COORDINATE:e}"
+                ),
+            ));
+        }
     }
     Ok(t)
+}
+
+/// Whether a transform and its inverse are finite with entries within ±[`MAX_COORDINATE`].
+fn transform_in_range(t: &Transform) -> bool {
+    let ok = |m: &Mat4| {
+        m.to_cols_array()
+            .iter()
+            .all(|x| x.is_finite() && x.abs() <= MAX_COORDINATE)
+    };
+    ok(&t.m) && ok(&t.inv)
 }

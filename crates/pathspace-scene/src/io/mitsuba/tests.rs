@@ -111,7 +111,7 @@ fn undefined_parameter_and_bad_numbers_are_errors() {
         error_of(
             r#"<scene><bsdf type="diffuse"><rgb name="reflectance" value="0.1, x"/></bsdf></scene>"#
         )
-        .contains("expected one or three numbers")
+        .contains("expected one or three finite numbers")
     );
     assert!(error_of(r#"<scene><bsdf type="dielectric"><string name="int_ior" value="unobtainium"/></bsdf></scene>"#).contains("unknown IOR"));
     assert!(
@@ -163,5 +163,143 @@ fn bitmap_textures_load_relative_to_the_scene_and_decode_srgb() {
     )
     .unwrap_err();
     assert!(missing.to_string().contains("none.png"), "{missing}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn nested_twosided_is_one_twosided() {
+    let s = load(
+        r#"<scene><bsdf type="twosided" id="a"><bsdf type="diffuse"/></bsdf>
+        <bsdf type="twosided" id="b"><ref id="a"/></bsdf>
+        <bsdf type="twosided" id="c"><bsdf type="twosided"><bsdf type="twosided"><bsdf type="diffuse"/></bsdf></bsdf></bsdf></scene>"#,
+    )
+    .unwrap();
+    for m in &s.materials {
+        match m {
+            Material::TwoSided(inner) => assert!(matches!(**inner, Material::Diffuse { .. })),
+            other => panic!("{other:?}"),
+        }
+    }
+}
+
+#[test]
+fn deep_nesting_is_an_error_not_a_stack_overflow() {
+    let n = 30_000;
+    let xml = format!(
+        "<scene>{}<bsdf type=\"diffuse\"/>{}</scene>",
+        "<bsdf type=\"twosided\">".repeat(n),
+        "</bsdf>".repeat(n)
+    );
+    let e = error_of(&xml);
+    assert!(e.contains("nested more than 64 deep"), "{e}");
+    assert!(e.starts_with("/nonexistent/test.xml:1:"), "{e}");
+}
+
+#[test]
+fn non_finite_and_out_of_range_numbers_are_errors_with_their_position() {
+    let cases = [
+        (r#"<float name="fov" value="nan"/>"#, "expected a finite number"),
+        (r#"<float name="fov" value="1e39"/>"#, "expected a finite number"),
+        (
+            r#"<transform name="to_world"><translate x="inf"/></transform>"#,
+            "expected a finite number for 'x'",
+        ),
+        (
+            r#"<transform name="to_world"><translate x="1e20"/></transform>"#,
+            "the transform is out of range",
+        ),
+        (
+            r#"<transform name="to_world"><matrix value="1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 nan"/></transform>"#,
+            "16 (or 9) numbers",
+        ),
+        (r#"<float name="near_clip" value="0"/>"#, "'near_clip' must be a positive distance"),
+        (
+            r#"<float name="near_clip" value="2"/><float name="far_clip" value="1"/>"#,
+            "'far_clip' must be a distance beyond near_clip",
+        ),
+        (
+            r#"<sampler type="independent"><integer name="sample_count" value="4294967297"/></sampler>"#,
+            "'sample_count' must be from 1 to 4294967295, found 4294967297",
+        ),
+        (
+            r#"<film type="hdrfilm"><rfilter type="gaussian"><float name="stddev" value="0"/></rfilter></film>"#,
+            "'stddev' must be positive",
+        ),
+    ];
+    for (inner, expect) in cases {
+        let xml = format!("<scene>\n<sensor type=\"perspective\">\n{inner}</sensor></scene>");
+        let e = error_of(&xml);
+        assert!(e.contains(expect), "{inner}: {e}");
+        assert!(e.starts_with("/nonexistent/test.xml:3:"), "{inner}: {e}");
+    }
+    let scene_cases = [
+        (
+            r#"<shape type="sphere"><float name="radius" value="inf"/></shape>"#,
+            "expected a finite number",
+        ),
+        (
+            r#"<shape type="sphere"><point name="center" x="1e10" y="0" z="0"/></shape>"#,
+            "'center' must be within ±1e9",
+        ),
+        (
+            r#"<bsdf type="diffuse"><rgb name="reflectance" value="-0.5"/></bsdf>"#,
+            "'reflectance' must be in [0, 1]",
+        ),
+        (
+            r#"<bsdf type="dielectric"><rgb name="specular_transmittance" value="1e30"/></bsdf>"#,
+            "'specular_transmittance' must be in [0, 1]",
+        ),
+        (
+            r#"<bsdf type="plastic"><float name="int_ior" value="70"/></bsdf>"#,
+            "'int_ior' must be from 1 to 10",
+        ),
+        (
+            r#"<bsdf type="roughconductor"><rgb name="eta" value="-1"/></bsdf>"#,
+            "'eta' must be from 0 to 100",
+        ),
+        (
+            r#"<bsdf type="roughconductor"><float name="alpha" value="1e-30"/></bsdf>"#,
+            "'alpha' must be a roughness",
+        ),
+        (
+            r#"<emitter type="point"><rgb name="intensity" value="1e38"/></emitter>"#,
+            "'intensity' must be between 0 and 1e9",
+        ),
+        (
+            r#"<emitter type="constant"><rgb name="radiance" value="-1"/></emitter>"#,
+            "'radiance' must be between 0 and 1e9",
+        ),
+        (
+            r#"<integrator type="path"><integer name="max_depth" value="4294967297"/></integrator>"#,
+            "'max_depth' must be from -1 to 2147483647",
+        ),
+    ];
+    for (inner, expect) in scene_cases {
+        let e = error_of(&format!("<scene>\n{inner}</scene>"));
+        assert!(e.contains(expect), "{inner}: {e}");
+        assert!(e.starts_with("/nonexistent/test.xml:2:"), "{inner}: {e}");
+    }
+}
+
+#[test]
+fn confined_loading_refuses_files_outside_the_scene_folder() {
+    let dir = std::env::temp_dir().join(format!("pathspace-confine-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("scene")).unwrap();
+    std::fs::write(dir.join("outside.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    std::fs::copy(dir.join("outside.obj"), dir.join("scene/inside.obj")).unwrap();
+    let xml = |file: &str| {
+        format!(
+            r#"<scene><shape type="obj"><string name="filename" value="{file}"/></shape></scene>"#
+        )
+    };
+    let path = dir.join("scene/s.xml");
+    let confined = LoadOptions { confine: true };
+    let outside = dir.join("outside.obj");
+    for file in ["../outside.obj", outside.to_str().unwrap()] {
+        assert!(load_mitsuba_str(&xml(file), &path, &[]).is_ok(), "{file}");
+        let e = load_mitsuba_str_with(&xml(file), &path, &[], &confined).unwrap_err();
+        assert!(e.to_string().contains("outside the scene's folder"), "{e}");
+    }
+    assert!(load_mitsuba_str_with(&xml("inside.obj"), &path, &[], &confined).is_ok());
     std::fs::remove_dir_all(&dir).unwrap();
 }
