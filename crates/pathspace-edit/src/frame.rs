@@ -26,7 +26,8 @@ pub struct ColorOp {
 
 impl ColorOp {
     /// Apply to a contribution: scale and offset, then saturation about the luminance, then a
-    /// hue rotation about the grey axis (which keeps grey grey).
+    /// hue rotation about the grey axis (which keeps grey grey), then negative channels to 0
+    /// (a saturated or rotated colour can leave the RGB cube; light is never negative).
     pub fn apply(&self, c: Rgb) -> Rgb {
         if c == Rgb::ZERO {
             // No matching light here: nothing to colour (an offset does not create light).
@@ -39,7 +40,7 @@ impl ColorOp {
             let axis = Vec3::ONE.normalize();
             c = Mat3::from_axis_angle(axis, self.hue.to_radians()) * c;
         }
-        c
+        c.max(Rgb::ZERO)
     }
 }
 

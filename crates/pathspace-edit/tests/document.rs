@@ -245,7 +245,7 @@ fn colour_operations_keep_grey_grey_and_luminance_under_saturation() {
     // Saturation changes colour, not luminance; 0 gives grey.
     let s0 = op(0.0, 0.0).apply(c);
     assert!((s0 - Rgb::splat(luminance(c))).length() < 1e-6);
-    assert!((luminance(op(0.0, 1.7).apply(c)) - luminance(c)).abs() < 1e-6);
+    assert!((luminance(op(0.0, 1.2).apply(c)) - luminance(c)).abs() < 1e-6);
     // Three hue turns of 120° come back; one moves red towards green.
     let turned = op(120.0, 1.0).apply(op(120.0, 1.0).apply(op(120.0, 1.0).apply(c)));
     assert!((turned - c).length() < 1e-5);
@@ -258,6 +258,25 @@ fn colour_operations_keep_grey_grey_and_luminance_under_saturation() {
     };
     assert!((scaled.apply(Rgb::ONE) - Rgb::new(2.1, 1.1, 0.6)).length() < 1e-6);
     let _ = Track::Constant(0.0f32);
+}
+
+#[test]
+fn colour_operations_never_make_negative_light() {
+    // Saturation above 1 pushes a weak channel below 0 (blue: 0.39 - 1.5 × 0.29), and a hue
+    // rotation of a saturated colour leaves the RGB cube; both are clamped to 0.
+    let c = Rgb::new(0.8, 0.3, 0.1);
+    for (hue, saturation, offset) in [(0.0, 1.5, 0.0), (20.0, 1.0, 0.0), (-20.0, 3.0, -0.2)] {
+        let op = ColorOp {
+            scale: Vec3::ONE,
+            offset: Vec3::splat(offset),
+            hue,
+            saturation,
+        };
+        for x in [c, Rgb::X, Rgb::Y, Rgb::Z, Rgb::new(1e-3, 0.0, 5.0)] {
+            let out = op.apply(x);
+            assert!(out.min_element() >= 0.0, "{op:?} {x} -> {out}");
+        }
+    }
 }
 
 /// The published JSON Schema (`docs/edits.schema.json`) and the loader accept the same fields:
@@ -588,13 +607,13 @@ fn region_sizes_must_be_positive() {
     assert_error(
         &region(r#"{"type": "sphere", "center": [0,0,0], "radius": 1e39}"#),
         "regions.R.radius",
-        "must be a finite number within ±3.4e38",
+        "must be a finite number within ±1e9",
     );
 }
 
 #[test]
-fn numbers_must_fit_an_f32() {
-    let msg = "must be a finite number within ±3.4e38";
+fn numbers_must_be_finite_and_within_the_limit() {
+    let msg = "must be a finite number within ±1e9";
     for (edit, at) in [
         (
             r#"{"type": "proxy", "filter": "L X E", "object": "floor", "transform": {"translate": [1e300, 0, 0]}}"#,
@@ -620,12 +639,20 @@ fn numbers_must_fit_an_f32() {
             r#"{"type": "color", "filter": "L X E", "hue": 3.5e38}"#,
             "edits[0].hue",
         ),
+        (
+            r#"{"type": "color", "filter": "L X E", "scale": 1.1e9}"#,
+            "edits[0].scale",
+        ),
+        (
+            r#"{"type": "proxy", "filter": "L X E", "object": "floor", "transform": {"translate": [3e38, 0, 0]}}"#,
+            "edits[0].transform.translate[0]",
+        ),
     ] {
         assert_error(&one_edit(edit), at, msg);
     }
-    // The largest f32 itself is fine.
+    // The limit itself is fine.
     parse(&one_edit(
-        r#"{"type": "color", "filter": "L X E", "hue": 3.4e38}"#,
+        r#"{"type": "color", "filter": "L X E", "hue": 1e9}"#,
     ))
     .unwrap();
 }

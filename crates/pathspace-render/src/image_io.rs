@@ -105,6 +105,18 @@ pub fn write_exr(
             channels.push(AnyChannel::new(full.as_str(), FlatSamples::F32(data)));
         }
     };
+    for (name, _) in layers {
+        if name.len() > crate::MAX_LAYER_NAME {
+            return Err(io_err(
+                path,
+                format!(
+                    "layer name of {} bytes is too long for OpenEXR (at most {})",
+                    name.len(),
+                    crate::MAX_LAYER_NAME
+                ),
+            ));
+        }
+    }
     push("", beauty);
     for (name, img) in layers {
         push(name, img);
@@ -233,6 +245,21 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names.len(), 1, "{names:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_longest_layer_name_round_trips_and_a_longer_one_is_refused() {
+        let dir = std::env::temp_dir().join(format!("pathspace-exr-name-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let img = RgbImage::new(2, 2);
+        let path = dir.join("t.exr");
+        let longest = "n".repeat(crate::MAX_LAYER_NAME);
+        write_exr(&path, &img, &[(longest.clone(), img.clone())]).unwrap();
+        assert_eq!(read_exr(&path, Some(&longest)).unwrap(), img);
+        let longer = "n".repeat(crate::MAX_LAYER_NAME + 1);
+        let e = write_exr(&path, &img, &[(longer, img.clone())]).unwrap_err();
+        assert!(e.to_string().contains("too long"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

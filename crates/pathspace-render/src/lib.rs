@@ -25,10 +25,13 @@ pub use integrator::light::LightTracer;
 pub use integrator::path::PathTracer;
 pub use integrator::sppm::{PathRecords, Record, RecordBlock, Sppm, SppmSettings, SppmTimings};
 pub use integrator::{PathSettings, PixelIntegrator};
-pub use layers::{Layers, MAX_LAYERS};
+pub use layers::{Layers, MAX_LAYER_NAME, MAX_LAYERS};
 pub use render::{
     LightJob, RenderJob, RenderStats, light_images, render_film, render_light_paths,
-    splat_light_paths,
+    SplatStats, splat_light_paths,
 };
 pub use scene::RenderScene;
-pub use session::{Estimator, Session, SessionSettings, SessionStats};
+pub use session::{
+    Estimator, MAX_RENDER_BYTES, Session, SessionSettings, SessionStats, render_bytes,
+    sppm_radius_range,
+};

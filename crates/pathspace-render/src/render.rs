@@ -130,27 +130,28 @@ pub struct LightJob<'a> {
 
 /// Fixed number of splat buffers: photon ranges map to buffers independently of the thread
 /// count, and buffers are summed in order, so the image is the same for any thread count.
-const SPLAT_CHUNKS: u64 = 16;
+pub(crate) const SPLAT_CHUNKS: u64 = 16;
 /// Photons traced between cancellation checks.
 const PHOTON_BATCH: u64 = 4096;
 
 /// Trace light paths `first..first + job.photons` (path k uses stream k, so a range split
 /// into parts gives the same paths), adding their splats to `sums` (per pixel: beauty, then
-/// each layer); stops early if `cancel` is set. Returns the number of paths traced.
+/// each layer); stops early if `cancel` is set. Returns the paths traced and the non-finite
+/// camera connections dropped.
 pub fn splat_light_paths(
     job: &LightJob,
     first: u64,
     sums: &mut [Rgb],
     cancel: &AtomicBool,
     progress: &(dyn Fn(u64) + Sync),
-) -> u64 {
+) -> SplatStats {
     let (w, h) = (job.camera.width(), job.camera.height());
     let npix = (w * h) as usize;
     let nl = job.layers.map_or(0, |l| l.len().min(MAX_LAYERS));
     let channels = 1 + nl;
     assert_eq!(sums.len(), npix * channels, "splat buffer size");
     let done = AtomicU64::new(0);
-    let chunks: Vec<(Vec<Rgb>, u64)> = (0..SPLAT_CHUNKS)
+    let chunks: Vec<(Vec<Rgb>, u64, u64)> = (0..SPLAT_CHUNKS)
         .into_par_iter()
         .map(|c| {
             let (begin, end) = (
@@ -158,7 +159,7 @@ pub fn splat_light_paths(
                 first + job.photons * (c + 1) / SPLAT_CHUNKS,
             );
             let mut buf = vec![Rgb::ZERO; npix * channels];
-            let mut traced = 0;
+            let (mut traced, mut invalid) = (0, 0);
             let mut i = begin;
             while i < end && !cancel.load(Ordering::Relaxed) {
                 let batch_end = (i + PHOTON_BATCH).min(end);
@@ -178,6 +179,8 @@ pub fn splat_light_paths(
                                 for (j, l) in layers[..nl].iter().enumerate() {
                                     buf[base + 1 + j] += *l;
                                 }
+                            } else {
+                                invalid += 1;
                             }
                         },
                     );
@@ -186,15 +189,27 @@ pub fn splat_light_paths(
                 progress(done.fetch_add(batch_end - i, Ordering::Relaxed) + batch_end - i);
                 i = batch_end;
             }
-            (buf, traced)
+            (buf, traced, invalid)
         })
         .collect();
-    for (buf, _) in &chunks {
+    for (buf, ..) in &chunks {
         for (s, v) in sums.iter_mut().zip(buf) {
             *s += *v;
         }
     }
-    chunks.iter().map(|c| c.1).sum()
+    SplatStats {
+        traced: chunks.iter().map(|c| c.1).sum(),
+        invalid: chunks.iter().map(|c| c.2).sum(),
+    }
+}
+
+/// What [`splat_light_paths`] did.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SplatStats {
+    /// Light paths traced.
+    pub traced: u64,
+    /// Camera connections dropped as NaN or infinite.
+    pub invalid: u64,
 }
 
 /// Light-tracing splat sums as images: each of `channels` images gets every `channels`-th
@@ -228,7 +243,7 @@ pub fn render_light_paths(
     let (w, h) = (job.camera.width(), job.camera.height());
     let channels = 1 + job.layers.map_or(0, |l| l.len().min(MAX_LAYERS));
     let mut sums = vec![Rgb::ZERO; (w * h) as usize * channels];
-    let traced = splat_light_paths(job, 0, &mut sums, cancel, progress);
+    let traced = splat_light_paths(job, 0, &mut sums, cancel, progress).traced;
     let mut images = light_images(&sums, channels, w, h, traced);
     let beauty = images.remove(0);
     (beauty, images, traced)

@@ -115,12 +115,46 @@ impl SessionStats {
     }
 }
 
+/// Most memory a render may plan to hold (its accumulators and output images), in bytes:
+/// larger image × layer counts are refused before any work (README, "Input limits").
+pub const MAX_RENDER_BYTES: u64 = 16 << 30;
+
+/// Bytes that a render of `width` × `height` pixels with `layers` extra layers (user layers
+/// and colour-edit layers) holds at least: the estimator's accumulators and the output images
+/// with the EXR writer's copy.
+pub fn render_bytes(estimator: Estimator, width: u32, height: u32, layers: usize) -> u64 {
+    let npix = width as u64 * height as u64;
+    let channels = 1 + layers.min(MAX_LAYERS) as u64;
+    let rgb = size_of::<Rgb>() as u64;
+    let output = 2 * npix * channels * rgb;
+    let state = match estimator {
+        Estimator::Path => npix * channels * rgb,
+        // The splat buffers of one batch are all alive before they are summed.
+        Estimator::Light => npix * channels * rgb * (1 + crate::render::SPLAT_CHUNKS),
+        Estimator::Sppm => {
+            npix * (crate::integrator::sppm::PIXEL_BYTES as u64 + 3 * (channels - 1).max(1) * rgb)
+        }
+    };
+    output + state
+}
+
+/// The SPPM initial radii a scene accepts: from 1e-6 to 1 times its bounding box diagonal
+/// (smaller radii underflow π r², larger ones gather from the whole scene).
+pub fn sppm_radius_range(scene: &RenderScene) -> (f32, f32) {
+    let b = scene.scene.bounds();
+    let diag = (b.max - b.min).length();
+    let diag = if diag.is_finite() && diag > 0.0 { diag } else { 1.0 };
+    ((diag * 1e-6).max(1e-15), diag)
+}
+
 /// Light-tracing splat sums (beauty, then layers, per pixel), paths traced, and batches
 /// started (a cancelled batch is not redone).
 struct Splats {
     sums: Vec<Rgb>,
     traced: u64,
     batches: u64,
+    /// Non-finite camera connections dropped in the last batch.
+    invalid: u64,
 }
 
 impl Splats {
@@ -129,6 +163,7 @@ impl Splats {
             sums: vec![Rgb::ZERO; pixels * channels],
             traced: 0,
             batches: 0,
+            invalid: 0,
         }
     }
 
@@ -139,13 +174,15 @@ impl Splats {
         cancel: &AtomicBool,
         progress: &(dyn Fn(u64) + Sync),
     ) -> (bool, u64) {
-        let n = splat_light_paths(
+        let stats = splat_light_paths(
             job,
             self.batches * job.photons,
             &mut self.sums,
             cancel,
             progress,
         );
+        let n = stats.traced;
+        self.invalid = stats.invalid;
         self.batches += 1;
         self.traced += n;
         (n == job.photons, n)
@@ -463,16 +500,22 @@ impl Session {
                     let job = light_job(self.settings.seed ^ MOVED_STREAM, true);
                     done = m.batch(&job, cancel, &|_| {}).0;
                 }
-                (done, stats.samples, stats.invalid)
+                let moved = moved.as_ref().map_or(0, |m| m.invalid);
+                (done, stats.samples, stats.invalid + moved)
             }
             State::Light(splats) => {
                 let (done, n) =
                     splats.batch(&light_job(self.settings.seed, false), cancel, progress);
-                (done, n, 0)
+                (done, n, splats.invalid)
             }
             State::Sppm(sppm) => {
+                let before = sppm.invalid();
                 let done = sppm.try_iterate_with(cancel, progress);
-                (done, if done { photons } else { 0 }, 0)
+                (
+                    done,
+                    if done { photons } else { 0 },
+                    sppm.invalid() - before,
+                )
             }
         };
         let dt = t0.elapsed();
@@ -535,7 +578,8 @@ impl Session {
                 .map(|(_, op)| op)
                 .collect();
             for (b, l) in beauty.pixels.iter_mut().zip(&layer.pixels) {
-                *b += ops.iter().fold(*l, |v, op| op.apply(v)) - *l;
+                // The layer is part of the beauty pass, so this is ≥ 0 up to rounding.
+                *b = (*b + ops.iter().fold(*l, |v, op| op.apply(v)) - *l).max(Rgb::ZERO);
             }
         }
         all.truncate(n_user);

@@ -125,7 +125,12 @@ fn keyword<K: Keyword>(at: At) -> Result<K> {
     }
 }
 
-/// A number that is a finite `f32`.
+/// Largest magnitude of a number in a document (the scene loader's coordinate limit,
+/// `pathspace_scene::limits::MAX_COORDINATE`), so that positions, products of scales and
+/// colours stay far from `f32::MAX`.
+const MAX_NUMBER: f32 = 1e9;
+
+/// A finite number within ±[`MAX_NUMBER`].
 fn number(at: At) -> Result<f32> {
     let Some(x) = at.v.as_f64() else {
         return err(
@@ -133,10 +138,10 @@ fn number(at: At) -> Result<f32> {
             format!("expected a number, found {}", kind_of(at.v)),
         );
     };
-    if !(x.is_finite() && x.abs() <= f32::MAX as f64) {
+    if !(x.is_finite() && x.abs() <= MAX_NUMBER as f64) {
         return err(
             at.path,
-            format!("{x} is out of range: must be a finite number within ±3.4e38"),
+            format!("{x} is out of range: must be a finite number within ±1e9"),
         );
     }
     Ok(x as f32)

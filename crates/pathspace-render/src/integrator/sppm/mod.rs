@@ -32,7 +32,7 @@ use pathspace_scene::ObjectId;
 use rayon::prelude::*;
 pub use records::{PathRecords, Record, RecordBlock};
 use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 /// SPPM parameters.
@@ -79,6 +79,12 @@ struct Pixel {
     n: f32,
     tau: Rgb,
 }
+
+/// Bytes per pixel of the per-pixel state besides the layer arrays (for memory estimates).
+pub(crate) const PIXEL_BYTES: usize = size_of::<Pixel>()
+    + size_of::<Option<VisiblePoint>>()
+    + size_of::<Choices>()
+    + size_of::<Rgb>();
 
 #[derive(Clone, Copy)]
 struct VisiblePoint {
@@ -167,6 +173,8 @@ pub struct Sppm {
     edits: Option<Arc<FrameEdits>>,
     iterations: u32,
     timings: SppmTimings,
+    /// Pixel estimates of an iteration dropped as NaN or infinite.
+    invalid: u64,
 }
 
 impl Sppm {
@@ -207,6 +215,7 @@ impl Sppm {
             edits: None,
             iterations: 0,
             timings: SppmTimings::default(),
+            invalid: 0,
         }
     }
 
@@ -224,6 +233,11 @@ impl Sppm {
     /// The settings.
     pub fn settings(&self) -> &SppmSettings {
         &self.settings
+    }
+
+    /// Per-pixel iteration estimates dropped so far because they were NaN or infinite.
+    pub fn invalid(&self) -> u64 {
+        self.invalid
     }
 
     /// Phase times of the last completed iteration.
@@ -297,6 +311,7 @@ impl Sppm {
         let (phi, m, layer_phi) = deposits.per_pixel(self.pixels.len(), stride);
         let gamma = self.settings.alpha;
         let (vps, ld_iter, layer_ld_iter) = (&self.vps, &self.ld_iter, &self.layer_ld_iter);
+        let invalid = AtomicU64::new(0);
         self.pixels
             .par_iter_mut()
             .zip(self.layer_tau.par_chunks_mut(stride))
@@ -304,6 +319,18 @@ impl Sppm {
             .enumerate()
             .for_each(|(i, ((px, tau_l), ld_l))| {
                 let at = i * stride..i * stride + nl;
+                // A non-finite estimate (from extreme but valid input) is dropped and counted,
+                // like the path tracer's samples, rather than poisoning the pixel for good.
+                let finite = |v: &[Rgb]| v.iter().all(|c| c.is_finite());
+                let beta = vps[i].map_or(Rgb::ZERO, |v| v.beta);
+                if !(ld_iter[i].is_finite()
+                    && finite(&layer_ld_iter[at.clone()])
+                    && (beta * phi[i]).is_finite()
+                    && layer_phi[at.clone()].iter().all(|p| (beta * *p).is_finite()))
+                {
+                    invalid.fetch_add(1, Ordering::Relaxed);
+                    return;
+                }
                 px.ld += ld_iter[i];
                 for (l, v) in ld_l.iter_mut().zip(&layer_ld_iter[at.clone()]) {
                     *l += *v;
@@ -314,7 +341,6 @@ impl Sppm {
                 }
                 let n_new = px.n + gamma * mi as f32;
                 let r_new = px.radius * (n_new / (px.n + mi as f32)).sqrt();
-                let beta = vps[i].map_or(Rgb::ZERO, |v| v.beta);
                 let shrink = (r_new * r_new) / (px.radius * px.radius);
                 px.tau = (px.tau + beta * phi[i]) * shrink;
                 for (t, p) in tau_l.iter_mut().zip(&layer_phi[at]) {
@@ -323,6 +349,7 @@ impl Sppm {
                 px.n = n_new;
                 px.radius = r_new;
             });
+        self.invalid += invalid.into_inner();
     }
 
     fn estimate(&self, ld: impl Fn(usize) -> Rgb, tau: impl Fn(usize) -> Rgb) -> RgbImage {
