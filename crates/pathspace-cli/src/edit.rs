@@ -28,6 +28,7 @@ pub struct EditArgs {
 pub fn run(a: EditArgs) -> Result<()> {
     let scene = a.view.load()?;
     let size = a.view.size(&scene);
+    crate::view::check_memory(pathspace_render::Estimator::Sppm, size, 0)?;
     let edits = a
         .edits
         .clone()

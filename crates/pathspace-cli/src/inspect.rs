@@ -274,6 +274,7 @@ pub fn run(a: InspectArgs) -> Result<()> {
         })
         .transpose()?;
     let (width, height) = a.view.size(&scene);
+    crate::view::check_memory(pathspace_render::Estimator::Sppm, (width, height), 0)?;
     let path = PathSettings::from_mitsuba(
         scene.settings.integrator.max_depth,
         scene.settings.integrator.rr_depth,

@@ -4,7 +4,7 @@ use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use pathspace_edit::{FrameEdit, FrameEdits};
 use pathspace_render::{
-    Estimator, Layers, MAX_LAYERS, PathSettings, PerspectiveCamera, RenderScene, Session,
+    Estimator, Layers, MAX_LAYER_NAME, MAX_LAYERS, PathSettings, PerspectiveCamera, RenderScene, Session,
     SessionSettings, write_image,
 };
 use std::path::PathBuf;
@@ -23,7 +23,7 @@ pub struct RenderArgs {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub spp: Option<u32>,
     /// Longest path in segments, -1 = unlimited (default: the scene's integrator).
-    #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(i32).range(-1..))]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_max_depth)]
     pub max_depth: Option<i32>,
     /// Estimator: `pt` path tracing, `lt` light tracing (then --spp counts light paths per pixel).
     #[arg(long, value_enum, default_value_t = Integrator::Pt)]
@@ -39,8 +39,9 @@ pub struct RenderArgs {
     /// Light paths (light tracing) or photons (SPPM) per iteration (default: one per pixel).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub photons: Option<u64>,
-    /// SPPM initial radius in world units (default: two pixel footprints).
-    #[arg(long)]
+    /// SPPM initial radius in world units (default: two pixel footprints; from 1e-6 to 1
+    /// times the scene's bounding box diagonal).
+    #[arg(long, value_parser = parse_radius)]
     pub radius: Option<f32>,
     /// SPPM: estimate direct light by next-event estimation in the eye pass.
     #[arg(long)]
@@ -123,6 +124,12 @@ fn compile_layers(
         {
             bail!("--layer {name}: layer names use letters, digits, '_' and '-'");
         }
+        if name.len() > MAX_LAYER_NAME {
+            bail!(
+                "--layer: a layer name of {} characters is too long (at most {MAX_LAYER_NAME}, the OpenEXR channel name limit)",
+                name.len()
+            );
+        }
         if layer_names.contains(name) || name == "R" || name == "G" || name == "B" {
             bail!("--layer {name}: the name is already taken");
         }
@@ -138,14 +145,67 @@ fn compile_layers(
     ))
 }
 
-/// Parse a positive number of seconds.
+/// Longest `--time-limit`, in seconds (about 31 years).
+const MAX_TIME_LIMIT: f64 = 1e9;
+
+/// Parse a positive number of seconds, at most [`MAX_TIME_LIMIT`].
 fn parse_seconds(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) if v.is_finite() && v > 0.0 && v <= MAX_TIME_LIMIT => Ok(v),
         _ => Err(format!(
-            "expected a positive number of seconds, found '{s}'"
+            "expected a positive number of seconds up to {MAX_TIME_LIMIT:e}, found '{s}'"
         )),
     }
+}
+
+/// Parse `--max-depth`: -1 (unlimited) or a positive number of segments.
+fn parse_max_depth(s: &str) -> Result<i32, String> {
+    match s.parse::<i32>() {
+        Ok(v) if v == -1 || v > 0 => Ok(v),
+        _ => Err(format!(
+            "expected -1 (unlimited) or a positive number of segments, found '{s}'"
+        )),
+    }
+}
+
+/// Parse `--radius`: a positive finite length (the scene decides the range later).
+fn parse_radius(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("expected a positive finite length, found '{s}'")),
+    }
+}
+
+/// Refuse outputs that would overwrite an input (the scene, its meshes and textures, the edit
+/// document) or that cannot be written: each output folder must exist and take a new file.
+fn check_outputs(outputs: &[&std::path::Path], inputs: &[PathBuf]) -> Result<()> {
+    let inputs: Vec<PathBuf> = inputs.iter().filter_map(|p| p.canonicalize().ok()).collect();
+    for out in outputs {
+        if let Ok(c) = out.canonicalize()
+            && inputs.contains(&c)
+        {
+            bail!(
+                "{}: the output is an input of this render (it would be overwritten)",
+                out.display()
+            );
+        }
+        let dir = match out.parent().filter(|d| !d.as_os_str().is_empty()) {
+            Some(d) => d,
+            None => std::path::Path::new("."),
+        };
+        if !dir.is_dir() {
+            bail!("{}: the output folder does not exist", dir.display());
+        }
+        // Write a probe beside the output now rather than find out after rendering.
+        let probe = dir.join(format!(".pathspace-probe.{}.tmp", std::process::id()));
+        std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&probe)
+            .and_then(|_| std::fs::remove_file(&probe))
+            .with_context(|| format!("{}: the output folder is not writable", dir.display()))?;
+    }
+    Ok(())
 }
 
 /// Parse a frame range `A..B` (inclusive).
@@ -233,15 +293,23 @@ pub fn run(a: RenderArgs) -> Result<()> {
         bail!("{}: the output folder does not exist", dir.display());
     }
     let scene = a.view.load()?;
+    let frames = frames(&a)?;
+    let mut inputs = scene.files.clone();
+    inputs.extend(a.edits.clone());
+    let mut outputs: Vec<&std::path::Path> = frames.iter().map(|f| f.output.as_path()).collect();
+    outputs.extend(a.preview.as_deref());
+    check_outputs(&outputs, &inputs)?;
+    if let Some(p) = &a.preview
+        && frames.iter().any(|f| f.output == *p)
+    {
+        bail!("{}: --preview and -o name the same file", p.display());
+    }
     let film_settings = scene.settings.film;
     let (width, height) = a.view.size(&scene);
     let spp = a.spp.unwrap_or(scene.settings.spp);
     let max_depth = a.max_depth.unwrap_or(scene.settings.integrator.max_depth);
     let settings = PathSettings::from_mitsuba(max_depth, scene.settings.integrator.rr_depth);
 
-    if a.radius.is_some_and(|r| r.is_nan() || r <= 0.0) {
-        bail!("--radius must be positive");
-    }
     if let Some(p) = &a.preview
         && !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"))
     {
@@ -254,15 +322,24 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let t0 = Instant::now();
     let layers = compile_layers(&a.layers, &scene)?.map(Arc::new);
     let n_layers = layers.as_ref().map_or(0, |l| l.len());
-    let rscene = Arc::new(pool.install(|| RenderScene::new(scene)));
-    let build_s = t0.elapsed().as_secs_f64();
-    let camera = PerspectiveCamera::new(&rscene.scene.camera, width, height, 0.0);
-    let npix = width as u64 * height as u64;
     let estimator = match a.integrator {
         Integrator::Pt => Estimator::Path,
         Integrator::Lt => Estimator::Light,
         Integrator::Sppm => Estimator::Sppm,
     };
+    crate::view::check_memory(estimator, (width, height), n_layers)?;
+    let rscene = Arc::new(pool.install(|| RenderScene::new(scene)));
+    if let Some(r) = a.radius {
+        let (lo, hi) = pathspace_render::sppm_radius_range(&rscene);
+        if !(lo..=hi).contains(&r) {
+            bail!(
+                "--radius {r:e} is outside {lo:e} to {hi:e} for this scene (1e-6 to 1 times its bounding box diagonal)"
+            );
+        }
+    }
+    let build_s = t0.elapsed().as_secs_f64();
+    let camera = PerspectiveCamera::new(&rscene.scene.camera, width, height, 0.0);
+    let npix = width as u64 * height as u64;
     let iterations = a.iterations.unwrap_or(spp);
     let settings = SessionSettings {
         path: settings,
@@ -303,7 +380,6 @@ pub fn run(a: RenderArgs) -> Result<()> {
         check_edits(&frame, estimator, n_layers)?;
         Ok(Some(Arc::new(frame)))
     };
-    let frames = frames(&a)?;
     // Every frame's edits compile before anything renders.
     let mut edits = Vec::with_capacity(frames.len());
     let mut warnings = std::collections::BTreeSet::new();

@@ -5,6 +5,9 @@ use anyhow::{Context, Result};
 use pathspace_scene::Scene;
 use std::path::PathBuf;
 
+/// Most worker threads: more only add per-thread memory and scheduling on any machine.
+pub const MAX_THREADS: u32 = 256;
+
 /// Scene, view, seed and threads.
 #[derive(clap::Args, Debug)]
 pub struct ViewArgs {
@@ -19,9 +22,12 @@ pub struct ViewArgs {
     /// Seed of the random streams; the result is a pure function of scene, settings and seed.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    /// Worker threads (default: all cores; at most 256).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_THREADS as i64))]
     pub threads: Option<u32>,
+    /// Refuse mesh and texture files outside the scene file's folder ('../', absolute paths).
+    #[arg(long)]
+    pub confine: bool,
     /// Set a scene parameter, like Mitsuba's -D (repeatable): NAME=VALUE.
     #[arg(short = 'D', value_parser = crate::render::parse_param)]
     pub define: Vec<(String, String)>,
@@ -30,9 +36,13 @@ pub struct ViewArgs {
 impl ViewArgs {
     /// Load the scene with the `-D` parameters.
     pub fn load(&self) -> Result<Scene> {
-        Ok(pathspace_scene::io::load_mitsuba(
+        let options = pathspace_scene::io::LoadOptions {
+            confine: self.confine,
+        };
+        Ok(pathspace_scene::io::load_mitsuba_with(
             &self.scene,
             &self.define,
+            &options,
         )?)
     }
 
@@ -52,4 +62,23 @@ impl ViewArgs {
             .build()
             .context("cannot start worker threads")
     }
+}
+
+/// Refuse an image of `width` × `height` with `layers` extra layers whose estimated memory
+/// exceeds [`pathspace_render::MAX_RENDER_BYTES`], before any work.
+pub fn check_memory(
+    estimator: pathspace_render::Estimator,
+    (width, height): (u32, u32),
+    layers: usize,
+) -> Result<()> {
+    let bytes = pathspace_render::render_bytes(estimator, width, height, layers);
+    let limit = pathspace_render::MAX_RENDER_BYTES;
+    if bytes > limit {
+        anyhow::bail!(
+            "--width {width} --height {height} with {layers} layers needs about {:.1} GiB (limit {} GiB): render smaller or with fewer --layer",
+            bytes as f64 / (1u64 << 30) as f64,
+            limit >> 30
+        );
+    }
+    Ok(())
 }

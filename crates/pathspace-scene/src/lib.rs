@@ -47,6 +47,8 @@ pub struct Scene {
     pub camera: Camera,
     /// Film, sampler and integrator settings from the file.
     pub settings: RenderSettings,
+    /// The files read to build it: the scene file, then meshes and textures as referenced.
+    pub files: Vec<std::path::PathBuf>,
 }
 
 impl Scene {

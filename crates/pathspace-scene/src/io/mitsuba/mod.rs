@@ -38,6 +38,8 @@ pub struct Ctx<'a, 'input> {
     doc: &'a Document<'input>,
     params: HashMap<String, String>,
     confine: bool,
+    /// Every file name resolved so far.
+    files: std::cell::RefCell<Vec<PathBuf>>,
 }
 
 /// How a scene file is read.
@@ -128,6 +130,7 @@ impl<'a, 'input> Ctx<'a, 'input> {
                 ),
             ));
         }
+        self.files.borrow_mut().push(path.clone());
         Ok(path)
     }
 
@@ -204,6 +207,7 @@ pub fn load_mitsuba_str_with(
         doc: &doc,
         params: HashMap::new(),
         confine: options.confine,
+        files: std::cell::RefCell::new(vec![path.to_path_buf()]),
     };
     check_nesting(&ctx)?;
     let root = doc.root_element();
@@ -228,7 +232,9 @@ pub fn load_mitsuba_str_with(
     for (k, v) in params {
         ctx.params.insert(k.clone(), v.clone());
     }
-    elements::SceneBuilder::new(&ctx).build(root)
+    let mut scene = elements::SceneBuilder::new(&ctx).build(root)?;
+    scene.files = ctx.files.take();
+    Ok(scene)
 }
 
 /// Refuse documents nested deeper than [`MAX_NESTING`] elements (the loader recurses through
