@@ -156,14 +156,11 @@ fn generated_cases(dir: &Path) -> Vec<Case> {
 }
 
 /// Every value of every channel of an EXR is finite and ≥ 0.
-fn assert_clean_exr(name: &str, path: &Path) {
-    let img = pathspace_render::read_exr(path, None).unwrap_or_else(|e| panic!("{name}: {e}"));
-    for p in &img.pixels {
-        assert!(
-            p.is_finite() && p.min_element() >= 0.0,
-            "{name}: pixel {p} in {}",
-            path.display()
-        );
+fn check_clean_exr(name: &str, path: &Path) -> Result<(), String> {
+    let img = pathspace_render::read_exr(path, None).map_err(|e| format!("{name}: {e}"))?;
+    match img.pixels.iter().find(|p| !(p.is_finite() && p.min_element() >= 0.0)) {
+        Some(p) => Err(format!("{name}: pixel {p} in {}", path.display())),
+        None => Ok(()),
     }
 }
 
@@ -216,7 +213,7 @@ fn run_case(case: &Case, out_dir: &Path) -> Result<(), String> {
             return Err(format!("{name}: valid input made non-finite samples: {err}"));
         }
         if out.exists() {
-            assert_clean_exr(name, &out);
+            check_clean_exr(name, &out)?;
         }
     } else {
         if err.lines().filter(|l| l.starts_with("error")).count() != 1 {
