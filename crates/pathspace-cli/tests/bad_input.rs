@@ -260,3 +260,43 @@ fn every_bad_input_ends_in_its_error_and_no_case_panics_or_leaves_files() {
     std::fs::remove_dir_all(&out_dir).unwrap();
     std::fs::remove_dir_all(&gen_dir).unwrap();
 }
+
+#[test]
+fn signals_after_the_time_limit_and_during_the_write_keep_the_image() {
+    // Whenever they land (rendering, after --time-limit stopped it, during the write), SIGINT,
+    // SIGTERM and SIGHUP let the image so far be written whole: the assertions hold for any
+    // timing.
+    let dir = temp_dir("signals");
+    for (k, signal) in ["INT", "TERM", "HUP"].iter().enumerate() {
+        let out = dir.join(format!("out{k}.exr"));
+        let mut child = Command::new(env!("CARGO_BIN_EXE_pathspace"))
+            .arg("render")
+            .arg(folder().join("base.xml"))
+            .args(["--width", "512", "--height", "512", "--spp", "100000"])
+            .args(["--time-limit", "0.3", "--layer", "a=lpe:C.*L", "-o"])
+            .arg(&out)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(250));
+        while child.try_wait().unwrap().is_none() {
+            let _ = Command::new("kill")
+                .args([&format!("-{signal}"), &child.id().to_string()])
+                .status();
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            matches!(o.status.code(), Some(0 | 1)),
+            "SIG{signal}: {:?} {err}",
+            o.status
+        );
+        assert!(!err.contains("panicked"), "SIG{signal}: {err}");
+        let img = pathspace_render::read_exr(&out, Some("a"))
+            .unwrap_or_else(|e| panic!("SIG{signal}: {e}: {err}"));
+        assert_eq!((img.width, img.height), (512, 512));
+        assert!(temp_files(&dir).is_empty(), "SIG{signal}: {:?}", temp_files(&dir));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

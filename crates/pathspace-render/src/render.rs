@@ -172,9 +172,14 @@ pub fn splat_light_paths(
                         job.layers,
                         job.edits.as_ref(),
                         &mut |p, v, layers| {
-                            if v.is_finite() && layers[..nl].iter().all(|l| l.is_finite()) {
-                                let (x, y) = ((p.x as u32).min(w - 1), (p.y as u32).min(h - 1));
-                                let base = (y * w + x) as usize * channels;
+                            let (x, y) = ((p.x as u32).min(w - 1), (p.y as u32).min(h - 1));
+                            let base = (y * w + x) as usize * channels;
+                            // Drop a splat that is, or would make its pixel's sums, non-finite.
+                            let sums = &buf[base..base + 1 + nl];
+                            if (sums[0] + v).is_finite()
+                                && (sums[1..].iter().zip(&layers[..nl]))
+                                    .all(|(s, l)| (*s + *l).is_finite())
+                            {
                                 buf[base] += v;
                                 for (j, l) in layers[..nl].iter().enumerate() {
                                     buf[base + 1 + j] += *l;
@@ -192,14 +197,19 @@ pub fn splat_light_paths(
             (buf, traced, invalid)
         })
         .collect();
+    let mut overflowed = 0;
     for (buf, ..) in &chunks {
         for (s, v) in sums.iter_mut().zip(buf) {
-            *s += *v;
+            if (*s + *v).is_finite() {
+                *s += *v;
+            } else {
+                overflowed += 1;
+            }
         }
     }
     SplatStats {
         traced: chunks.iter().map(|c| c.1).sum(),
-        invalid: chunks.iter().map(|c| c.2).sum(),
+        invalid: chunks.iter().map(|c| c.2).sum::<u64>() + overflowed,
     }
 }
 
@@ -208,7 +218,7 @@ pub fn splat_light_paths(
 pub struct SplatStats {
     /// Light paths traced.
     pub traced: u64,
-    /// Camera connections dropped as NaN or infinite.
+    /// Camera connections (or merged pixel sums) dropped as NaN or infinite.
     pub invalid: u64,
 }
 

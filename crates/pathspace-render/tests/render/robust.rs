@@ -66,3 +66,42 @@ fn non_finite_samples_are_dropped_counted_and_never_reach_the_image() {
         "mean {mean}"
     );
 }
+
+#[test]
+fn light_tracing_and_sppm_drop_and_count_non_finite_contributions() {
+    use pathspace_render::{Estimator, Session, SessionSettings};
+    use pathspace_scene::LightKind;
+    // A light far beyond the loader's limit (built here, past the loader): every photon's
+    // power overflows. The estimators must drop what overflows, count it, and keep the image
+    // finite.
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-box.xml");
+    let mut s = pathspace_scene::io::load_mitsuba(&file, &[]).unwrap();
+    for light in &mut s.lights {
+        if let LightKind::Area { radiance, .. } = &mut light.kind {
+            *radiance = Rgb::splat(3e38);
+        }
+    }
+    for shape in &mut s.shapes {
+        if shape.emission.is_some() {
+            shape.emission = Some(Rgb::splat(3e38));
+        }
+    }
+    let scene = std::sync::Arc::new(RenderScene::new(s));
+    for estimator in [Estimator::Light, Estimator::Sppm] {
+        let camera = PerspectiveCamera::new(&scene.scene.camera, 16, 16, 0.0);
+        let settings = SessionSettings {
+            photons: 2048,
+            ..SessionSettings::new(estimator)
+        };
+        let mut session = Session::new(scene.clone(), camera, None, settings);
+        for _ in 0..2 {
+            session.iterate();
+        }
+        let img = session.image();
+        assert!(
+            img.pixels.iter().all(|p| p.is_finite()),
+            "{estimator:?}: a non-finite pixel"
+        );
+        assert!(session.stats().invalid > 0, "{estimator:?}: nothing counted");
+    }
+}

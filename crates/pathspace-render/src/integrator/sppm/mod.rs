@@ -319,32 +319,36 @@ impl Sppm {
             .enumerate()
             .for_each(|(i, ((px, tau_l), ld_l))| {
                 let at = i * stride..i * stride + nl;
-                // A non-finite estimate (from extreme but valid input) is dropped and counted,
-                // like the path tracer's samples, rather than poisoning the pixel for good.
-                let finite = |v: &[Rgb]| v.iter().all(|c| c.is_finite());
+                // A pixel's iteration whose sums would become non-finite (from extreme input)
+                // is dropped and counted, like the path tracer's samples, rather than
+                // poisoning the pixel for good.
                 let beta = vps[i].map_or(Rgb::ZERO, |v| v.beta);
-                if !(ld_iter[i].is_finite()
-                    && finite(&layer_ld_iter[at.clone()])
-                    && (beta * phi[i]).is_finite()
-                    && layer_phi[at.clone()].iter().all(|p| (beta * *p).is_finite()))
-                {
+                let lds = &layer_ld_iter[at.clone()];
+                let (mi, n) = (m[i], px.n);
+                let n_new = n + gamma * mi as f32;
+                let r_new = px.radius * (n_new / (n + mi as f32)).sqrt();
+                let shrink = (r_new * r_new) / (px.radius * px.radius);
+                let tau = |t: Rgb, p: Rgb| (t + beta * p) * shrink;
+                let ok = (px.ld + ld_iter[i]).is_finite()
+                    && ld_l.iter().zip(lds).all(|(l, v)| (*l + *v).is_finite())
+                    && (mi == 0
+                        || tau(px.tau, phi[i]).is_finite()
+                            && (tau_l.iter().zip(&layer_phi[at.clone()]))
+                                .all(|(t, p)| tau(*t, *p).is_finite()));
+                if !ok {
                     invalid.fetch_add(1, Ordering::Relaxed);
                     return;
                 }
                 px.ld += ld_iter[i];
-                for (l, v) in ld_l.iter_mut().zip(&layer_ld_iter[at.clone()]) {
+                for (l, v) in ld_l.iter_mut().zip(lds) {
                     *l += *v;
                 }
-                let mi = m[i];
                 if mi == 0 {
                     return;
                 }
-                let n_new = px.n + gamma * mi as f32;
-                let r_new = px.radius * (n_new / (px.n + mi as f32)).sqrt();
-                let shrink = (r_new * r_new) / (px.radius * px.radius);
-                px.tau = (px.tau + beta * phi[i]) * shrink;
+                px.tau = tau(px.tau, phi[i]);
                 for (t, p) in tau_l.iter_mut().zip(&layer_phi[at]) {
-                    *t = (*t + beta * *p) * shrink;
+                    *t = tau(*t, *p);
                 }
                 px.n = n_new;
                 px.radius = r_new;
