@@ -9,21 +9,42 @@ use pathspace_math::Vec3;
 use pathspace_paths::Names;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     // The objects of the bundled scenes and of the bad-input suite's scene, so that their
     // documents (the seeds) read.
     let objects = [
-        "floor", "ceiling", "back_wall", "left_wall", "right_wall", "mirror", "glass_sphere",
-        "glass_bunny", "key_spot", "fill_light", "red_wall", "green_wall", "short_box",
-        "tall_box", "light", "ball", "lamp",
+        "floor",
+        "ceiling",
+        "back_wall",
+        "left_wall",
+        "right_wall",
+        "mirror",
+        "glass_sphere",
+        "glass_bunny",
+        "key_spot",
+        "fill_light",
+        "red_wall",
+        "green_wall",
+        "short_box",
+        "tall_box",
+        "light",
+        "ball",
+        "lamp",
     ];
     let names = Names::new(objects.iter().map(|s| s.to_string()).collect(), vec![])
         .with_any_regions()
         .with_light_classes(vec![9, 14, 16], vec![]);
     let lights = [8, 9, 14, 16];
-    let Ok(doc) = EditDocument::parse(text, &names, &lights) else { return };
+    let Ok(doc) = EditDocument::parse(text, &names, &lights) else {
+        return;
+    };
     let origin = |name: &str| {
-        let i = objects.iter().position(|o| *o == name).or_else(|| name.parse().ok())?;
+        let i = objects
+            .iter()
+            .position(|o| *o == name)
+            .or_else(|| name.parse().ok())?;
         (i < objects.len()).then(|| Vec3::new(i as f32 * 0.1, 0.5, -0.2))
     };
     for t in [0.0, 0.5, 1e9] {

@@ -4,8 +4,8 @@ use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use pathspace_edit::{FrameEdit, FrameEdits};
 use pathspace_render::{
-    Estimator, Layers, MAX_LAYER_NAME, MAX_LAYERS, PathSettings, PerspectiveCamera, RenderScene, Session,
-    SessionSettings, write_image,
+    Estimator, Layers, MAX_LAYER_NAME, MAX_LAYERS, PathSettings, PerspectiveCamera, RenderScene,
+    Session, SessionSettings, write_image,
 };
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -179,7 +179,10 @@ fn parse_radius(s: &str) -> Result<f32, String> {
 /// Refuse outputs that would overwrite an input (the scene, its meshes and textures, the edit
 /// document) or that cannot be written: each output folder must exist and take a new file.
 fn check_outputs(outputs: &[&std::path::Path], inputs: &[PathBuf]) -> Result<()> {
-    let inputs: Vec<PathBuf> = inputs.iter().filter_map(|p| p.canonicalize().ok()).collect();
+    let inputs: Vec<PathBuf> = inputs
+        .iter()
+        .filter_map(|p| p.canonicalize().ok())
+        .collect();
     for out in outputs {
         if let Ok(c) = out.canonicalize()
             && inputs.contains(&c)

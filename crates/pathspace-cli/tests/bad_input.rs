@@ -65,7 +65,9 @@ fn parse_case(name: String, line: &str, dir: &Path) -> Case {
         .collect();
     Case {
         name,
-        exit: exit.parse().unwrap_or_else(|_| panic!("{line:?}: bad exit code")),
+        exit: exit
+            .parse()
+            .unwrap_or_else(|_| panic!("{line:?}: bad exit code")),
         args,
         error: error.to_string(),
     }
@@ -130,7 +132,14 @@ fn generated_cases(dir: &Path) -> Vec<Case> {
     );
     std::fs::write(dir.join("deep-unknown.xml"), generic).unwrap();
     // A texture the scene reads, an edit document, and the scene: none may be an output.
-    image::save_buffer(dir.join("input.png"), &[200; 12], 2, 2, image::ColorType::Rgb8).unwrap();
+    image::save_buffer(
+        dir.join("input.png"),
+        &[200; 12],
+        2,
+        2,
+        image::ColorType::Rgb8,
+    )
+    .unwrap();
     let textured = base.replace(
         r#"<bsdf type="diffuse" id="white"><rgb name="reflectance" value="0.7"/></bsdf>"#,
         r#"<bsdf type="diffuse" id="white"><texture type="bitmap" name="reflectance"><string name="filename" value="input.png"/></texture></bsdf>"#,
@@ -158,7 +167,11 @@ fn generated_cases(dir: &Path) -> Vec<Case> {
 /// Every value of every channel of an EXR is finite and ≥ 0.
 fn check_clean_exr(name: &str, path: &Path) -> Result<(), String> {
     let img = pathspace_render::read_exr(path, None).map_err(|e| format!("{name}: {e}"))?;
-    match img.pixels.iter().find(|p| !(p.is_finite() && p.min_element() >= 0.0)) {
+    match img
+        .pixels
+        .iter()
+        .find(|p| !(p.is_finite() && p.min_element() >= 0.0))
+    {
         Some(p) => Err(format!("{name}: pixel {p} in {}", path.display())),
         None => Ok(()),
     }
@@ -210,7 +223,9 @@ fn run_case(case: &Case, out_dir: &Path) -> Result<(), String> {
     }
     if case.exit == 0 {
         if err.contains("invalid samples dropped") {
-            return Err(format!("{name}: valid input made non-finite samples: {err}"));
+            return Err(format!(
+                "{name}: valid input made non-finite samples: {err}"
+            ));
         }
         if out.exists() {
             check_clean_exr(name, &out)?;
@@ -296,7 +311,11 @@ fn signals_after_the_time_limit_and_during_the_write_keep_the_image() {
         let img = pathspace_render::read_exr(&out, Some("a"))
             .unwrap_or_else(|e| panic!("SIG{signal}: {e}: {err}"));
         assert_eq!((img.width, img.height), (512, 512));
-        assert!(temp_files(&dir).is_empty(), "SIG{signal}: {:?}", temp_files(&dir));
+        assert!(
+            temp_files(&dir).is_empty(),
+            "SIG{signal}: {:?}",
+            temp_files(&dir)
+        );
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

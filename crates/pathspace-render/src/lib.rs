@@ -27,8 +27,8 @@ pub use integrator::sppm::{PathRecords, Record, RecordBlock, Sppm, SppmSettings,
 pub use integrator::{PathSettings, PixelIntegrator};
 pub use layers::{Layers, MAX_LAYER_NAME, MAX_LAYERS};
 pub use render::{
-    LightJob, RenderJob, RenderStats, light_images, render_film, render_light_paths,
-    SplatStats, splat_light_paths,
+    LightJob, RenderJob, RenderStats, SplatStats, light_images, render_film, render_light_paths,
+    splat_light_paths,
 };
 pub use scene::RenderScene;
 pub use session::{

@@ -154,7 +154,11 @@ pub fn render_bytes(estimator: Estimator, width: u32, height: u32, layers: usize
 pub fn sppm_radius_range(scene: &RenderScene) -> (f32, f32) {
     let b = scene.scene.bounds();
     let diag = (b.max - b.min).length();
-    let diag = if diag.is_finite() && diag > 0.0 { diag } else { 1.0 };
+    let diag = if diag.is_finite() && diag > 0.0 {
+        diag
+    } else {
+        1.0
+    };
     ((diag * 1e-6).max(1e-15), diag)
 }
 

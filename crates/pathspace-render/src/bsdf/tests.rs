@@ -659,6 +659,12 @@ fn nested_twosided_scatters_like_one_twosided() {
         Vec3::new(-0.2, 0.1, -0.9).normalize(),
     );
     assert_eq!(a.lobes(), b.lobes());
-    assert_eq!(a.eval(wo, wi, Mode::Radiance), b.eval(wo, wi, Mode::Radiance));
-    assert!(b.eval(wo, wi, Mode::Radiance).x > 0.0, "the back side scatters");
+    assert_eq!(
+        a.eval(wo, wi, Mode::Radiance),
+        b.eval(wo, wi, Mode::Radiance)
+    );
+    assert!(
+        b.eval(wo, wi, Mode::Radiance).x > 0.0,
+        "the back side scatters"
+    );
 }

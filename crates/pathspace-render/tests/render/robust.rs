@@ -74,7 +74,8 @@ fn light_tracing_and_sppm_drop_and_count_non_finite_contributions() {
     // A light far beyond the loader's limit (built here, past the loader): every photon's
     // power overflows. The estimators must drop what overflows, count it, and keep the image
     // finite.
-    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-box.xml");
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-box.xml");
     let mut s = pathspace_scene::io::load_mitsuba(&file, &[]).unwrap();
     for light in &mut s.lights {
         if let LightKind::Area { radiance, .. } = &mut light.kind {
@@ -102,6 +103,9 @@ fn light_tracing_and_sppm_drop_and_count_non_finite_contributions() {
             img.pixels.iter().all(|p| p.is_finite()),
             "{estimator:?}: a non-finite pixel"
         );
-        assert!(session.stats().invalid > 0, "{estimator:?}: nothing counted");
+        assert!(
+            session.stats().invalid > 0,
+            "{estimator:?}: nothing counted"
+        );
     }
 }

@@ -418,7 +418,9 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
             "rectangle" => mesh_shape(TriangleMesh::rectangle(), false)?,
             "cube" => mesh_shape(TriangleMesh::cube(), true)?,
             "sphere" => {
-                let c = props.vec3_in_range(self.ctx, "center")?.unwrap_or(Vec3::ZERO);
+                let c = props
+                    .vec3_in_range(self.ctx, "center")?
+                    .unwrap_or(Vec3::ZERO);
                 let r = props.float_where(
                     self.ctx,
                     "radius",

@@ -192,10 +192,7 @@ impl<'a, 'input> Props<'a, 'input> {
     /// "'name' must be ..., found ..." at the property's node (else at the element).
     fn out_of_range(&self, ctx: &Ctx, name: &str, found: &str, expected: &str) -> SceneError {
         let node = (self.entries.iter().find(|e| e.0 == name)).map_or(self.owner, |e| e.1);
-        ctx.invalid(
-            node,
-            format!("'{name}' must be {expected}, found {found}"),
-        )
+        ctx.invalid(node, format!("'{name}' must be {expected}, found {found}"))
     }
 
     /// An integer.

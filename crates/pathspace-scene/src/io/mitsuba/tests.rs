@@ -198,8 +198,14 @@ fn deep_nesting_is_an_error_not_a_stack_overflow() {
 #[test]
 fn non_finite_and_out_of_range_numbers_are_errors_with_their_position() {
     let cases = [
-        (r#"<float name="fov" value="nan"/>"#, "expected a finite number"),
-        (r#"<float name="fov" value="1e39"/>"#, "expected a finite number"),
+        (
+            r#"<float name="fov" value="nan"/>"#,
+            "expected a finite number",
+        ),
+        (
+            r#"<float name="fov" value="1e39"/>"#,
+            "expected a finite number",
+        ),
         (
             r#"<transform name="to_world"><translate x="inf"/></transform>"#,
             "expected a finite number for 'x'",
@@ -212,7 +218,10 @@ fn non_finite_and_out_of_range_numbers_are_errors_with_their_position() {
             r#"<transform name="to_world"><matrix value="1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 nan"/></transform>"#,
             "16 (or 9) numbers",
         ),
-        (r#"<float name="near_clip" value="0"/>"#, "'near_clip' must be a positive distance"),
+        (
+            r#"<float name="near_clip" value="0"/>"#,
+            "'near_clip' must be a positive distance",
+        ),
         (
             r#"<float name="near_clip" value="2"/><float name="far_clip" value="1"/>"#,
             "'far_clip' must be a distance beyond near_clip",
@@ -285,7 +294,11 @@ fn non_finite_and_out_of_range_numbers_are_errors_with_their_position() {
 fn confined_loading_refuses_files_outside_the_scene_folder() {
     let dir = std::env::temp_dir().join(format!("pathspace-confine-{}", std::process::id()));
     std::fs::create_dir_all(dir.join("scene")).unwrap();
-    std::fs::write(dir.join("outside.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    std::fs::write(
+        dir.join("outside.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
     std::fs::copy(dir.join("outside.obj"), dir.join("scene/inside.obj")).unwrap();
     let xml = |file: &str| {
         format!(
