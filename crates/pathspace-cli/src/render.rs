@@ -100,6 +100,8 @@ pub enum Integrator {
     Lt,
     /// Stochastic progressive photon mapping.
     Sppm,
+    /// Bidirectional path tracing (renders caustics of small and point lights).
+    Bdpt,
 }
 
 /// Compile `--layer` arguments against the scene's names.
@@ -262,6 +264,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
         Integrator::Pt => Estimator::Path,
         Integrator::Lt => Estimator::Light,
         Integrator::Sppm => Estimator::Sppm,
+        Integrator::Bdpt => Estimator::Bdpt,
     };
     let iterations = a.iterations.unwrap_or(spp);
     let settings = SessionSettings {
@@ -467,7 +470,7 @@ fn render_frame(
     let (width, height) = (camera.width(), camera.height());
     // Work per iteration, in the units the progress bar counts.
     let per_iteration = match estimator {
-        Estimator::Path => width as u64 * height as u64,
+        Estimator::Path | Estimator::Bdpt => width as u64 * height as u64,
         Estimator::Light | Estimator::Sppm => session.settings().photons,
     };
     let bar = if a.quiet {
@@ -521,7 +524,7 @@ fn render_frame(
     write_image(output, &image, &named).with_context(|| "cannot write the image".to_string())?;
     let per_pixel = session.per_pixel();
     let unit = match estimator {
-        Estimator::Path => "samples",
+        Estimator::Path | Estimator::Bdpt => "samples",
         Estimator::Light => "light paths",
         Estimator::Sppm => "photons",
     };
@@ -540,7 +543,7 @@ fn render_frame(
         height,
         per_pixel,
         match estimator {
-            Estimator::Path => "samples per pixel",
+            Estimator::Path | Estimator::Bdpt => "samples per pixel",
             Estimator::Light => "light paths per pixel",
             Estimator::Sppm => "iterations",
         },

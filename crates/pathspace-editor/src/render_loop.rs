@@ -37,6 +37,7 @@ impl Preview {
                 Estimator::Path => "pt",
                 Estimator::Light => "lt",
                 Estimator::Sppm => "sppm",
+                Estimator::Bdpt => "bdpt",
             },
             "exposure": self.exposure,
             "tonemap": self.tonemap.keyword(),

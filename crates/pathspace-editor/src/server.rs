@@ -398,7 +398,12 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Value>, String> {
                     Some("sppm") => Estimator::Sppm,
                     Some("pt") => Estimator::Path,
                     Some("lt") => Estimator::Light,
-                    _ => return Err("settings: 'integrator' is \"sppm\", \"pt\" or \"lt\"".into()),
+                    Some("bdpt") => Estimator::Bdpt,
+                    _ => {
+                        return Err(
+                            "settings: 'integrator' is \"sppm\", \"pt\", \"lt\" or \"bdpt\"".into(),
+                        );
+                    }
                 };
             }
             if let Some(e) = msg.get("exposure") {

@@ -100,6 +100,23 @@ impl PerspectiveCamera {
         })
     }
 
+    /// Solid-angle density with which [`Self::generate_ray`] at a uniform raster position over
+    /// the whole image samples world direction `w` (pbrt-v4 `PerspectiveCamera::PDF_We`):
+    /// 1 / (A cos³θ) inside the image, 0 outside. BDPT's MIS weights use it.
+    #[inline]
+    pub fn pdf_dir(&self, w: Vec3) -> f32 {
+        let v = self.to_world.inv.transform_vector3(w).normalize();
+        if v.z <= 0.0 {
+            return 0.0;
+        }
+        let (x, y) = (v.x / v.z, v.y / v.z);
+        if x.abs() > self.tan_half.0 || y.abs() > self.tan_half.1 {
+            return 0.0;
+        }
+        let area = 4.0 * self.tan_half.0 * self.tan_half.1;
+        1.0 / (area * v.z * v.z * v.z)
+    }
+
     /// Ray through continuous raster position `p` (pixels, origin at the top-left corner).
     #[inline]
     pub fn generate_ray(&self, p: Vec2) -> Ray {

@@ -6,6 +6,7 @@
 //! | `pt` | light from a point, spot or directional light that meets a specular vertex first (`L_delta S X* E`: caustics of delta lights, their reflections in mirrors) |
 //! | `lt` | light reaching the camera through a specular vertex (`X* S E`: mirrors, glass seen directly) and environment light seen directly (`L_env E`) |
 //! | `sppm` | eye-side retargets behind a diffuse or glossy vertex (its eye pass stops at the first one) |
+//! | `bdpt` | light from a point, spot or directional light that meets a specular vertex first *and* reaches the camera through a specular vertex (`L_delta S X* S E`: a delta light's caustic seen in a mirror) |
 //!
 //! The tests are automaton queries: an edit's filter reaches unreachable transport when, after
 //! the tokens that make a path unreachable, the filter can still match. Only retargets are
@@ -77,6 +78,9 @@ pub fn unreachable_edits(
                 "light seen through a specular surface or an environment seen directly; use pt or sppm"
             }
             Estimator::Sppm => "an eye-side retarget behind a diffuse or glossy surface; use pt",
+            Estimator::Bdpt => {
+                "light from a point, spot or directional light meeting a specular surface first and seen through a specular surface; use sppm"
+            }
         },
     );
     match estimator {
@@ -96,6 +100,18 @@ pub fn unreachable_edits(
                 let light = Token::new(Kind::L, Event::None, l);
                 let st = state_after(Direction::FromEye, &[eye, light]);
                 mask |= f.matched(Direction::FromEye, st);
+            }
+        }
+        Estimator::Bdpt => {
+            let mut from_eye = 0u64;
+            for t in specular_tokens() {
+                from_eye |= alive_after(Direction::FromEye, &[eye, t]);
+            }
+            for l in lights_where(true) {
+                let light = Token::new(Kind::L, Event::None, l);
+                for t in specular_tokens() {
+                    mask |= alive_after(Direction::FromLight, &[light, t]) & from_eye;
+                }
             }
         }
         Estimator::Sppm => {
@@ -118,16 +134,17 @@ pub fn unreachable_edits(
     // Retargets are what make estimators disagree beyond their own coverage: the light tracer
     // beside the path tracer renders moved paths it could not render unmoved (an animation
     // pops), while the light of a colour edit is simply absent where the estimator has none.
-    let side = match estimator {
-        Estimator::Path | Estimator::Light => Side::Light,
-        Estimator::Sppm => Side::Eye,
+    let sides: &[Side] = match estimator {
+        Estimator::Path | Estimator::Light => &[Side::Light],
+        Estimator::Sppm => &[Side::Eye],
+        Estimator::Bdpt => &[Side::Light, Side::Eye],
     };
     edits
         .edits
         .iter()
         .enumerate()
         .filter(|(i, (_, e))| {
-            mask >> i & 1 == 1 && matches!(e, FrameEdit::Retarget { side: s, .. } if *s == side)
+            mask >> i & 1 == 1 && matches!(e, FrameEdit::Retarget { side: s, .. } if sides.contains(s))
         })
         .map(|(_, (name, _))| {
             format!(
@@ -136,6 +153,7 @@ pub fn unreachable_edits(
                     Estimator::Path => "pt",
                     Estimator::Light => "lt",
                     Estimator::Sppm => "sppm",
+                    Estimator::Bdpt => "bdpt",
                 }
             )
         })

@@ -73,6 +73,10 @@ pub struct Film {
     pub height: u32,
     /// The tiles, in row-major tile order.
     pub tiles: Vec<Tile>,
+    /// Splat sums per pixel (beauty, then each layer), for estimators whose samples also land
+    /// on other pixels (BDPT's light-tracing strategies); empty otherwise. A splat of value v,
+    /// times the pixel count over the number of samples taken, estimates a box-filtered pixel.
+    pub splats: Vec<Rgb>,
     /// Values per pixel: 1 (beauty) + number of layers.
     pub channels: usize,
 }
@@ -108,7 +112,19 @@ impl Film {
             height,
             tiles,
             channels,
+            splats: vec![],
         }
+    }
+
+    /// This film with splat sums (see [`Film::splats`]).
+    pub fn with_splats(mut self) -> Self {
+        self.splats = vec![Rgb::ZERO; (self.width * self.height) as usize * self.channels];
+        self
+    }
+
+    /// Pixel samples taken over the whole image.
+    pub fn samples(&self) -> u64 {
+        self.tiles.iter().map(|t| (t.w * t.h) as u64 * t.spp as u64).sum()
     }
 
     /// Fewest samples any pixel has.
@@ -135,6 +151,13 @@ impl Film {
                     let i = (y * t.w + x) as usize * self.channels + c;
                     img.pixels[((t.y0 + y) * self.width + t.x0 + x) as usize] = t.sum[i] * inv;
                 }
+            }
+        }
+        let samples = self.samples();
+        if !self.splats.is_empty() && samples > 0 {
+            let scale = img.pixels.len() as f32 / samples as f32;
+            for (p, out) in img.pixels.iter_mut().enumerate() {
+                *out += self.splats[p * self.channels + c] * scale;
             }
         }
         img

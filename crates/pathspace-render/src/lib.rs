@@ -21,6 +21,7 @@ pub mod session;
 pub use camera::PerspectiveCamera;
 pub use film::{Film, PixelFilter};
 pub use image_io::{RgbImage, read_exr, write_image};
+pub use integrator::bdpt::{Bdpt, Strategies};
 pub use integrator::light::LightTracer;
 pub use integrator::path::PathTracer;
 pub use integrator::sppm::{PathRecords, Record, RecordBlock, Sppm, SppmSettings, SppmTimings};

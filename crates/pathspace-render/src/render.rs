@@ -9,6 +9,7 @@ use crate::image_io::RgbImage;
 use crate::integrator::PixelIntegrator;
 use crate::layers::MAX_LAYERS;
 use crate::scene::RenderScene;
+use crate::layers::LayerValues;
 use pathspace_math::{Pcg32, Rgb, Vec2};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -46,10 +47,30 @@ pub struct RenderJob<'a> {
     pub layers: Option<&'a crate::layers::Layers>,
 }
 
-/// Render one tile's samples `[tile.spp, tile.spp + n)`; returns the count of invalid samples.
-fn render_tile(job: &RenderJob, tile: &mut Tile, n: u32, width: u32, channels: usize) -> u64 {
+/// Splats of one tile's pass: film positions and their values (beauty, then each layer),
+/// applied to the film in tile order once the pass is done, so the image does not depend on
+/// the thread count.
+#[derive(Default)]
+struct TileSplats {
+    pixels: Vec<u32>,
+    values: Vec<Rgb>,
+}
+
+/// Render one tile's samples `[tile.spp, tile.spp + n)`; returns the count of invalid samples
+/// and, for splatting estimators, the tile's splats.
+fn render_tile(
+    job: &RenderJob,
+    tile: &mut Tile,
+    n: u32,
+    (width, height): (u32, u32),
+    channels: usize,
+) -> (u64, TileSplats) {
     let mut invalid = 0;
     let nl = channels - 1;
+    let splatting = job.integrator.splats();
+    let mut splats = TileSplats::default();
+    // One sample's splats, kept only if the whole sample is finite.
+    let mut pending = TileSplats::default();
     for y in 0..tile.h {
         for x in 0..tile.w {
             let (px, py) = (tile.x0 + x, tile.y0 + y);
@@ -59,14 +80,31 @@ fn render_tile(job: &RenderJob, tile: &mut Tile, n: u32, width: u32, channels: u
                 let mut rng = Pcg32::for_sample(job.seed, key, s as u64);
                 let p = Vec2::new(px as f32, py as f32) + job.filter.offset(rng.next_2d());
                 let mut out = [Rgb::ZERO; MAX_LAYERS];
-                let v = job
-                    .integrator
-                    .sample(job.scene, job.camera, p, &mut rng, job.layers, &mut out);
-                if v.is_finite() && out[..nl].iter().all(|l| l.is_finite()) {
+                pending.pixels.clear();
+                pending.values.clear();
+                let mut finite = true;
+                let v = if splatting {
+                    let mut splat = |r: Vec2, v: Rgb, l: &LayerValues| {
+                        finite &= v.is_finite() && l[..nl].iter().all(|l| l.is_finite());
+                        let (sx, sy) = ((r.x as u32).min(width - 1), (r.y as u32).min(height - 1));
+                        pending.pixels.push(sy * width + sx);
+                        pending.values.push(v);
+                        pending.values.extend_from_slice(&l[..nl]);
+                    };
+                    job.integrator.sample_splatting(
+                        job.scene, job.camera, p, &mut rng, job.layers, &mut out, &mut splat,
+                    )
+                } else {
+                    job.integrator
+                        .sample(job.scene, job.camera, p, &mut rng, job.layers, &mut out)
+                };
+                if finite && v.is_finite() && out[..nl].iter().all(|l| l.is_finite()) {
                     tile.sum[base] += v;
                     for (k, l) in out[..nl].iter().enumerate() {
                         tile.sum[base + 1 + k] += *l;
                     }
+                    splats.pixels.extend_from_slice(&pending.pixels);
+                    splats.values.extend_from_slice(&pending.values);
                 } else {
                     invalid += 1;
                 }
@@ -74,11 +112,12 @@ fn render_tile(job: &RenderJob, tile: &mut Tile, n: u32, width: u32, channels: u
         }
     }
     tile.spp += n;
-    invalid
+    (invalid, splats)
 }
 
 /// Add samples to `film` until every pixel has `job.spp`, or `cancel` is set. `progress`
-/// receives the number of pixel samples finished so far (callable from any thread).
+/// receives the number of pixel samples finished so far (callable from any thread). A
+/// splatting estimator needs a film [`Film::with_splats`].
 pub fn render_film(
     job: &RenderJob,
     film: &mut Film,
@@ -87,20 +126,35 @@ pub fn render_film(
 ) -> RenderStats {
     let done = AtomicU64::new(0);
     let invalid = AtomicU64::new(0);
-    let (width, spp, channels) = (film.width, job.spp, film.channels);
+    let (width, height, spp, channels) = (film.width, film.height, job.spp, film.channels);
+    assert!(
+        !job.integrator.splats() || !film.splats.is_empty(),
+        "a splatting estimator needs a film with splats"
+    );
     while film.min_spp() < spp && !cancel.load(Ordering::Relaxed) {
-        film.tiles.par_iter_mut().for_each(|tile| {
-            if tile.spp >= spp || cancel.load(Ordering::Relaxed) {
-                return;
+        let passes: Vec<TileSplats> = film
+            .tiles
+            .par_iter_mut()
+            .map(|tile| {
+                if tile.spp >= spp || cancel.load(Ordering::Relaxed) {
+                    return TileSplats::default();
+                }
+                let n = PASS_SPP.min(spp - tile.spp);
+                let (bad, splats) = render_tile(job, tile, n, (width, height), channels);
+                invalid.fetch_add(bad, Ordering::Relaxed);
+                let k = (tile.w * tile.h * n) as u64;
+                progress(done.fetch_add(k, Ordering::Relaxed) + k);
+                splats
+            })
+            .collect();
+        for t in passes {
+            for (&p, v) in t.pixels.iter().zip(t.values.chunks_exact(channels)) {
+                let base = p as usize * channels;
+                for (s, v) in film.splats[base..base + channels].iter_mut().zip(v) {
+                    *s += *v;
+                }
             }
-            let n = PASS_SPP.min(spp - tile.spp);
-            invalid.fetch_add(
-                render_tile(job, tile, n, width, channels),
-                Ordering::Relaxed,
-            );
-            let k = (tile.w * tile.h * n) as u64;
-            progress(done.fetch_add(k, Ordering::Relaxed) + k);
-        });
+        }
     }
     RenderStats {
         samples: done.into_inner(),

@@ -3,7 +3,7 @@
 //! editor all drive renders through it. Any change of what is rendered restarts accumulation
 //! and bumps a generation counter, so a consumer can tell which state an image belongs to.
 //!
-//! An iteration is one sample per pixel (path tracing), one batch of light paths (light
+//! An iteration is one sample per pixel (path tracing, BDPT), one batch of light paths (light
 //! tracing), or one eye pass plus one photon pass (SPPM). Cancelling — from any thread, through
 //! [`Session::cancel_flag`] — stops inside an iteration: the path tracer and the light tracer keep
 //! the samples they finished (every pixel's mean stays an unbiased estimate), SPPM drops the
@@ -13,6 +13,7 @@ use crate::camera::PerspectiveCamera;
 use crate::film::{Film, PixelFilter};
 use crate::image_io::RgbImage;
 use crate::integrator::PathSettings;
+use crate::integrator::bdpt::Bdpt;
 use crate::integrator::light::{LightEdits, LightTracer};
 use crate::integrator::path::{PathEdits, PathTracer};
 use crate::integrator::sppm::{PathRecords, Sppm, SppmSettings};
@@ -36,6 +37,8 @@ pub enum Estimator {
     Light,
     /// Stochastic progressive photon mapping.
     Sppm,
+    /// Bidirectional path tracing (the final-quality estimator for caustics).
+    Bdpt,
 }
 
 /// What a session renders with.
@@ -163,6 +166,9 @@ enum State {
     Path(Film, Option<Splats>),
     Light(Splats),
     Sppm(Box<Sppm>),
+    /// BDPT's film with the splats of its light-tracing strategies; it applies every edit
+    /// itself.
+    Bdpt(Film),
 }
 
 /// Distinguishes the light paths that complete a path-traced render from the pixel streams.
@@ -241,6 +247,7 @@ impl Session {
                 light_edits.then(|| Splats::new(npix, 1 + nl)),
             ),
             Estimator::Light => State::Light(Splats::new(npix, 1 + nl)),
+            Estimator::Bdpt => State::Bdpt(Film::with_layers(w, h, nl).with_splats()),
             Estimator::Sppm => {
                 let photons = match s.photons {
                     0 => camera.pixel_count() as u64,
@@ -474,6 +481,21 @@ impl Session {
                 let done = sppm.try_iterate_with(cancel, progress);
                 (done, if done { photons } else { 0 }, 0)
             }
+            State::Bdpt(film) => {
+                let integrator = Bdpt::new(self.settings.path, self.edits.as_deref());
+                let job = RenderJob {
+                    scene,
+                    camera,
+                    integrator: &integrator,
+                    spp: film.min_spp() + self.settings.samples_per_iteration,
+                    seed: self.settings.seed,
+                    // The splats are box-filtered; so are the pixel samples.
+                    filter: PixelFilter::Box,
+                    layers,
+                };
+                let stats = render_film(&job, film, cancel, progress);
+                (!stats.cancelled, stats.samples, stats.invalid)
+            }
         };
         let dt = t0.elapsed();
         self.stats.samples += samples;
@@ -506,6 +528,9 @@ impl Session {
                 images
             }
             State::Light(splats) => splats.images(1 + nl, w, h),
+            State::Bdpt(film) => std::iter::once(film.image())
+                .chain((0..nl).map(|k| film.layer(k)))
+                .collect(),
             State::Sppm(s) => std::iter::once(s.image())
                 .chain((0..nl).map(|k| s.layer(k)))
                 .collect(),
@@ -516,7 +541,7 @@ impl Session {
     pub fn image(&self) -> RgbImage {
         match &self.state {
             _ if !self.colors.is_empty() => self.images().0,
-            State::Path(film, None) => film.image(),
+            State::Path(film, None) | State::Bdpt(film) => film.image(),
             State::Sppm(s) => s.image(),
             State::Path(..) | State::Light(..) => self.all_images().swap_remove(0),
         }
@@ -547,7 +572,7 @@ impl Session {
     /// pixel for light tracing, iterations for SPPM.
     pub fn per_pixel(&self) -> f64 {
         match &self.state {
-            State::Path(film, _) => film.min_spp() as f64,
+            State::Path(film, _) | State::Bdpt(film) => film.min_spp() as f64,
             State::Light(s) => s.traced as f64 / self.camera.pixel_count() as f64,
             State::Sppm(s) => s.iterations() as f64,
         }

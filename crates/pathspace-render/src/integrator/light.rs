@@ -138,7 +138,7 @@ impl LightTracer {
 /// Whether a vertex on a proxy is where the camera would see its original: the camera sees
 /// originals only, so a proxy contributes to the image only where it lies on its original (an
 /// identity proxy), never as a moved copy.
-fn seen_as_original(scene: &RenderScene, si: &SurfaceInteraction, eye: Vec3) -> bool {
+pub(crate) fn seen_as_original(scene: &RenderScene, si: &SurfaceInteraction, eye: Vec3) -> bool {
     let d = si.p - eye;
     let dist = d.length();
     scene
@@ -147,7 +147,7 @@ fn seen_as_original(scene: &RenderScene, si: &SurfaceInteraction, eye: Vec3) -> 
 }
 
 /// Shadow ray from a light's point to the camera (offset only when the light has a surface).
-fn connection_ray(p: Vec3, n: Vec3, target: Vec3) -> Ray {
+pub(crate) fn connection_ray(p: Vec3, n: Vec3, target: Vec3) -> Ray {
     if n == Vec3::ZERO {
         let d = target - p;
         let dist = d.length();

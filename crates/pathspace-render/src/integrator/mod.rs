@@ -1,6 +1,7 @@
 //! Integrators. Each estimates the radiance through a pixel sample; the tile scheduler in
 //! [`crate::render`] is shared by all of them.
 
+pub mod bdpt;
 pub mod direct;
 pub mod light;
 pub mod path;
@@ -44,4 +45,25 @@ pub trait PixelIntegrator: Sync {
         layers: Option<&Layers>,
         out: &mut LayerValues,
     ) -> Rgb;
+
+    /// Whether samples also land on other pixels (through [`Self::sample_splatting`]).
+    fn splats(&self) -> bool {
+        false
+    }
+
+    /// [`Self::sample`] for estimators that also splat: `splat(raster, value, layer values)`
+    /// receives each contribution to another film position (BDPT's light-tracing strategies).
+    #[allow(clippy::too_many_arguments)]
+    fn sample_splatting(
+        &self,
+        scene: &RenderScene,
+        camera: &PerspectiveCamera,
+        p: Vec2,
+        rng: &mut Pcg32,
+        layers: Option<&Layers>,
+        out: &mut LayerValues,
+        _splat: &mut dyn FnMut(Vec2, Rgb, &LayerValues),
+    ) -> Rgb {
+        self.sample(scene, camera, p, rng, layers, out)
+    }
 }

@@ -45,6 +45,8 @@ pub struct Vertex {
     pub bsdf: Bsdf,
     /// Whether a retarget moved it (an identity map does not).
     pub moved: bool,
+    /// Whether some retarget applied at it (identity maps included).
+    pub touched: bool,
 }
 
 /// What [`SubPath::scatter`] sampled.
@@ -214,12 +216,13 @@ impl<'a> SubPath<'a> {
             e.pick_primary(scene, ray, &si, rng);
         }
         let mut bsdf = scene.bsdf(&si);
-        let mut moved = false;
+        let (mut moved, mut touched) = (false, false);
         if let Some(e) = &self.edits {
             match e.retarget(scene, &si, &bsdf, self.from) {
                 Retargeted::Untouched => {}
                 Retargeted::Touched(hit) => {
                     self.touched = true;
+                    touched = true;
                     if let Some(hit) = hit {
                         bsdf = scene.bsdf(&hit);
                         si = hit;
@@ -235,7 +238,12 @@ impl<'a> SubPath<'a> {
         {
             return Next::Lost;
         }
-        Next::Hit(Vertex { si, bsdf, moved })
+        Next::Hit(Vertex {
+            si,
+            bsdf,
+            moved,
+            touched,
+        })
     }
 
     /// The first vertex of a light path where shadow links apply: the segment from the light

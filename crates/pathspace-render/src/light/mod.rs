@@ -95,6 +95,8 @@ pub struct LightSample {
     pub pdf: f32,
     /// Point on the light (for the shadow ray); far away for distant lights.
     pub p: Vec3,
+    /// Surface normal at `p` (zero for lights without a surface).
+    pub n: Vec3,
     /// The light is a delta distribution (MIS does not apply).
     pub delta: bool,
     /// The light is at infinity.
@@ -211,6 +213,7 @@ impl RenderLight {
                     li: *radiance,
                     pdf: ps.pdf,
                     p: ps.p,
+                    n: ps.n,
                     delta: false,
                     infinite: false,
                 })
@@ -227,6 +230,7 @@ impl RenderLight {
                     li: *intensity / dist2,
                     pdf: 1.0,
                     p: *position,
+                    n: Vec3::ZERO,
                     delta: true,
                     infinite: false,
                 })
@@ -254,6 +258,7 @@ impl RenderLight {
                     li: *intensity * (falloff / dist2),
                     pdf: 1.0,
                     p: pos,
+                    n: Vec3::ZERO,
                     delta: true,
                     infinite: false,
                 })
@@ -268,6 +273,7 @@ impl RenderLight {
                     li: *irradiance,
                     pdf: 1.0,
                     p: reference + wi * far,
+                    n: Vec3::ZERO,
                     delta: true,
                     infinite: true,
                 })
@@ -279,6 +285,7 @@ impl RenderLight {
                     li: *radiance,
                     pdf: square_to_uniform_sphere_pdf(),
                     p: reference + wi * far,
+                    n: Vec3::ZERO,
                     delta: false,
                     infinite: true,
                 })
@@ -407,6 +414,48 @@ impl RenderLight {
             }
             _ => 0.0,
         }
+    }
+
+    /// Densities with which [`Self::sample_le`] emits from its own point (normal `n`) in
+    /// direction `w`: (area density of the position, solid-angle density of the direction),
+    /// for BDPT's MIS weights (pbrt-v4 `Light::PDF_Le`). Delta positions report 1; lights at
+    /// infinity report (0, 0): BDPT reaches them from the eye only.
+    pub fn pdf_le(&self, n: Vec3, w: Vec3) -> (f32, f32) {
+        use pathspace_math::sampling::square_to_uniform_cone_pdf;
+        match self {
+            RenderLight::Area { sampler, .. } => {
+                let cos = n.dot(w);
+                (1.0 / sampler.area(), if cos > 0.0 { cos / PI } else { 0.0 })
+            }
+            RenderLight::Point { .. } => (1.0, square_to_uniform_sphere_pdf()),
+            RenderLight::Spot {
+                to_world,
+                cos_cutoff,
+                ..
+            } => {
+                let local = to_world.inv.transform_vector3(w).normalize();
+                let pdf = if local.z >= *cos_cutoff {
+                    square_to_uniform_cone_pdf(*cos_cutoff)
+                } else {
+                    0.0
+                };
+                (1.0, pdf)
+            }
+            RenderLight::Directional { .. } | RenderLight::Constant { .. } => (0.0, 0.0),
+        }
+    }
+
+    /// True for lights at infinity (directional, environment).
+    pub fn is_infinite(&self) -> bool {
+        matches!(
+            self,
+            RenderLight::Directional { .. } | RenderLight::Constant { .. }
+        )
+    }
+
+    /// True for lights whose emission position is a point (nothing can hit them).
+    pub fn is_delta_position(&self) -> bool {
+        matches!(self, RenderLight::Point { .. } | RenderLight::Spot { .. })
     }
 
     /// Solid-angle pdf that [`Self::sample_li`] picks the point `p` (normal `n`) from `reference`.

@@ -9,7 +9,7 @@
 use pathspace_math::luminance;
 use pathspace_render::image_io::rel_mse;
 use pathspace_render::{
-    Film, LightJob, LightTracer, PathSettings, PathTracer, PerspectiveCamera, RenderJob,
+    Bdpt, Film, Strategies, LightJob, LightTracer, PathSettings, PathTracer, PerspectiveCamera, RenderJob,
     RenderScene, RgbImage, read_exr, render_film, render_light_paths,
 };
 use pathspace_render::{Sppm, SppmSettings};
@@ -25,6 +25,27 @@ fn refs() -> PathBuf {
         p.display()
     );
     p
+}
+
+/// A BDPT render of the scene's own settings with `strategies`.
+pub fn render_bdpt(scene: &RenderScene, spp: u32, seed: u64, strategies: Strategies) -> RgbImage {
+    let f = scene.scene.settings.film;
+    let camera = PerspectiveCamera::new(&scene.scene.camera, f.width, f.height, 0.0);
+    let i = &scene.scene.settings.integrator;
+    let bdpt = Bdpt::new(PathSettings::from_mitsuba(i.max_depth, i.rr_depth), None)
+        .with_strategies(strategies);
+    let mut film = Film::new(f.width, f.height).with_splats();
+    let job = RenderJob {
+        scene,
+        camera: &camera,
+        integrator: &bdpt,
+        spp,
+        seed,
+        filter: pathspace_render::PixelFilter::Box,
+        layers: None,
+    };
+    render_film(&job, &mut film, &AtomicBool::new(false), &|_| {});
+    film.image()
 }
 
 fn render(scene: &RenderScene, spp: u32, seed: u64) -> RgbImage {
@@ -318,5 +339,66 @@ fn sppm_converges_to_mitsuba_reference_on_cornell_box() {
         rel < errors[1].0,
         "NEE: relMSE {rel:.3e} vs {:.3e}",
         errors[1].0
+    );
+}
+
+fn load_ref(scene_file: &str) -> RenderScene {
+    RenderScene::new(pathspace_scene::io::load_mitsuba(&refs().join(scene_file), &[]).unwrap())
+}
+
+#[test]
+fn bdpt_matches_mitsuba_reference_on_cornell_box() {
+    // The path tracer's thresholds (relMSE within noise, the README's figure at this spp,
+    // mean luminance within 0.5%), at 32 samples per pixel.
+    let scene = load_ref("scenes/cbox/scene.xml");
+    let reference = read_exr(&refs().join("renders/cbox.exr"), None).unwrap();
+    let spp = 32;
+    let r = compare(
+        &format!("bdpt on cbox at {spp} spp"),
+        &render_bdpt(&scene, spp, 1, Strategies::All),
+        &render_bdpt(&scene, spp, 2, Strategies::All),
+        &reference,
+        2.8e-5,
+    );
+    assert!(
+        r.rel_mse < 1.25 * r.expected,
+        "relMSE {:.3e}, noise predicts {:.3e}",
+        r.rel_mse,
+        r.expected
+    );
+    assert!(r.rel_mse < 1.5 * 0.115 / spp as f64, "relMSE {:.3e}", r.rel_mse);
+    assert!(
+        r.lum_z.abs() < 4.0 && (r.lum_ratio - 1.0).abs() < 0.005,
+        "luminance ratio {:.4} (z = {:.2})",
+        r.lum_ratio,
+        r.lum_z
+    );
+}
+
+#[test]
+fn bdpt_matches_mitsuba_reference_on_veach_mis() {
+    let scene = load_ref("scenes/veach_mis/scene.xml");
+    let reference = read_exr(&refs().join("renders/veach_mis.exr"), None).unwrap();
+    let spp = 32;
+    let r = compare(
+        &format!("bdpt on veach_mis at {spp} spp"),
+        &render_bdpt(&scene, spp, 1, Strategies::All),
+        &render_bdpt(&scene, spp, 2, Strategies::All),
+        &reference,
+        2.9e-4,
+    );
+    assert!(
+        r.rel_mse < 1.25 * r.expected,
+        "relMSE {:.3e}, noise predicts {:.3e}",
+        r.rel_mse,
+        r.expected
+    );
+    // Mitsuba's path tracer scores ≈ 1.2 / N (refs/README.md).
+    assert!(r.rel_mse < 1.5 * 1.2 / spp as f64, "relMSE {:.3e}", r.rel_mse);
+    assert!(
+        r.lum_z.abs() < 4.0 && (r.lum_ratio - 1.0).abs() < 0.01,
+        "luminance ratio {:.4} (z = {:.2})",
+        r.lum_ratio,
+        r.lum_z
     );
 }
