@@ -2,6 +2,7 @@
 
 mod agree;
 mod analytic;
+mod bdpt;
 mod caustics;
 mod consistency;
 mod edits;

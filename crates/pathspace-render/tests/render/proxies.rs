@@ -44,6 +44,7 @@ fn an_identity_proxy_changes_no_image_in_expectation() {
         (Estimator::Path, 16),
         (Estimator::Light, 16),
         (Estimator::Sppm, 8),
+        (Estimator::Bdpt, 8),
     ] {
         let setup = Setup::new(estimator, iterations, SIZE);
         let plain = renders(&scene, None, setup, SEEDS);

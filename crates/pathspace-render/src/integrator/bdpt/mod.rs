@@ -30,6 +30,9 @@ use pathspace_edit::{FrameEdits, Side};
 use pathspace_math::{Pcg32, Rgb, Vec2};
 use vertex::{Vertices, camera_subpath, light_subpath};
 
+/// Stream of a pixel sample's light sub-path.
+const LIGHT_STREAM: u64 = 0x11_9b7_0001;
+
 /// Which strategies a render adds up (all of them, or one for inspection and tests).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Strategies {
@@ -125,6 +128,12 @@ impl PixelIntegrator for Bdpt<'_> {
         out: &mut LayerValues,
         splat: &mut dyn FnMut(Vec2, Rgb, &LayerValues),
     ) -> Rgb {
+        // The light sub-path has its own stream, so that a change to the camera path (an
+        // eye-side edit) leaves every other pixel's light-tracing splats as they were.
+        let mut light_rng = Pcg32::new(
+            (rng.next_u32() as u64) << 32 | rng.next_u32() as u64,
+            LIGHT_STREAM,
+        );
         let mut cam = Vertices::new();
         let escaped = camera_subpath(
             scene,
@@ -137,7 +146,14 @@ impl PixelIntegrator for Bdpt<'_> {
             &mut cam,
         );
         let mut light = Vertices::new();
-        let origin = light_subpath(scene, self.settings, rng, layers, self.edits, &mut light);
+        let origin = light_subpath(
+            scene,
+            self.settings,
+            &mut light_rng,
+            layers,
+            self.edits,
+            &mut light,
+        );
         let ctx = strategy::Sample {
             bdpt: self,
             scene,

@@ -66,11 +66,6 @@ struct Share {
 }
 
 impl<'s, 'a> Sample<'s, 'a> {
-    /// Whether the path's layers, edits or proxies read each lobe pair apart.
-    fn per_lobe(&self) -> bool {
-        self.layers.is_some() || self.bdpt.edits.is_some()
-    }
-
     /// Add every strategy: the pixel's value (and its layers in `out`); the light-tracing
     /// strategies go to `splat`.
     pub fn add_all(
@@ -233,6 +228,9 @@ impl<'s, 'a> Sample<'s, 'a> {
     /// objects.
     fn allowed(&self, nodes: &[Node], s: usize, passes: bool) -> Allowed {
         let n = nodes.len();
+        if self.bdpt.light_retargets.is_none() && self.bdpt.eye_retargets.is_none() && !passes {
+            return Allowed::all(n);
+        }
         let t = n - s;
         let mut a = Allowed::all(n);
         if passes {
@@ -620,8 +618,8 @@ impl<'s, 'a> Sample<'s, 'a> {
     }
 
     /// The lobe pairs of a connection between `q` (light end: surface, direction to the other
-    /// end, per-lobe values) and `p` (camera end), times `base`; one share with the totals when
-    /// nothing reads the lobes apart.
+    /// end, per-lobe values) and `p` (camera end), times `base` (always split, so that edits
+    /// that change nothing leave the image bit-identical).
     fn shares(
         &self,
         q: Option<(&crate::interaction::SurfaceInteraction, Vec3, &LobeValues)>,
@@ -632,7 +630,6 @@ impl<'s, 'a> Sample<'s, 'a> {
         let split = |v: Option<(&crate::interaction::SurfaceInteraction, Vec3, &LobeValues)>| -> ArrayVec<(Option<Token>, Rgb), 2> {
             match v {
                 None => [(None, Rgb::ONE)].into_iter().collect(),
-                Some((_, _, f)) if !self.per_lobe() => [(None, f.total())].into_iter().collect(),
                 Some((si, w, f)) => f
                     .values
                     .iter()
