@@ -152,34 +152,43 @@ fn bdpt_caustics_agree_with_light_tracing_and_sppm() {
     assert_eq!(p.mean, 0.0, "the path tracer found a delta light's caustic");
 }
 
-/// Identity retargets (light-side ones on the spot's direct light on the floor and on the
-/// floor's caustics, an eye-side one on the floor seen directly) restrict which strategies
-/// build the paths they touch, and renormalise the weights over the rest: the image is
-/// unchanged in expectation, pixel by pixel.
+/// Identity retargets restrict which strategies build the paths they touch and renormalise
+/// the weights over the rest: the image is unchanged in expectation, pixel by pixel. On the
+/// caustic box, light-side ones on a floor patch the camera sees directly (the spot's direct
+/// light there, and the caustics there); on the Cornell box, an eye-side one on the back wall.
+/// (Patches seen only through a mirror or glass are left out: there a touched path can be built
+/// by no allowed strategy, the transport the rules give up, `docs/bdpt.md`.)
 #[test]
 fn identity_retargets_leave_the_bdpt_image_unchanged_in_expectation() {
-    let scene = scene("caustic-box.xml");
     let size = (24, 18);
     let setup = Setup::new(Estimator::Bdpt, 16, size);
-    let plain = renders(&scene, None, setup, SEEDS);
-    for (name, edit) in [
+    for (file, name, edit) in [
         (
+            "caustic-box.xml",
             "light side",
-            r#"{"type": "retarget", "mode": "all", "filter": "L_key_spot X_floor",
-                "anchor": [0, 0, 0], "transform": {"translate": [0, 0, 0]}}"#,
+            r#"{"type": "retarget", "region": "Q", "filter": "L_key_spot X_floor@Q",
+                "transform": {"translate": [0, 0, 0]}}"#,
         ),
         (
+            "caustic-box.xml",
             "light side, caustics",
-            r#"{"type": "retarget", "mode": "all", "filter": "L S+ D_floor",
-                "anchor": [0, 0, 0], "transform": {"translate": [0, 0, 0]}}"#,
+            r#"{"type": "retarget", "region": "Q", "filter": "L S+ D_floor@Q",
+                "transform": {"translate": [0, 0, 0]}}"#,
         ),
         (
+            "cornell-box.xml",
             "eye side",
-            r#"{"type": "retarget", "side": "eye", "mode": "all", "filter": "D_floor E",
-                "anchor": [0, 0, 0], "transform": {"translate": [0, 0, 0]}}"#,
+            r#"{"type": "retarget", "side": "eye", "mode": "all", "filter": "D_back_wall E",
+                "anchor": [0, 0, -1], "transform": {"translate": [0, 0, 0]}}"#,
         ),
     ] {
-        let doc = format!(r#"{{"version": 1, "edits": [{edit}]}}"#);
+        let scene = scene(file);
+        let plain = renders(&scene, None, setup, SEEDS);
+        let doc = format!(
+            r#"{{"version": 1,
+                "regions": {{"Q": {{"type": "sphere", "center": [0, 0, 0.7], "radius": 0.35}}}},
+                "edits": [{edit}]}}"#
+        );
         let edited = renders(&scene, Some(edits(&scene, &doc, 0.0)), setup, SEEDS);
         // The edit is applied: the renders are not the unedited ones.
         assert!(edited != plain, "{name}: the identity retarget touched nothing");
