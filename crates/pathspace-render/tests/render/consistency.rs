@@ -1,6 +1,6 @@
 //! Consistency of edits across estimators (paper §5.1.1): for each edit kind, `pt` (with the
-//! paths a light-side retarget moves left to a light tracer beside it), `lt` where it applies
-//! and SPPM render the same edited image.
+//! paths a light-side retarget moves left to a light tracer beside it), `lt` where it applies,
+//! SPPM and BDPT render the same edited image.
 //!
 //! What is compared is the edit's effect — edited minus unedited, each estimator with the same
 //! seeds for both renders, so that what the edit leaves alone cancels — summed over the whole
@@ -137,9 +137,14 @@ fn every_edit_kind_renders_alike_in_pt_lt_and_sppm_on_the_cornell_box() {
                 (Estimator::Path, 16),
                 (Estimator::Light, 16),
                 (Estimator::Sppm, 16),
+                (Estimator::Bdpt, 8),
             ]
         } else {
-            &[(Estimator::Path, 16), (Estimator::Sppm, 16)]
+            &[
+                (Estimator::Path, 16),
+                (Estimator::Sppm, 16),
+                (Estimator::Bdpt, 8),
+            ]
         };
         for &(estimator, iterations) in estimators {
             // SPPM's kernel bias at the floor's edges (light blurred onto the walls and boxes
@@ -231,11 +236,19 @@ fn path_tracing_and_sppm_agree_on_a_retargeted_caustic_box() {
             .map(|(_, m)| Estimate::paired(&moved, &plain, m))
             .collect::<Vec<_>>()
     };
-    let (pt, sppm) = (effect(Estimator::Path), effect(Estimator::Sppm));
-    let pairs: Vec<_> = windows
+    let (pt, sppm, bdpt) = (
+        effect(Estimator::Path),
+        effect(Estimator::Sppm),
+        effect(Estimator::Bdpt),
+    );
+    let names: Vec<String> = windows
         .iter()
-        .zip(pt.iter().zip(&sppm))
-        .map(|((n, _), (a, b))| (*n, *a, *b))
+        .flat_map(|(n, _)| [format!("{n}: pt vs sppm"), format!("{n}: pt vs bdpt")])
+        .collect();
+    let pairs: Vec<_> = (0..windows.len())
+        .flat_map(|i| [(pt[i], sppm[i]), (pt[i], bdpt[i])])
+        .zip(&names)
+        .map(|((a, b), n)| (n.as_str(), a, b))
         .collect();
     assert_agree("caustic box retarget", &pairs);
     // The edit did something: light left the source and arrived at the target, both well
@@ -281,13 +294,15 @@ fn eye_side_retargets_edit_the_reflection_alike_in_path_tracing_and_sppm() {
         })
         .collect();
     let mut effects = vec![];
-    for estimator in [Estimator::Path, Estimator::Sppm] {
+    for estimator in [Estimator::Path, Estimator::Sppm, Estimator::Bdpt] {
         let setup = Setup {
             photons: 40_000,
             ..Setup::new(estimator, 24, size)
         };
         let render = |e, seed| crate::agree::render(&scene, e, setup, seed);
         let plain = render(None, 1);
+        // (BDPT's strategies that the reflection edit excludes connect at the mirror, which
+        // no strategy can: its image too is unchanged.)
         assert!(
             render(Some(reflection(0.0)), 1) == plain,
             "{estimator:?}: an identity reflection edit changed the image"
@@ -308,5 +323,11 @@ fn eye_side_retargets_edit_the_reflection_alike_in_path_tracing_and_sppm() {
         "the edit did not change the reflection: {:?}",
         effects[0]
     );
-    assert_agree("mirror", &[("reflection", effects[0], effects[1])]);
+    assert_agree(
+        "mirror",
+        &[
+            ("reflection, pt vs sppm", effects[0], effects[1]),
+            ("reflection, pt vs bdpt", effects[0], effects[2]),
+        ],
+    );
 }
