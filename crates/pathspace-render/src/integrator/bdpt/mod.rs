@@ -161,7 +161,6 @@ impl PixelIntegrator for Bdpt<'_> {
             cam: &cam,
             light: &light,
             origin,
-            layers,
         };
         ctx.add_all(escaped.as_ref(), rng, out, splat)
     }

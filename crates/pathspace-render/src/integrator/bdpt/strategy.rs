@@ -23,7 +23,7 @@ use super::{Bdpt, Strategies};
 use crate::bsdf::{Lobe, LobeValues, Mode};
 use crate::camera::PerspectiveCamera;
 use crate::integrator::light::{connection_ray, seen_as_original};
-use crate::layers::{EYE, LayerValues, Layers, MAX_LAYERS, light_token, scatter_token};
+use crate::layers::{EYE, LayerValues, MAX_LAYERS, light_token, scatter_token};
 use crate::retarget::Probe;
 use crate::scene::RenderScene;
 use arrayvec::ArrayVec;
@@ -43,7 +43,6 @@ pub struct Sample<'s, 'a> {
     pub cam: &'s [PathVertex<'a>],
     pub light: &'s [PathVertex<'a>],
     pub origin: Option<LightOrigin>,
-    pub layers: Option<&'a Layers>,
 }
 
 /// A full path's vertex as the edit rules read it, in light order.
