@@ -24,7 +24,10 @@ fn bdpt(c: &mut Criterion) {
     let cases = [
         (
             "bdpt/cbox-256",
-            load(&["../shared/refs/scenes/cbox/scene.xml", "scenes/cornell-box.xml"]),
+            load(&[
+                "../shared/refs/scenes/cbox/scene.xml",
+                "scenes/cornell-box.xml",
+            ]),
             (256u32, 256u32),
             8,
             2u32,

@@ -144,7 +144,8 @@ pub fn unreachable_edits(
         .iter()
         .enumerate()
         .filter(|(i, (_, e))| {
-            mask >> i & 1 == 1 && matches!(e, FrameEdit::Retarget { side: s, .. } if sides.contains(s))
+            mask >> i & 1 == 1
+                && matches!(e, FrameEdit::Retarget { side: s, .. } if sides.contains(s))
         })
         .map(|(_, (name, _))| {
             format!(

@@ -124,7 +124,10 @@ impl Film {
 
     /// Pixel samples taken over the whole image.
     pub fn samples(&self) -> u64 {
-        self.tiles.iter().map(|t| (t.w * t.h) as u64 * t.spp as u64).sum()
+        self.tiles
+            .iter()
+            .map(|t| (t.w * t.h) as u64 * t.spp as u64)
+            .sum()
     }
 
     /// Fewest samples any pixel has.

@@ -6,11 +6,11 @@
 use crate::agree::{
     Estimate, Setup, assert_agree, assert_pixels_agree, edits, renders, renders_with_layer, scene,
 };
+use pathspace_math::luminance;
 use pathspace_render::{
     Bdpt, Estimator, Film, PathSettings, PerspectiveCamera, PixelFilter, RenderJob, RenderScene,
     RgbImage, Strategies, render_film,
 };
-use pathspace_math::luminance;
 use std::sync::atomic::AtomicBool;
 
 const SEEDS: std::ops::Range<u64> = 0..8;
@@ -24,7 +24,8 @@ fn bdpt_image(
     strategies: Strategies,
 ) -> RgbImage {
     let camera = PerspectiveCamera::new(&scene.scene.camera, size.0, size.1, 0.0);
-    let bdpt = Bdpt::new(PathSettings::from_mitsuba(max_depth, 5), None).with_strategies(strategies);
+    let bdpt =
+        Bdpt::new(PathSettings::from_mitsuba(max_depth, 5), None).with_strategies(strategies);
     let mut film = Film::new(size.0, size.1).with_splats();
     let job = RenderJob {
         scene,
@@ -74,7 +75,10 @@ fn bdpt_strategy_images_sum_to_the_image() {
         worst = worst.max(d);
     }
     eprintln!("strategy images vs image: worst relative difference {worst:.2e}");
-    assert!(worst < 1e-3, "the strategies do not add up to the image: {worst}");
+    assert!(
+        worst < 1e-3,
+        "the strategies do not add up to the image: {worst}"
+    );
 }
 
 /// Each strategy of the paths of one length, unweighted (weight 1), is an unbiased estimate of
@@ -86,16 +90,22 @@ fn bdpt_strategy_images_sum_to_the_image() {
 fn unweighted_bdpt_strategies_agree_with_the_weighted_sum() {
     let scene = scene("cornell-box.xml");
     let (size, depth) = ((24, 18), 3);
-    let lum = |img: &RgbImage| -> Vec<f64> {
-        img.pixels.iter().map(|p| luminance(*p) as f64).collect()
-    };
+    let lum =
+        |img: &RgbImage| -> Vec<f64> { img.pixels.iter().map(|p| luminance(*p) as f64).collect() };
     for n in [3usize, 4] {
         // The weighted sum over the strategies of paths of n vertices.
         let weighted: Vec<Vec<f64>> = SEEDS
             .map(|seed| {
                 let mut acc = vec![0.0; (size.0 * size.1) as usize];
                 for (s, t) in strategies_of(n) {
-                    let img = lum(&bdpt_image(&scene, size, depth, 8, seed, Strategies::Weighted { s, t }));
+                    let img = lum(&bdpt_image(
+                        &scene,
+                        size,
+                        depth,
+                        8,
+                        seed,
+                        Strategies::Weighted { s, t },
+                    ));
                     acc.iter_mut().zip(img).for_each(|(a, b)| *a += b);
                 }
                 acc
@@ -107,12 +117,25 @@ fn unweighted_bdpt_strategies_agree_with_the_weighted_sum() {
         let mut pairs = vec![];
         for (s, t) in strategies_of(n) {
             let runs: Vec<Vec<f64>> = (100..108)
-                .map(|seed| lum(&bdpt_image(&scene, size, depth, 8, seed, Strategies::Unweighted { s, t })))
+                .map(|seed| {
+                    lum(&bdpt_image(
+                        &scene,
+                        size,
+                        depth,
+                        8,
+                        seed,
+                        Strategies::Unweighted { s, t },
+                    ))
+                })
                 .collect();
             if s == 1 {
                 assert_pixels_agree(&format!("unweighted ({s}, {t})"), &runs, &weighted);
             }
-            pairs.push((format!("({s}, {t}) of {n} vertices"), Estimate::window(&runs, &all), reference));
+            pairs.push((
+                format!("({s}, {t}) of {n} vertices"),
+                Estimate::window(&runs, &all),
+                reference,
+            ));
         }
         let pairs: Vec<_> = pairs.iter().map(|(n, a, b)| (n.as_str(), *a, *b)).collect();
         assert_agree("unweighted strategies, image total", &pairs);
@@ -142,13 +165,19 @@ fn bdpt_caustics_agree_with_light_tracing_and_sppm() {
     assert_pixels_agree("bdpt vs lt caustics", &bdpt, &lt);
     let [b, l, s] = [&bdpt, &lt, &sppm].map(|r| Estimate::window(r, &all));
     assert!(b.mean > 10.0 * b.var.sqrt(), "no caustics: {b:?}");
-    assert_agree("caustic flux", &[("bdpt vs lt", b, l), ("bdpt vs sppm", b, s)]);
+    assert_agree(
+        "caustic flux",
+        &[("bdpt vs lt", b, l), ("bdpt vs sppm", b, s)],
+    );
     // The spot light's caustics: BDPT has them, the path tracer none.
     let spot = "L_key_spot S+ D E";
     let b = Estimate::window(&layer(Estimator::Bdpt, 8, 0, spot), &all);
     let p = Estimate::window(&layer(Estimator::Path, 8, 0, spot), &all);
     eprintln!("spot caustics: bdpt {b:?}, pt {p:?}");
-    assert!(b.mean > 10.0 * b.var.sqrt(), "bdpt has no spot caustic: {b:?}");
+    assert!(
+        b.mean > 10.0 * b.var.sqrt(),
+        "bdpt has no spot caustic: {b:?}"
+    );
     assert_eq!(p.mean, 0.0, "the path tracer found a delta light's caustic");
 }
 
@@ -191,7 +220,10 @@ fn identity_retargets_leave_the_bdpt_image_unchanged_in_expectation() {
         );
         let edited = renders(&scene, Some(edits(&scene, &doc, 0.0)), setup, SEEDS);
         // The edit is applied: the renders are not the unedited ones.
-        assert!(edited != plain, "{name}: the identity retarget touched nothing");
+        assert!(
+            edited != plain,
+            "{name}: the identity retarget touched nothing"
+        );
         assert_pixels_agree(&format!("identity retarget, {name}"), &edited, &plain);
     }
 }

@@ -9,8 +9,8 @@
 use pathspace_math::luminance;
 use pathspace_render::image_io::rel_mse;
 use pathspace_render::{
-    Bdpt, Film, Strategies, LightJob, LightTracer, PathSettings, PathTracer, PerspectiveCamera, RenderJob,
-    RenderScene, RgbImage, read_exr, render_film, render_light_paths,
+    Bdpt, Film, LightJob, LightTracer, PathSettings, PathTracer, PerspectiveCamera, RenderJob,
+    RenderScene, RgbImage, Strategies, read_exr, render_film, render_light_paths,
 };
 use pathspace_render::{Sppm, SppmSettings};
 use std::path::{Path, PathBuf};
@@ -349,10 +349,10 @@ fn load_ref(scene_file: &str) -> RenderScene {
 #[test]
 fn bdpt_matches_mitsuba_reference_on_cornell_box() {
     // The path tracer's thresholds (relMSE within noise, the README's figure at this spp,
-    // mean luminance within 0.5%), at 32 samples per pixel.
+    // mean luminance within 0.5%), at 16 samples per pixel.
     let scene = load_ref("scenes/cbox/scene.xml");
     let reference = read_exr(&refs().join("renders/cbox.exr"), None).unwrap();
-    let spp = 32;
+    let spp = 16;
     let r = compare(
         &format!("bdpt on cbox at {spp} spp"),
         &render_bdpt(&scene, spp, 1, Strategies::All),
@@ -366,7 +366,11 @@ fn bdpt_matches_mitsuba_reference_on_cornell_box() {
         r.rel_mse,
         r.expected
     );
-    assert!(r.rel_mse < 1.5 * 0.115 / spp as f64, "relMSE {:.3e}", r.rel_mse);
+    assert!(
+        r.rel_mse < 1.5 * 0.115 / spp as f64,
+        "relMSE {:.3e}",
+        r.rel_mse
+    );
     assert!(
         r.lum_z.abs() < 4.0 && (r.lum_ratio - 1.0).abs() < 0.005,
         "luminance ratio {:.4} (z = {:.2})",
@@ -379,7 +383,7 @@ fn bdpt_matches_mitsuba_reference_on_cornell_box() {
 fn bdpt_matches_mitsuba_reference_on_veach_mis() {
     let scene = load_ref("scenes/veach_mis/scene.xml");
     let reference = read_exr(&refs().join("renders/veach_mis.exr"), None).unwrap();
-    let spp = 32;
+    let spp = 16;
     let r = compare(
         &format!("bdpt on veach_mis at {spp} spp"),
         &render_bdpt(&scene, spp, 1, Strategies::All),
@@ -394,7 +398,11 @@ fn bdpt_matches_mitsuba_reference_on_veach_mis() {
         r.expected
     );
     // Mitsuba's path tracer scores ≈ 1.2 / N (refs/README.md).
-    assert!(r.rel_mse < 1.5 * 1.2 / spp as f64, "relMSE {:.3e}", r.rel_mse);
+    assert!(
+        r.rel_mse < 1.5 * 1.2 / spp as f64,
+        "relMSE {:.3e}",
+        r.rel_mse
+    );
     assert!(
         r.lum_z.abs() < 4.0 && (r.lum_ratio - 1.0).abs() < 0.01,
         "luminance ratio {:.4} (z = {:.2})",

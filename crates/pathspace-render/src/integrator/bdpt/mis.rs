@@ -128,7 +128,10 @@ mod tests {
             let ok: Vec<usize> = (0..n)
                 .filter(|&s| allowed.contains(s) && sampleable(&z, s, delta_light))
                 .collect();
-            let total: f32 = ok.iter().map(|&s| weight(&z, s, allowed, delta_light)).sum();
+            let total: f32 = ok
+                .iter()
+                .map(|&s| weight(&z, s, allowed, delta_light))
+                .sum();
             if ok.is_empty() {
                 continue;
             }
@@ -137,7 +140,10 @@ mod tests {
             for &s in &ok {
                 let w = weight(&z, s, allowed, delta_light);
                 let expected = density(&z, s).powi(2) / p2;
-                assert!((w - expected).abs() < 1e-4 * expected.max(1.0), "case {case} s {s}");
+                assert!(
+                    (w - expected).abs() < 1e-4 * expected.max(1.0),
+                    "case {case} s {s}"
+                );
             }
             // A strategy outside the allowed set gets nothing.
             if allowed.lo > 0 {

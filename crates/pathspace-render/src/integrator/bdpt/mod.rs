@@ -161,6 +161,7 @@ impl PixelIntegrator for Bdpt<'_> {
             cam: &cam,
             light: &light,
             origin,
+            reads_paths: layers.is_some() || self.edits.is_some(),
         };
         ctx.add_all(escaped.as_ref(), rng, out, splat)
     }

@@ -43,6 +43,9 @@ pub struct Sample<'s, 'a> {
     pub cam: &'s [PathVertex<'a>],
     pub light: &'s [PathVertex<'a>],
     pub origin: Option<LightOrigin>,
+    /// Layers or edits read the full paths (their tokens): without them no strategy builds
+    /// its path's nodes.
+    pub reads_paths: bool,
 }
 
 /// A full path's vertex as the edit rules read it, in light order.
@@ -74,11 +77,16 @@ impl<'s, 'a> Sample<'s, 'a> {
         out: &mut LayerValues,
         splat: &mut dyn FnMut(Vec2, Rgb, &LayerValues),
     ) -> Rgb {
-        let max_segments = self.bdpt.settings.max_depth.map_or(usize::MAX, |m| m as usize);
+        let max_segments = self
+            .bdpt
+            .settings
+            .max_depth
+            .map_or(usize::MAX, |m| m as usize);
         let mut result = Rgb::ZERO;
         let strategies = self.bdpt.strategies;
         // The light path's first segment passes objects its shadow links let light through.
-        let passes = self.light.len() > 1 && self.first_segment_passes(&self.light[0], &self.light[1]);
+        let passes =
+            self.light.len() > 1 && self.first_segment_passes(&self.light[0], &self.light[1]);
         for t in 1..=self.cam.len() {
             if t >= 2 {
                 if strategies.includes(0, t) {
@@ -111,9 +119,18 @@ impl<'s, 'a> Sample<'s, 'a> {
 
     /// Vertex `i` (light order) of the path with light prefix `light` and `t` camera vertices.
     #[inline]
-    fn z<'v>(light: &'v [PathVertex<'a>], cam: &'v [PathVertex<'a>], t: usize, i: usize) -> &'v PathVertex<'a> {
+    fn z<'v>(
+        light: &'v [PathVertex<'a>],
+        cam: &'v [PathVertex<'a>],
+        t: usize,
+        i: usize,
+    ) -> &'v PathVertex<'a> {
         let s = light.len();
-        if i < s { &light[i] } else { &cam[s + t - 1 - i] }
+        if i < s {
+            &light[i]
+        } else {
+            &cam[s + t - 1 - i]
+        }
     }
 
     /// Whether the segment from light vertex `l` to `x` passes objects that the light's
@@ -144,9 +161,17 @@ impl<'s, 'a> Sample<'s, 'a> {
             .map(|i| {
                 let v = Self::z(light, cam, t, i);
                 if i < s {
-                    VertexPdfs { light: v.pdf_fwd, eye: v.pdf_rev, delta: v.delta }
+                    VertexPdfs {
+                        light: v.pdf_fwd,
+                        eye: v.pdf_rev,
+                        delta: v.delta,
+                    }
                 } else {
-                    VertexPdfs { light: v.pdf_rev, eye: v.pdf_fwd, delta: v.delta }
+                    VertexPdfs {
+                        light: v.pdf_rev,
+                        eye: v.pdf_fwd,
+                        delta: v.delta,
+                    }
                 }
             })
             .collect();
@@ -182,7 +207,11 @@ impl<'s, 'a> Sample<'s, 'a> {
     fn weight(&self, z: &[VertexPdfs], s: usize, allowed: Allowed, delta_light: bool) -> f32 {
         match self.bdpt.strategies {
             Strategies::Unweighted { .. } => {
-                if allowed.contains(s) { 1.0 } else { 0.0 }
+                if allowed.contains(s) {
+                    1.0
+                } else {
+                    0.0
+                }
             }
             _ => mis::weight(z, s, allowed, delta_light),
         }
@@ -199,6 +228,9 @@ impl<'s, 'a> Sample<'s, 'a> {
     ) -> ArrayVec<Node, MAX_FULL> {
         let s = light.len();
         let cam = &self.cam[..t];
+        if !self.reads_paths {
+            return ArrayVec::new();
+        }
         (0..s + t)
             .map(|i| {
                 let v = Self::z(light, cam, t, i);
@@ -206,7 +238,8 @@ impl<'s, 'a> Sample<'s, 'a> {
                     q.unwrap_or(v.token)
                 } else if i == s && s == 0 {
                     // The camera path's emitter, read as the light.
-                    v.surface().map_or(v.token, |(si, _)| light_token(si.object))
+                    v.surface()
+                        .map_or(v.token, |(si, _)| light_token(si.object))
                 } else if i == s {
                     p.unwrap_or(v.token)
                 } else {
@@ -225,8 +258,7 @@ impl<'s, 'a> Sample<'s, 'a> {
     /// The strategies the edits allow for the full path `nodes` whose light prefix has `s`
     /// vertices (see the module's rules); `passes`: the first segment passes shadow-linked
     /// objects.
-    fn allowed(&self, nodes: &[Node], s: usize, passes: bool) -> Allowed {
-        let n = nodes.len();
+    fn allowed(&self, nodes: &[Node], n: usize, s: usize, passes: bool) -> Allowed {
         if self.bdpt.light_retargets.is_none() && self.bdpt.eye_retargets.is_none() && !passes {
             return Allowed::all(n);
         }
@@ -301,7 +333,7 @@ impl<'s, 'a> Sample<'s, 'a> {
             return Rgb::ZERO;
         }
         let nodes = self.nodes(&[], t, None, None);
-        let allowed = self.allowed(&nodes, 0, false);
+        let allowed = self.allowed(&nodes, t, 0, false);
         let z = self.pdfs(&[], t, Some(index));
         let w = self.weight(&z, 0, allowed, false);
         if w == 0.0 {
@@ -329,7 +361,8 @@ impl<'s, 'a> Sample<'s, 'a> {
             let le = scene.lights.lights[li as usize].le_environment(e.ray.d);
             let w = if self.cam.len() >= 2 && e.pdf > 0.0 {
                 let l = &scene.lights;
-                let light_pdf = l.pmf(li as usize) * l.lights[li as usize].pdf_li(e.ray.o, e.ray.o + e.ray.d, -e.ray.d);
+                let light_pdf = l.pmf(li as usize)
+                    * l.lights[li as usize].pdf_li(e.ray.o, e.ray.o + e.ray.d, -e.ray.d);
                 power_heuristic(e.pdf, light_pdf)
             } else {
                 1.0
@@ -422,7 +455,7 @@ impl<'s, 'a> Sample<'s, 'a> {
         let mut memo: Option<(Allowed, f32)> = None;
         for share in self.shares(None, Some((si, ls.wi, &f)), base) {
             let nodes = self.nodes(&sampled, t, None, share.p);
-            let allowed = self.allowed(&nodes, 1, passes);
+            let allowed = self.allowed(&nodes, 1 + t, 1, passes);
             let w = match (&z, memo) {
                 (_, Some((a, w))) if a == allowed => w,
                 (Some(z), _) => {
@@ -434,7 +467,9 @@ impl<'s, 'a> Sample<'s, 'a> {
                 (None, _) => {
                     if !allowed.contains(1) || self.light_side_touches(token, t) {
                         0.0
-                    } else if ls.delta || matches!(self.bdpt.strategies, Strategies::Unweighted { .. }) {
+                    } else if ls.delta
+                        || matches!(self.bdpt.strategies, Strategies::Unweighted { .. })
+                    {
                         1.0
                     } else {
                         let bsdf_pdf = bsdf.pdf(si.to_local(si.wo), si.to_local(ls.wi));
@@ -463,9 +498,18 @@ impl<'s, 'a> Sample<'s, 'a> {
     }
 
     /// s ≥ 2, t ≥ 2: light vertex s − 1 connected to camera vertex t − 1.
-    fn connect(&self, s: usize, t: usize, passes: bool, rng: &mut Pcg32, out: &mut LayerValues) -> Rgb {
+    fn connect(
+        &self,
+        s: usize,
+        t: usize,
+        passes: bool,
+        rng: &mut Pcg32,
+        out: &mut LayerValues,
+    ) -> Rgb {
         let (qs, pt) = (&self.light[s - 1], &self.cam[t - 1]);
-        let (Some((sq, bq)), Some((sp, bp)), Some(origin)) = (qs.surface(), pt.surface(), self.origin) else {
+        let (Some((sq, bq)), Some((sp, bp)), Some(origin)) =
+            (qs.surface(), pt.surface(), self.origin)
+        else {
             return Rgb::ZERO;
         };
         if !bq.has_smooth() || !bp.has_smooth() {
@@ -506,7 +550,7 @@ impl<'s, 'a> Sample<'s, 'a> {
         let mut memo: Option<(Allowed, f32)> = None;
         for share in self.shares(Some((sq, w, &fq)), Some((sp, -w, &fp)), base) {
             let nodes = self.nodes(light, t, share.q, share.p);
-            let allowed = self.allowed(&nodes, s, passes);
+            let allowed = self.allowed(&nodes, s + t, s, passes);
             let wt = match memo {
                 Some((a, w)) if a == allowed => w,
                 _ => {
@@ -541,12 +585,7 @@ impl<'s, 'a> Sample<'s, 'a> {
     }
 
     /// t = 1: light vertex s − 1 connected to the camera (light tracing), splatted.
-    fn splat_camera(
-        &self,
-        s: usize,
-        passes: bool,
-        splat: &mut dyn FnMut(Vec2, Rgb, &LayerValues),
-    ) {
+    fn splat_camera(&self, s: usize, passes: bool, splat: &mut dyn FnMut(Vec2, Rgb, &LayerValues)) {
         let (qs, Some(origin)) = (&self.light[s - 1], self.origin) else {
             return;
         };
@@ -560,10 +599,14 @@ impl<'s, 'a> Sample<'s, 'a> {
                     return;
                 }
                 let f = eval_lobes(si, bsdf, si.wo, c.wi, Mode::Importance);
-                if f.total() == Rgb::ZERO || scene.occluded(&spawn_ray_to(si.p, si.ng, c.position)) {
+                if f.total() == Rgb::ZERO || scene.occluded(&spawn_ray_to(si.p, si.ng, c.position))
+                {
                     return;
                 }
-                (origin.power * qs.walk.beta * c.importance, Some((si, c.wi, f)))
+                (
+                    origin.power * qs.walk.beta * c.importance,
+                    Some((si, c.wi, f)),
+                )
             }
             (VertexKind::Light { index }, None) => {
                 let le = origin.positional * scene.lights.lights[*index].le_towards(qs.ng, c.wi);
@@ -583,7 +626,7 @@ impl<'s, 'a> Sample<'s, 'a> {
         let q = lobes.as_ref().map(|(si, w, f)| (*si, *w, f));
         for share in self.shares(q, None, base) {
             let nodes = self.nodes(light, 1, share.q, None);
-            let allowed = self.allowed(&nodes, s, passes);
+            let allowed = self.allowed(&nodes, s + 1, s, passes);
             let wt = match memo {
                 Some((a, w)) if a == allowed => w,
                 _ => {
