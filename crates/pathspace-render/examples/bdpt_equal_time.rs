@@ -47,13 +47,16 @@ fn render_for(
     (film.image(), n)
 }
 
+/// A scene to compare on: name, scene, image size, max depth, reference (if any).
+type Case = (&'static str, RenderScene, (u32, u32), i32, Option<RgbImage>);
+
 fn main() {
     let seconds: f64 = std::env::args().nth(1).map_or(10.0, |a| a.parse().unwrap());
     let ref_spp: u32 = std::env::args().nth(2).map_or(512, |a| a.parse().unwrap());
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let load = |p: &Path| RenderScene::new(pathspace_scene::io::load_mitsuba(p, &[]).unwrap());
     let refs = root.join("../shared/refs");
-    let cases: Vec<(&str, RenderScene, (u32, u32), i32, Option<RgbImage>)> = vec![
+    let cases: Vec<Case> = vec![
         (
             "veach_mis",
             load(&refs.join("scenes/veach_mis/scene.xml")),

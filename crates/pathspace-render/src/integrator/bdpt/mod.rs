@@ -31,7 +31,7 @@ use pathspace_math::{Pcg32, Rgb, Vec2};
 use vertex::{Vertices, camera_subpath, light_subpath};
 
 /// Stream of a pixel sample's light sub-path.
-const LIGHT_STREAM: u64 = 0x11_9b7_0001;
+const LIGHT_STREAM: u64 = 0x0001_19b7_0001;
 
 /// Which strategies a render adds up (all of them, or one for inspection and tests).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

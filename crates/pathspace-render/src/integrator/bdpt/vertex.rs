@@ -319,9 +319,7 @@ fn extend<'a>(
         if path.len() == max {
             return None;
         }
-        let Some(s) = walk.scatter(&si, &bsdf, rng) else {
-            return None;
-        };
+        let s = walk.scatter(&si, &bsdf, rng)?;
         let n = path.len();
         let mut pdf_rev = bsdf.pdf(si.to_local(s.wi), si.to_local(si.wo));
         let delta = s.lobe.kind == LobeKind::Specular;
