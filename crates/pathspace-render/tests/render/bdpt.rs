@@ -183,8 +183,10 @@ fn bdpt_caustics_agree_with_light_tracing_and_sppm() {
 
 /// Identity retargets restrict which strategies build the paths they touch and renormalise
 /// the weights over the rest: the image is unchanged in expectation, pixel by pixel. On the
-/// caustic box, light-side ones on a floor patch the camera sees directly (the spot's direct
-/// light there, and the caustics there); on the Cornell box, an eye-side one on the back wall.
+/// caustic box, a light-side one on the spot's direct light on a floor patch the camera sees
+/// directly; on the Cornell box, a light-side one on the light that reaches a floor patch after
+/// one bounce (only light tracing may build those paths then) and an eye-side one on the back
+/// wall.
 /// (Patches seen only through a mirror or glass are left out: there a touched path can be built
 /// by no allowed strategy, the transport the rules give up, `docs/bdpt.md`.)
 #[test]
@@ -199,9 +201,9 @@ fn identity_retargets_leave_the_bdpt_image_unchanged_in_expectation() {
                 "transform": {"translate": [0, 0, 0]}}"#,
         ),
         (
-            "caustic-box.xml",
-            "light side, caustics",
-            r#"{"type": "retarget", "region": "Q", "filter": "L S+ D_floor@Q",
+            "cornell-box.xml",
+            "light side, Cornell box floor",
+            r#"{"type": "retarget", "region": "C", "filter": "L X D_floor@C",
                 "transform": {"translate": [0, 0, 0]}}"#,
         ),
         (
@@ -215,7 +217,8 @@ fn identity_retargets_leave_the_bdpt_image_unchanged_in_expectation() {
         let plain = renders(&scene, None, setup, SEEDS);
         let doc = format!(
             r#"{{"version": 1,
-                "regions": {{"Q": {{"type": "sphere", "center": [0, 0, 0.7], "radius": 0.35}}}},
+                "regions": {{"Q": {{"type": "sphere", "center": [0, 0, 0.7], "radius": 0.35}},
+                            "C": {{"type": "sphere", "center": [0.1, -1, 0.4], "radius": 0.5}}}},
                 "edits": [{edit}]}}"#
         );
         let edited = renders(&scene, Some(edits(&scene, &doc, 0.0)), setup, SEEDS);
