@@ -476,7 +476,7 @@ fn expr_errors_name_the_column_and_exit_nonzero() {
 #[test]
 fn layers_are_written_as_exr_channels_for_every_integrator() {
     let dir = temp_dir("layers");
-    for integrator in ["pt", "lt", "sppm"] {
+    for integrator in ["pt", "lt", "sppm", "bdpt"] {
         let out = dir.join(format!("{integrator}.exr"));
         let o = bin()
             .arg("render")
@@ -535,7 +535,7 @@ fn layers_are_written_as_exr_channels_for_every_integrator() {
 #[test]
 fn time_limit_stops_every_integrator_and_succeeds() {
     let dir = temp_dir("timelimit");
-    for integrator in ["pt", "lt", "sppm"] {
+    for integrator in ["pt", "lt", "sppm", "bdpt"] {
         let out = dir.join(format!("{integrator}.exr"));
         let o = bin()
             .arg("render")
