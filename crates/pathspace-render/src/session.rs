@@ -143,8 +143,11 @@ pub fn render_bytes(estimator: Estimator, width: u32, height: u32, layers: usize
     let output = 2 * npix * channels * rgb;
     let state = match estimator {
         Estimator::Path => npix * channels * rgb,
-        // The splat buffers of one batch are all alive before they are summed.
-        Estimator::Light => npix * channels * rgb * (1 + crate::render::SPLAT_CHUNKS),
+        // The splat buffers of one batch are all alive before they are summed (BDPT: its
+        // film, and the light-tracing splats of a pass kept apart until it ends).
+        Estimator::Light | Estimator::Bdpt => {
+            npix * channels * rgb * (1 + crate::render::SPLAT_CHUNKS)
+        }
         Estimator::Sppm => {
             npix * (crate::integrator::sppm::PIXEL_BYTES as u64 + 3 * (channels - 1).max(1) * rgb)
         }
