@@ -143,6 +143,8 @@ pub fn render_bytes(estimator: Estimator, width: u32, height: u32, layers: usize
     let output = 2 * npix * channels * rgb;
     let state = match estimator {
         Estimator::Path => npix * channels * rgb,
+        // The film and its splat sums.
+        Estimator::Bdpt => 2 * npix * channels * rgb,
         // The splat buffers of one batch are all alive before they are summed.
         Estimator::Light => npix * channels * rgb * (1 + crate::render::SPLAT_CHUNKS),
         Estimator::Sppm => {
