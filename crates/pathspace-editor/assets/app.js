@@ -1,10 +1,11 @@
-// The editor page: connects the protocol client to the preview, the side panel and the
-// timeline; undo/redo, save and revert; the status line and the error banner.
+// The editor page: connects the protocol client to the preview, the 3D view, the side panel
+// and the timeline; undo/redo, save and revert; the status line and the error banner.
 
 import { connect } from './protocol.js';
 import { createView } from './view.js';
 import { createPanels } from './panels.js';
 import { createTimeline } from './timeline.js';
+import { createView3d } from './view3d.js';
 
 const $ = (id) => document.getElementById(id);
 const client = connect();
@@ -35,7 +36,7 @@ const ctx = {
   },
   showError,
   translateTarget: () => panels.translateTarget(),
-  onSelectEdit: () => { timeline.refresh(); view.redraw(); },
+  onSelectEdit: () => { timeline.refresh(); view.redraw(); view3d.refresh(); },
   highlight: (index) => {
     if (index === null) view.clearHighlight();
     else ctx.send({ type: 'highlight', index });
@@ -45,6 +46,7 @@ const ctx = {
 const view = createView(ctx);
 const panels = createPanels(ctx);
 const timeline = createTimeline(ctx);
+const view3d = createView3d(ctx);
 
 window.pathspace = {
   get state() { return ctx.state; },
@@ -54,6 +56,8 @@ window.pathspace = {
   get lastPixels() { return ctx.lastPixels; },
   send: ctx.send,
   ctx,
+  // The 3D view's state and the test's handles on it (view3d.js).
+  view3d: view3d.hooks,
 };
 
 // ---- status and errors ----
@@ -91,13 +95,14 @@ $('error-dismiss').addEventListener('click', dismissError);
 // ---- messages ----
 
 client.on('open', () => { ctx.connected = true; renderStatus(); });
-client.on('close', () => { ctx.connected = false; view.onClose(); renderStatus(); });
+client.on('close', () => { ctx.connected = false; view.onClose(); view3d.onClose(); renderStatus(); });
 
 client.on('state', (state) => {
   ctx.state = state;
   timeline.update(state);
   view.update(state);
   panels.update(state);
+  view3d.update(state);
   $('undo').disabled = !state.can_undo;
   $('redo').disabled = !state.can_redo;
   renderStatus();
@@ -115,11 +120,13 @@ client.on('frame', (frame) => {
 client.on('highlight', (frame) => view.showHighlight(frame));
 
 client.on('picked', (msg) => view.onPicked(msg));
-client.on('ranking', (msg) => panels.showRanking(msg));
+client.on('ranking', (msg) => { panels.showRanking(msg); view3d.onRanking(msg); });
+client.on('meshes', (msg) => view3d.onMeshes(msg));
+client.on('bundles', (msg) => view3d.onBundles(msg));
 client.on('saved', (msg) => { ctx.savedPath = msg.path; renderStatus(); });
 client.on('client_error', (msg) => showError(msg.message));
 client.on('error', (msg) => {
-  if (view.onError(msg) || panels.claimError(msg)) return;
+  if (view.onError(msg) || view3d.onError(msg) || panels.claimError(msg)) return;
   showError(msg.request ? `${msg.request}: ${msg.message}` : msg.message);
 });
 

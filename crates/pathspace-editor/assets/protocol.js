@@ -4,6 +4,40 @@
 export const HEADER_BYTES = 32;
 export const FORMAT_RGBA8 = 1;
 export const FORMAT_OVERLAY = 2;
+export const FORMAT_MESHES = 3;
+
+// Decode a scene-mesh frame (format 3, the answer to `meshes`): after the header, u32 shape
+// count, then per shape u32 object id, kind (0 mesh, 1 sphere, 2 disk), flags (1: normals,
+// 2: emissive), vertex count V, triangle count T; V × 3 f32 positions, V × 3 f32 normals when
+// flagged, T × 3 u32 indices (docs/editor-protocol.md "Scene meshes"). The arrays are views
+// into `buffer`.
+export function decodeMeshes(buffer) {
+  const view = new DataView(buffer);
+  const revision = Number(view.getBigUint64(8, true));
+  let at = HEADER_BYTES;
+  const u32 = () => {
+    const v = view.getUint32(at, true);
+    at += 4;
+    return v;
+  };
+  const take = (Type, n) => {
+    if (at + 4 * n > buffer.byteLength) throw new Error('a mesh frame ends early');
+    const a = new Type(buffer, at, n);
+    at += 4 * n;
+    return a;
+  };
+  const count = u32();
+  const shapes = [];
+  for (let i = 0; i < count; i++) {
+    const [object, kind, flags, vertices, triangles] = [u32(), u32(), u32(), u32(), u32()];
+    const positions = take(Float32Array, 3 * vertices);
+    const normals = flags & 1 ? take(Float32Array, 3 * vertices) : null;
+    const indices = take(Uint32Array, 3 * triangles);
+    shapes.push({ object, kind, emissive: Boolean(flags & 2), positions, normals, indices });
+  }
+  if (at !== buffer.byteLength) throw new Error(`a mesh frame has ${buffer.byteLength - at} bytes too many`);
+  return { revision, shapes, bytes: buffer.byteLength };
+}
 
 // Decode a binary frame: generation u64, revision u64, iterations u32, width u32, height u32,
 // format u32 (1: an opaque preview, 2: a highlight overlay with alpha), then width × height × 4
@@ -22,7 +56,7 @@ export function decodeFrame(buffer) {
     format: header.getUint32(28, true),
   };
   if (frame.format !== FORMAT_RGBA8 && frame.format !== FORMAT_OVERLAY) {
-    throw new Error(`frame format ${frame.format} is neither a preview (1) nor an overlay (2)`);
+    throw new Error(`frame format ${frame.format} is neither a preview (1), an overlay (2) nor meshes (3)`);
   }
   const bytes = frame.width * frame.height * 4;
   if (buffer.byteLength - HEADER_BYTES !== bytes) {
@@ -34,7 +68,8 @@ export function decodeFrame(buffer) {
 
 // Connect to the editor's socket, reconnecting with back-off. Handlers are registered with
 // `on(type, fn)`: server message types (`state`, `stats`, `picked`, `ranking`, `saved`,
-// `error`), `frame` for decoded previews, `highlight` for decoded overlays, and `open`, `close` and `client_error` (a problem
+// `error`), `frame` for decoded previews, `highlight` for decoded overlays, `meshes` for decoded
+// scene meshes, and `open`, `close` and `client_error` (a problem
 // found here, e.g. an undecodable frame or a message sent while disconnected).
 export function connect(url = `ws://${location.host}/ws`) {
   const handlers = new Map();
@@ -48,6 +83,10 @@ export function connect(url = `ws://${location.host}/ws`) {
   function receive(event) {
     if (typeof event.data !== 'string') {
       try {
+        if (event.data.byteLength >= HEADER_BYTES && new DataView(event.data).getUint32(28, true) === FORMAT_MESHES) {
+          emit('meshes', decodeMeshes(event.data));
+          return;
+        }
         const frame = decodeFrame(event.data);
         emit(frame.format === FORMAT_OVERLAY ? 'highlight' : 'frame', frame);
       } catch (e) {

@@ -1,5 +1,6 @@
 //! The page's files, embedded in the binary (no file is ever served from disk): a fixed table
-//! of names, contents and media types.
+//! of names, contents and media types. `vendor/three/` holds three.js r170 (MIT) for the 3D
+//! view.
 
 /// (name, contents, media type) of every asset.
 const ASSETS: &[(&str, &[u8], &str)] = &[
@@ -37,6 +38,31 @@ const ASSETS: &[(&str, &[u8], &str)] = &[
         "timeline.js",
         include_bytes!("../assets/timeline.js"),
         "text/javascript; charset=utf-8",
+    ),
+    (
+        "view3d.js",
+        include_bytes!("../assets/view3d.js"),
+        "text/javascript; charset=utf-8",
+    ),
+    (
+        "vendor/three/three.module.min.js",
+        include_bytes!("../assets/vendor/three/three.module.min.js"),
+        "text/javascript; charset=utf-8",
+    ),
+    (
+        "vendor/three/OrbitControls.js",
+        include_bytes!("../assets/vendor/three/OrbitControls.js"),
+        "text/javascript; charset=utf-8",
+    ),
+    (
+        "vendor/three/TransformControls.js",
+        include_bytes!("../assets/vendor/three/TransformControls.js"),
+        "text/javascript; charset=utf-8",
+    ),
+    (
+        "vendor/three/LICENSE",
+        include_bytes!("../assets/vendor/three/LICENSE"),
+        "text/plain; charset=utf-8",
     ),
 ];
 

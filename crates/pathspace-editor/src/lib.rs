@@ -4,6 +4,7 @@
 //! undoable) from any of them. The protocol is docs/editor-protocol.md.
 
 pub mod assets;
+pub mod meshes;
 pub mod ops;
 pub mod render_loop;
 pub mod server;

@@ -124,7 +124,7 @@ impl Editor {
         });
         let app = Router::new()
             .route("/", get(index))
-            .route("/assets/{name}", get(asset))
+            .route("/assets/{*name}", get(asset))
             .route("/ws", get(ws))
             .fallback(|| async { (StatusCode::NOT_FOUND, "not found") })
             .with_state(shared.clone());
@@ -309,14 +309,20 @@ fn state_message(shared: &Shared, inner: &Inner) -> Value {
         "settings": inner.preview.to_json(),
         "time": inner.time,
         "handles": handles(shared, inner),
-        "scene": {"objects": objects, "width": shared.size.0, "height": shared.size.1},
+        "scene": {
+            "objects": objects,
+            "width": shared.size.0,
+            "height": shared.size.1,
+            "camera": crate::meshes::camera_json(&shared.scene.scene.camera, shared.size.0, shared.size.1, inner.time),
+        },
     })
 }
 
 /// The points the image view draws and drags: for each enabled retarget and proxy (by its
 /// index in the document), its anchor, where the transform takes the anchor (the target), and
 /// a bend's control point, in world space and projected to the image ([0, 1]², null when
-/// behind the camera).
+/// behind the camera); with the edit's `kind`, its world-space map as a column-major 4 × 4
+/// `matrix`, and a proxy's `object` id (the 3D view's gizmos and ghosts).
 fn handles(shared: &Shared, inner: &Inner) -> Vec<Value> {
     let Ok(frame) = compile(&shared.scene, &inner.doc.doc, inner.time) else {
         return vec![];
@@ -347,6 +353,8 @@ fn handles(shared: &Shared, inner: &Inner) -> Vec<Value> {
                 ..
             } => Some(json!({
                 "edit": i,
+                "kind": "retarget",
+                "matrix": transform.to_cols_array(),
                 "anchor": point(*anchor),
                 "target": point(transform.transform_point3(*anchor)),
                 "control": bend.map(|(c, _)| point(c)),
@@ -356,6 +364,9 @@ fn handles(shared: &Shared, inner: &Inner) -> Vec<Value> {
                 let origin = shared.scene.scene.object_center(id)?;
                 Some(json!({
                     "edit": i,
+                    "kind": "proxy",
+                    "object": id.0,
+                    "matrix": transform.to_cols_array(),
                     "anchor": point(origin),
                     "target": point(transform.transform_point3(origin)),
                     "control": null,
@@ -572,6 +583,13 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Answer>, String> 
             rx.await
                 .map_err(|_| "the render loop stopped".to_string())?
                 .map(|v| Some(Answer::Json(v)))
+        }
+        "meshes" => {
+            let revision = shared.inner.lock().unwrap().revision;
+            Ok(Some(Answer::Binary(crate::meshes::encode(
+                &shared.scene.scene,
+                revision,
+            ))))
         }
         "highlight" => {
             let index = msg

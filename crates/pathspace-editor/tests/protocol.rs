@@ -673,3 +673,244 @@ async fn limits_drags_objects_highlights_handles_and_cached_times() {
     );
     e.stop().await;
 }
+
+/// The next scene-mesh frame (binary format 3): (revision, body after the header), and how
+/// long it took to arrive.
+async fn next_meshes(ws: &mut Ws) -> (u64, Vec<u8>, Duration) {
+    let start = std::time::Instant::now();
+    tokio::time::timeout(Duration::from_secs(60), async {
+        loop {
+            if let Message::Binary(b) = ws.next().await.unwrap().unwrap() {
+                let u32_at = |i: usize| u32::from_le_bytes(b[i..i + 4].try_into().unwrap());
+                if u32_at(28) != 3 {
+                    continue;
+                }
+                assert_eq!((u32_at(16), u32_at(20), u32_at(24)), (0, 0, 0));
+                let revision = u64::from_le_bytes(b[8..16].try_into().unwrap());
+                return (revision, b[32..].to_vec(), start.elapsed());
+            }
+        }
+    })
+    .await
+    .expect("a mesh frame")
+}
+
+/// One decoded shape of a mesh frame.
+struct MeshShape {
+    object: u32,
+    kind: u32,
+    flags: u32,
+    positions: Vec<f32>,
+    normals: Option<Vec<f32>>,
+    indices: Vec<u32>,
+}
+
+/// Decode a mesh frame's body (docs/editor-protocol.md "Scene meshes"), checking that it is
+/// consumed exactly and that every index names a vertex.
+fn decode_meshes(body: &[u8]) -> Vec<MeshShape> {
+    let mut at = 0;
+    let mut u32s = |n: usize| -> Vec<u32> {
+        let v = body[at..at + 4 * n]
+            .chunks(4)
+            .map(|c| u32::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        at += 4 * n;
+        v
+    };
+    let count = u32s(1)[0];
+    let mut shapes = vec![];
+    for _ in 0..count {
+        let h = u32s(5);
+        let (v, t) = (h[3] as usize, h[4] as usize);
+        let f32s = |w: Vec<u32>| w.into_iter().map(f32::from_bits).collect::<Vec<_>>();
+        let positions = f32s(u32s(3 * v));
+        let normals = (h[2] & 1 != 0).then(|| f32s(u32s(3 * v)));
+        let indices = u32s(3 * t);
+        assert!(indices.iter().all(|&i| (i as usize) < v), "indices in range");
+        shapes.push(MeshShape {
+            object: h[0],
+            kind: h[1],
+            flags: h[2],
+            positions,
+            normals,
+            indices,
+        });
+    }
+    assert_eq!(at, body.len(), "the body is consumed exactly");
+    shapes
+}
+
+/// `meshes` answers with the scene's shapes as triangles: on the caustic box, one entry per
+/// shape, meshes with exactly their triangles, the glass sphere tessellated on its surface;
+/// the state carries the render camera and a proxy's handle its matrix and object.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn meshes_and_the_camera_for_the_3d_view() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/caustic-box.xml");
+    let scene = Arc::new(RenderScene::new(
+        pathspace_scene::io::load_mitsuba(&path, &[]).unwrap(),
+    ));
+    let e = Editor::start(EditorConfig {
+        scene: scene.clone(),
+        size: (64, 48),
+        edits: temp("meshes"),
+        addr: "127.0.0.1:0".parse().unwrap(),
+        preview: Preview {
+            estimator: Estimator::Path,
+            exposure: 0.0,
+            tonemap: Tonemap::Srgb,
+            scale: 1,
+            seed: 7,
+            iterations: 1,
+        },
+    })
+    .await
+    .unwrap();
+    let mut ws = connect(&e).await;
+    send(&mut ws, json!({"type": "meshes"})).await;
+    let (_, body, _) = next_meshes(&mut ws).await;
+    let shapes = decode_meshes(&body);
+    assert_eq!(shapes.len(), scene.scene.shapes.len());
+    for (s, inst) in shapes.iter().zip(&scene.scene.shapes) {
+        assert_eq!(s.object, inst.object.0);
+        assert_eq!(s.flags & 2 != 0, inst.emission.is_some());
+        match &inst.shape {
+            pathspace_scene::Shape::Mesh(m) => {
+                assert_eq!(s.kind, 0);
+                assert_eq!(s.indices.len(), 3 * m.triangle_count());
+                assert_eq!(s.positions.len(), 3 * m.positions.len());
+                assert_eq!(s.normals.is_some(), m.normals.is_some());
+            }
+            pathspace_scene::Shape::Sphere { center, radius, .. } => {
+                assert_eq!(s.kind, 1);
+                assert!(s.indices.len() >= 3 * 500, "a smooth sphere");
+                assert!(s.normals.is_some());
+                for p in s.positions.chunks(3) {
+                    let d = pathspace_math::Vec3::from_slice(p).distance(*center);
+                    assert!((d - radius).abs() < 1e-4, "on the sphere: {d}");
+                }
+            }
+            pathspace_scene::Shape::Disk { .. } => assert_eq!(s.kind, 2),
+        }
+    }
+    let bunny = scene.scene.find_object("glass_bunny").unwrap().0;
+    assert!(shapes.iter().any(|s| s.object == bunny && s.kind == 0));
+    assert!(shapes.iter().any(|s| s.kind == 1));
+
+    // The render camera: the file's lookat, fov 50 along x at 4:3.
+    send(&mut ws, json!({"type": "hello"})).await;
+    let state = next_of(&mut ws, "state").await;
+    let cam = &state["scene"]["camera"];
+    let v = |k: &str| -> Vec<f64> {
+        cam[k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-4);
+    assert!(close(&v("position"), &[0.6, 1.7, 5.6]), "{cam}");
+    let f = v("forward");
+    let want = [-0.7, -1.0, -5.6f64];
+    let n = want.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!(close(&f, &want.map(|x| x / n)), "{cam}");
+    assert!(v("up")[1] > 0.9, "{cam}");
+    let fov_y = cam["fov_y"].as_f64().unwrap();
+    let expect = 2.0 * ((25f64).to_radians().tan() * 0.75).atan().to_degrees();
+    assert!((fov_y - expect).abs() < 1e-3, "{fov_y} vs {expect}");
+    assert!((cam["aspect"].as_f64().unwrap() - 64.0 / 48.0).abs() < 1e-6);
+
+    // A proxy's handle: its kind, object and matrix (here a translation by (0.5, 0, 0)).
+    let proxy = json!({"type": "proxy", "filter": "L X_glass_bunny E", "object": "glass_bunny", "transform": {"translate": [0.5, 0, 0]}});
+    send(
+        &mut ws,
+        json!({"type": "op", "op": {"kind": "insert_edit", "edit": proxy}}),
+    )
+    .await;
+    let state = next_of(&mut ws, "state").await;
+    let h = &state["handles"][0];
+    assert_eq!(h["kind"], "proxy", "{h}");
+    assert_eq!(h["object"], bunny);
+    let m: Vec<f64> = h["matrix"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(close(&m[12..16], &[0.5, 0.0, 0.0, 1.0]), "{h}");
+    e.stop().await;
+}
+
+/// The Buddha (100k triangles): its mesh frame's size and time to arrive, for the closing
+/// note (`cargo test --release -p pathspace-editor buddha -- --nocapture`). Skipped when the
+/// shared mesh (/work/shared/assets/meshes/happy-buddha-100k.obj, or PATHSPACE_BUDDHA) is not
+/// there.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn buddha_mesh_upload_size_and_time() {
+    let obj = std::env::var("PATHSPACE_BUDDHA")
+        .unwrap_or_else(|_| "/work/shared/assets/meshes/happy-buddha-100k.obj".into());
+    if !Path::new(&obj).exists() {
+        eprintln!("skipped: no {obj}");
+        return;
+    }
+    let xml = temp("buddha").with_file_name("buddha.xml");
+    std::fs::write(
+        &xml,
+        format!(
+            r#"<scene version="3.0.0">
+    <sensor type="perspective"><float name="fov" value="40"/>
+        <transform name="to_world"><lookat origin="0, 0.2, 1" target="0, 0.1, 0" up="0, 1, 0"/></transform>
+    </sensor>
+    <bsdf type="diffuse" id="white"/>
+    <shape type="obj" id="buddha"><string name="filename" value="{obj}"/><ref id="white"/></shape>
+    <emitter type="point"><point name="position" x="0" y="1" z="1"/><rgb name="intensity" value="1"/></emitter>
+</scene>"#
+        ),
+    )
+    .unwrap();
+    let scene = Arc::new(RenderScene::new(
+        pathspace_scene::io::load_mitsuba(&xml, &[]).unwrap(),
+    ));
+    let triangles: usize = scene
+        .scene
+        .shapes
+        .iter()
+        .map(|s| match &s.shape {
+            pathspace_scene::Shape::Mesh(m) => m.triangle_count(),
+            _ => 0,
+        })
+        .sum();
+    let e = Editor::start(EditorConfig {
+        scene,
+        size: (64, 48),
+        edits: xml.with_file_name("buddha.edits.json"),
+        addr: "127.0.0.1:0".parse().unwrap(),
+        preview: Preview {
+            estimator: Estimator::Path,
+            exposure: 0.0,
+            tonemap: Tonemap::Srgb,
+            scale: 1,
+            seed: 7,
+            iterations: 1,
+        },
+    })
+    .await
+    .unwrap();
+    let mut ws = connect(&e).await;
+    // Let the single preview iteration finish first, so the timing is the upload's.
+    next_frame(&mut ws).await;
+    send(&mut ws, json!({"type": "meshes"})).await;
+    let (_, body, took) = next_meshes(&mut ws).await;
+    let shapes = decode_meshes(&body);
+    let sent: usize = shapes.iter().map(|s| s.indices.len() / 3).sum();
+    assert_eq!(sent, triangles);
+    eprintln!(
+        "buddha: {triangles} triangles, {} vertices, normals {}: {} bytes ({:.2} MiB) in {:.1} ms (request to decoded frame, 127.0.0.1)",
+        shapes.iter().map(|s| s.positions.len() / 3).sum::<usize>(),
+        shapes.iter().all(|s| s.normals.is_some()),
+        body.len() + 32,
+        (body.len() + 32) as f64 / (1 << 20) as f64,
+        took.as_secs_f64() * 1e3
+    );
+    e.stop().await;
+}
