@@ -53,7 +53,10 @@ export function createView3d(ctx) {
     views.dataset.layout = layout;
     for (const b of document.querySelectorAll('.view-tabs button')) b.setAttribute('aria-pressed', String(b.dataset.layout === layout));
     visible = layout !== 'image';
-    if (visible) init().then(() => { resize(); requestRender(); });
+    if (visible) {
+      init().then(() => { resize(); requestRender(); });
+      if (bundles.ranking && bundles.curves.length === 0) requestBundles();
+    }
   }
 
   // ---- three.js ----
@@ -177,9 +180,13 @@ export function createView3d(ctx) {
       if (!s.normals) g.computeVertexNormals();
       g.computeBoundingSphere();
       triangles += s.indices.length / 3;
+      // Open planar shapes (rectangles, disks: walls) show their front only, so that a room
+      // seen from outside shows its inside; closed shapes both sides.
+      const planar = s.kind === 2 || s.indices.length <= 6;
+      const side = planar ? THREE.FrontSide : THREE.DoubleSide;
       const material = s.emissive
-        ? new THREE.MeshBasicMaterial({ color: 0xfff1cc, side: THREE.DoubleSide })
-        : new THREE.MeshStandardMaterial({ color: objectColor(s.object), roughness: 0.85, metalness: 0, side: THREE.DoubleSide });
+        ? new THREE.MeshBasicMaterial({ color: 0xfff1cc, side })
+        : new THREE.MeshStandardMaterial({ color: objectColor(s.object), roughness: 0.85, metalness: 0, side });
       const mesh = new THREE.Mesh(g, material);
       mesh.userData.object = s.object;
       v.groups.meshes.add(mesh);
@@ -586,7 +593,7 @@ export function createView3d(ctx) {
     bundles.lastKey = null;
     bundles.message = '';
     if (bundles.supported === false) bundles.supported = null; // ask again
-    requestBundles();
+    if (visible) requestBundles();
     if (v) {
       drawBundles();
       drawRegions();
