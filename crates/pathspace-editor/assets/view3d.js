@@ -405,12 +405,10 @@ export function createView3d(ctx) {
       region: Boolean((e?.region && doc.regions?.[e.region]) || ctx.ui.selection?.region),
     };
     for (const o of targetSelect.options) o.disabled = !options[o.value];
-    if (!options[targetSelect.value]) {
-      const first = ['edit', 'region', 'bend'].find((k) => options[k]);
-      if (first) targetSelect.value = first;
-    }
-    const want = targetSelect.value;
-    if (!options[want]) return null;
+    // The chosen kind where there is one, else the first there is.
+    const want = options[wanted] ? wanted : ['edit', 'region', 'bend'].find((k) => options[k]);
+    if (!want) return null;
+    targetSelect.value = want;
     if (want === 'region') {
       if (e?.region && doc.regions?.[e.region]) {
         const raw = doc.regions[e.region];
@@ -466,7 +464,12 @@ export function createView3d(ctx) {
   for (const b of document.querySelectorAll('.modes button')) {
     b.addEventListener('click', () => setMode(b.dataset.mode));
   }
-  targetSelect.addEventListener('change', () => { syncGizmo(); requestRender(); });
+  let wanted = targetSelect.value;
+  targetSelect.addEventListener('change', () => {
+    wanted = targetSelect.value;
+    syncGizmo();
+    requestRender();
+  });
 
   function setMode(m) {
     mode = m;
@@ -665,14 +668,15 @@ export function createView3d(ctx) {
 
   function renderLegend() {
     const entries = bundles.ranking?.entries ?? [];
-    legend.hidden = !bundles.ranking;
+    legend.hidden = !bundles.ranking || (bundles.curves.length === 0 && !bundles.message);
     const counts = new Map();
     const colors = new Map();
     for (const c of bundles.curves) {
       counts.set(c.class, (counts.get(c.class) ?? 0) + 1);
       if (!colors.has(c.class) && c.color) colors.set(c.class, c.color);
     }
-    const items = entries.map((e, k) => {
+    // Classes with curves only (none while the server sends none).
+    const items = entries.map((e, k) => [e, k]).filter(([, k]) => counts.has(k)).map(([e, k]) => {
       const li = document.createElement('li');
       const label = document.createElement('label');
       const box = document.createElement('input');
@@ -693,7 +697,7 @@ export function createView3d(ctx) {
       code.textContent = e.expression;
       const n = document.createElement('span');
       n.className = 'hint';
-      n.textContent = String(counts.get(k) ?? 0);
+      n.textContent = String(counts.get(k));
       label.append(box, swatch, code, n);
       li.append(label);
       return li;

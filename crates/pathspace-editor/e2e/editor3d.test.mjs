@@ -105,7 +105,11 @@ async function open3d(page) {
 async function dragAxis(page, axis, units) {
   const h = await page.evaluate((axis) => window.pathspace.view3d.handle(axis), axis);
   await page.mouse.move(h.on.x, h.on.y);
-  await page.waitForFunction((axis) => window.pathspace.view3d.gizmo?.axis === axis, axis, { timeout: 5000 });
+  await page.waitForFunction((axis) => window.pathspace.view3d.gizmo?.axis === axis, axis, { timeout: 5000 }).catch(async (e) => {
+    const g = await page.evaluate(() => JSON.stringify(window.pathspace.view3d.gizmo));
+    await page.screenshot({ path: path.join(tmpdir(), 'pathspace-e2e3d-axis.png') });
+    throw new Error(`no gizmo axis ${axis} under the mouse at ${JSON.stringify(h)}: ${g}`, { cause: e });
+  });
   await page.mouse.down();
   const to = { x: h.on.x + (h.unit.x - h.center.x) * units, y: h.on.y + (h.unit.y - h.center.y) * units };
   await page.mouse.move(to.x, to.y, { steps: 12 });
@@ -157,7 +161,11 @@ test('3D view: meshes, bundles of a selection, the retarget gizmo moves the pool
     await page.waitForFunction(() => {
       const tr = window.pathspace.state.document.edits[0].transform.translate;
       return Math.abs(tr[0] - 0.6) < 0.2 && Math.abs(tr[1]) < 1e-3 && Math.abs(tr[2]) < 1e-3;
-    }, null, { timeout: 30000 });
+    }, null, { timeout: 30000 }).catch(async (e) => {
+      const doc = await page.evaluate(() => JSON.stringify(window.pathspace.state.document.edits[0]));
+      if (shots) await page.screenshot({ path: path.join(root, 'docs/editor-3d.png') });
+      throw new Error(`the drag did not translate the target by (0.6, 0, 0): ${doc}`, { cause: e });
+    });
     await settled(page);
     const moved = await canvasMean(page, patch);
     const dragged = await page.evaluate(() => window.pathspace.state.document.edits[0].transform.translate);
