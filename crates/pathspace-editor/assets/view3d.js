@@ -243,7 +243,7 @@ export function createView3d(ctx) {
     const { P, F, U } = cameraBasis(c);
     const centre = bounds && !bounds.isEmpty() ? bounds.getCenter(new THREE.Vector3()) : P.clone().addScaledVector(F, 3);
     const size = bounds && !bounds.isEmpty() ? bounds.getSize(new THREE.Vector3()).length() : 4;
-    v.camera.position.copy(centre).addScaledVector(P.clone().sub(centre), 1.6).addScaledVector(U, 0.2 * size);
+    v.camera.position.copy(centre).addScaledVector(P.clone().sub(centre), 1.25).addScaledVector(U, 0.15 * size);
     v.camera.near = Math.max(1e-3, size * 1e-3);
     v.camera.far = size * 100;
     v.camera.fov = 50;
@@ -608,7 +608,7 @@ export function createView3d(ctx) {
 
   function requestBundles() {
     if (!bundles.ranking || bundles.inFlight || bundles.supported === false) return;
-    const count = Math.max(0, Math.min(20000, Math.round(Number(countInput.value) || 0)));
+    const count = Math.max(1, Math.min(20000, Math.round(Number(countInput.value) || 600)));
     const contraction = Math.max(0, Math.min(1, Number(contractionInput.value) || 0));
     bundles.lastKey = ctx.stats ? `${ctx.stats.generation}:${ctx.stats.iterations}` : null;
     bundles.inFlight = ctx.send({ type: 'bundles', count, contraction });
@@ -765,7 +765,7 @@ export function createView3d(ctx) {
       return {
         supported: bundles.supported,
         curves: bundles.curves.length,
-        drawn: v ? v.groups.bundles.children.filter((l) => l.visible).length : 0,
+        drawn: v ? v.groups.bundles.children.filter((l) => l.visible).map((l) => l.userData.class) : [],
         classes: [...new Set(bundles.curves.map((c) => c.class))],
       };
     },

@@ -142,12 +142,17 @@ test('3D view: meshes, bundles of a selection, the retarget gizmo moves the pool
       t.diagnostic('bundles: the server answers no `bundles` message yet; their checks are skipped');
       assert.match(await page.locator('#bundle-legend').innerText(), /does not send them yet/);
     } else {
-      assert.ok(bundles.drawn > 0, JSON.stringify(bundles));
+      assert.ok(bundles.drawn.length > 0, JSON.stringify(bundles));
       if (shots) await page.screenshot({ path: path.join(root, 'docs/editor-3d-bundles.png') });
-      const first = page.locator(`#bundle-classes input[data-class="${bundles.classes[0]}"]`);
+      // Hiding a class hides its lines, also across the refreshes while records accumulate.
+      const k = bundles.drawn[0];
+      const first = page.locator(`#bundle-classes input[data-class="${k}"]`);
       await first.uncheck();
-      assert.equal(await page.evaluate(() => window.pathspace.view3d.bundles.drawn), bundles.drawn - 1);
-      await first.check();
+      assert.ok(!(await page.evaluate(() => window.pathspace.view3d.bundles.drawn)).includes(k), `class ${k} hidden`);
+      await page.waitForTimeout(1500);
+      assert.ok(!(await page.evaluate(() => window.pathspace.view3d.bundles.drawn)).includes(k), `class ${k} stays hidden`);
+      await page.locator(`#bundle-classes input[data-class="${k}"]`).check();
+      await page.waitForFunction((k) => window.pathspace.view3d.bundles.drawn.includes(k), k, { timeout: 10000 });
     }
     // Retarget the pool, select the edit: the gizmo sits on its target.
     await page.locator('#ranking .rank-entry').first().locator('button[data-action=retarget]').click();
