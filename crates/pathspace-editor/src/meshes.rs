@@ -48,7 +48,11 @@ fn tessellate(shape: &Shape) -> Tessellated {
                 let theta = std::f32::consts::PI * r as f32 / SPHERE_RINGS as f32;
                 for s in 0..=SPHERE_SEGMENTS {
                     let phi = std::f32::consts::TAU * s as f32 / SPHERE_SEGMENTS as f32;
-                    let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+                    let n = Vec3::new(
+                        theta.sin() * phi.cos(),
+                        theta.cos(),
+                        theta.sin() * phi.sin(),
+                    );
                     positions.push(*center + n * *radius);
                     normals.push(n);
                 }

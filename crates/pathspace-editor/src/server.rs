@@ -299,6 +299,8 @@ fn state_message(shared: &Shared, inner: &Inner) -> Value {
         .iter()
         .map(|o| json!({"id": o.id.0, "name": o.name, "kind": format!("{:?}", o.kind).split('(').next().unwrap_or("").to_lowercase()}))
         .collect();
+    let (w, h) = shared.size;
+    let camera = crate::meshes::camera_json(&shared.scene.scene.camera, w, h, inner.time);
     json!({
         "type": "state",
         "revision": inner.revision,
@@ -313,7 +315,7 @@ fn state_message(shared: &Shared, inner: &Inner) -> Value {
             "objects": objects,
             "width": shared.size.0,
             "height": shared.size.1,
-            "camera": crate::meshes::camera_json(&shared.scene.scene.camera, shared.size.0, shared.size.1, inner.time),
+            "camera": camera,
         },
     })
 }

@@ -752,7 +752,10 @@ fn decode_meshes(body: &[u8]) -> Vec<MeshShape> {
         let positions = f32s(u32s(3 * v));
         let normals = (h[2] & 1 != 0).then(|| f32s(u32s(3 * v)));
         let indices = u32s(3 * t);
-        assert!(indices.iter().all(|&i| (i as usize) < v), "indices in range");
+        assert!(
+            indices.iter().all(|&i| (i as usize) < v),
+            "indices in range"
+        );
         shapes.push(MeshShape {
             object: h[0],
             kind: h[1],
