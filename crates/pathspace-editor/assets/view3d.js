@@ -770,6 +770,14 @@ export function createView3d(ctx) {
       };
     },
     get gizmo() { return v && v.gizmo.object ? { what: target?.what, mode: v.gizmo.mode, axis: v.gizmo.axis, dragging: v.gizmo.dragging } : null; },
+    // The selected edit's map as the gizmo holds it (pivot · translate(−anchor)), column-major:
+    // what the server's `handles[].matrix` is for the same values.
+    get pivotMatrix() {
+      if (!v || target?.what !== 'transform') return null;
+      v.pivot.updateMatrix();
+      const a = target.anchor;
+      return new THREE.Matrix4().multiplyMatrices(v.pivot.matrix, new THREE.Matrix4().makeTranslation(-a[0], -a[1], -a[2])).toArray();
+    },
     get ghosts() { return v ? v.groups.ghosts.children.map((g) => ({ edit: g.userData.edit, matrix: g.matrix.toArray() })) : []; },
     // Client coordinates of a world point in the 3D view.
     screen(p) {

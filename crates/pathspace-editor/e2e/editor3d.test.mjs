@@ -179,6 +179,19 @@ test('3D view: meshes, bundles of a selection, the retarget gizmo moves the pool
     // The drag is one undo step.
     await page.locator('#undo').click();
     await page.waitForFunction(() => JSON.stringify(window.pathspace.state.document.edits[0].transform.translate) === '[0,0,0]', null, { timeout: 30000 });
+    // The source region's gizmo: a drag along X moves region P (a set_region, one undo step).
+    const p0 = await page.evaluate(() => window.pathspace.state.document.regions.P.center);
+    await page.locator('#gizmo-target').selectOption('region');
+    await page.waitForFunction(() => window.pathspace.view3d.gizmo?.what === 'region', null, { timeout: 10000 });
+    await dragAxis(page, 'X', 0.3);
+    await page.waitForFunction((x0) => {
+      const c = window.pathspace.state.document.regions.P.center;
+      return Math.abs(c[0] - x0 - 0.3) < 0.12;
+    }, p0[0], { timeout: 30000 });
+    const p1 = await page.evaluate(() => window.pathspace.state.document.regions.P.center);
+    assert.ok(Math.abs(p1[1] - p0[1]) < 1e-3 && Math.abs(p1[2] - p0[2]) < 1e-3, `${p0} → ${p1}`);
+    await page.locator('#undo').click();
+    await page.waitForFunction((p0) => JSON.stringify(window.pathspace.state.document.regions.P.center) === JSON.stringify(p0), p0, { timeout: 30000 });
     // Snap to the render camera: the view looks along the render camera.
     await page.locator('#snap-camera').click();
     const c = await page.evaluate(() => window.pathspace.view3d.screen(window.pathspace.state.scene.camera.target));
@@ -215,5 +228,14 @@ test('3D view: the shadow proxy gizmo moves the Cornell box shadow', async () =>
     const after = await canvasMean(page, patch);
     assert.ok(after < before * 0.85, `the shadow did not move there: ${before} → ${after} (translate ${tr})`);
     if (shots) await page.screenshot({ path: path.join(root, 'docs/editor-3d-proxy.png') });
+    // The gizmo's placement is the server's map: rotate (about x, then y, then z) and scale
+    // about the object's origin, set through the form's operations.
+    await page.evaluate(() => {
+      window.pathspace.send({ type: 'op', op: { kind: 'set', path: 'edits[0].transform.rotate', value: [10, 20, 30] } });
+      window.pathspace.send({ type: 'op', op: { kind: 'set', path: 'edits[0].transform.scale', value: [1, 1.5, 0.8] } });
+    });
+    await page.waitForFunction(() => JSON.stringify(window.pathspace.state.document.edits[0].transform.scale) === '[1,1.5,0.8]', null, { timeout: 30000 });
+    const { gizmo, server } = await page.evaluate(() => ({ gizmo: window.pathspace.view3d.pivotMatrix, server: window.pathspace.state.handles[0].matrix }));
+    assert.ok(gizmo.every((x, i) => Math.abs(x - server[i]) < 1e-4), `gizmo ${gizmo} vs server ${server}`);
   });
 });
