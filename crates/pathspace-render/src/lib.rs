@@ -21,14 +21,18 @@ pub mod session;
 pub use camera::PerspectiveCamera;
 pub use film::{Film, PixelFilter};
 pub use image_io::{RgbImage, read_exr, write_image};
+pub use integrator::bdpt::{Bdpt, Strategies};
 pub use integrator::light::LightTracer;
 pub use integrator::path::PathTracer;
 pub use integrator::sppm::{PathRecords, Record, RecordBlock, Sppm, SppmSettings, SppmTimings};
 pub use integrator::{PathSettings, PixelIntegrator};
-pub use layers::{Layers, MAX_LAYERS};
+pub use layers::{Layers, MAX_LAYER_NAME, MAX_LAYERS};
 pub use render::{
-    LightJob, RenderJob, RenderStats, light_images, render_film, render_light_paths,
+    LightJob, RenderJob, RenderStats, SplatStats, light_images, render_film, render_light_paths,
     splat_light_paths,
 };
 pub use scene::RenderScene;
-pub use session::{Estimator, Session, SessionSettings, SessionStats};
+pub use session::{
+    Estimator, MAX_RENDER_BYTES, Session, SessionSettings, SessionStats, render_bytes,
+    sppm_radius_range,
+};

@@ -3,7 +3,7 @@
 //! editor all drive renders through it. Any change of what is rendered restarts accumulation
 //! and bumps a generation counter, so a consumer can tell which state an image belongs to.
 //!
-//! An iteration is one sample per pixel (path tracing), one batch of light paths (light
+//! An iteration is one sample per pixel (path tracing, BDPT), one batch of light paths (light
 //! tracing), or one eye pass plus one photon pass (SPPM). Cancelling — from any thread, through
 //! [`Session::cancel_flag`] — stops inside an iteration: the path tracer and the light tracer keep
 //! the samples they finished (every pixel's mean stays an unbiased estimate), SPPM drops the
@@ -13,6 +13,7 @@ use crate::camera::PerspectiveCamera;
 use crate::film::{Film, PixelFilter};
 use crate::image_io::RgbImage;
 use crate::integrator::PathSettings;
+use crate::integrator::bdpt::Bdpt;
 use crate::integrator::light::{LightEdits, LightTracer};
 use crate::integrator::path::{PathEdits, PathTracer};
 use crate::integrator::sppm::{PathRecords, Sppm, SppmSettings};
@@ -36,6 +37,8 @@ pub enum Estimator {
     Light,
     /// Stochastic progressive photon mapping.
     Sppm,
+    /// Bidirectional path tracing (the final-quality estimator for caustics).
+    Bdpt,
 }
 
 /// What a session renders with.
@@ -126,12 +129,50 @@ impl SessionStats {
     }
 }
 
+/// Most memory a render may plan to hold (its accumulators and output images), in bytes:
+/// larger image × layer counts are refused before any work (README, "Input limits").
+pub const MAX_RENDER_BYTES: u64 = 16 << 30;
+
+/// Bytes that a render of `width` × `height` pixels with `layers` extra layers (user layers
+/// and colour-edit layers) holds at least: the estimator's accumulators and the output images
+/// with the EXR writer's copy.
+pub fn render_bytes(estimator: Estimator, width: u32, height: u32, layers: usize) -> u64 {
+    let npix = width as u64 * height as u64;
+    let channels = 1 + layers.min(MAX_LAYERS) as u64;
+    let rgb = size_of::<Rgb>() as u64;
+    let output = 2 * npix * channels * rgb;
+    let state = match estimator {
+        Estimator::Path => npix * channels * rgb,
+        // The splat buffers of one batch are all alive before they are summed.
+        Estimator::Light => npix * channels * rgb * (1 + crate::render::SPLAT_CHUNKS),
+        Estimator::Sppm => {
+            npix * (crate::integrator::sppm::PIXEL_BYTES as u64 + 3 * (channels - 1).max(1) * rgb)
+        }
+    };
+    output + state
+}
+
+/// The SPPM initial radii a scene accepts: from 1e-6 to 1 times its bounding box diagonal
+/// (smaller radii underflow π r², larger ones gather from the whole scene).
+pub fn sppm_radius_range(scene: &RenderScene) -> (f32, f32) {
+    let b = scene.scene.bounds();
+    let diag = (b.max - b.min).length();
+    let diag = if diag.is_finite() && diag > 0.0 {
+        diag
+    } else {
+        1.0
+    };
+    ((diag * 1e-6).max(1e-15), diag)
+}
+
 /// Light-tracing splat sums (beauty, then layers, per pixel), paths traced, and batches
 /// started (a cancelled batch is not redone).
 struct Splats {
     sums: Vec<Rgb>,
     traced: u64,
     batches: u64,
+    /// Non-finite camera connections dropped in the last batch.
+    invalid: u64,
 }
 
 impl Splats {
@@ -140,6 +181,7 @@ impl Splats {
             sums: vec![Rgb::ZERO; pixels * channels],
             traced: 0,
             batches: 0,
+            invalid: 0,
         }
     }
 
@@ -150,13 +192,15 @@ impl Splats {
         cancel: &AtomicBool,
         progress: &(dyn Fn(u64) + Sync),
     ) -> (bool, u64) {
-        let n = splat_light_paths(
+        let stats = splat_light_paths(
             job,
             self.batches * job.photons,
             &mut self.sums,
             cancel,
             progress,
         );
+        let n = stats.traced;
+        self.invalid = stats.invalid;
         self.batches += 1;
         self.traced += n;
         (n == job.photons, n)
@@ -174,6 +218,9 @@ enum State {
     Path(Film, Option<Splats>),
     Light(Splats),
     Sppm(Box<Sppm>),
+    /// BDPT's film with the splats of its light-tracing strategies; it applies every edit
+    /// itself.
+    Bdpt(Film),
 }
 
 /// Distinguishes the light paths that complete a path-traced render from the pixel streams.
@@ -252,6 +299,7 @@ impl Session {
                 light_edits.then(|| Splats::new(npix, 1 + nl)),
             ),
             Estimator::Light => State::Light(Splats::new(npix, 1 + nl)),
+            Estimator::Bdpt => State::Bdpt(Film::with_layers(w, h, nl).with_splats()),
             Estimator::Sppm => {
                 let photons = match s.photons {
                     0 => camera.pixel_count() as u64,
@@ -474,16 +522,37 @@ impl Session {
                     let job = light_job(self.settings.seed ^ MOVED_STREAM, true);
                     done = m.batch(&job, cancel, &|_| {}).0;
                 }
-                (done, stats.samples, stats.invalid)
+                let moved = moved.as_ref().map_or(0, |m| m.invalid);
+                (done, stats.samples, stats.invalid + moved)
             }
             State::Light(splats) => {
                 let (done, n) =
                     splats.batch(&light_job(self.settings.seed, false), cancel, progress);
-                (done, n, 0)
+                (done, n, splats.invalid)
             }
             State::Sppm(sppm) => {
+                let before = sppm.invalid();
                 let done = sppm.try_iterate_with(cancel, progress);
-                (done, if done { photons } else { 0 }, 0)
+                (
+                    done,
+                    if done { photons } else { 0 },
+                    sppm.invalid() - before,
+                )
+            }
+            State::Bdpt(film) => {
+                let integrator = Bdpt::new(self.settings.path, self.edits.as_deref());
+                let job = RenderJob {
+                    scene,
+                    camera,
+                    integrator: &integrator,
+                    spp: film.min_spp() + self.settings.samples_per_iteration,
+                    seed: self.settings.seed,
+                    // The splats are box-filtered; so are the pixel samples.
+                    filter: PixelFilter::Box,
+                    layers,
+                };
+                let stats = render_film(&job, film, cancel, progress);
+                (!stats.cancelled, stats.samples, stats.invalid)
             }
         };
         let dt = t0.elapsed();
@@ -517,6 +586,9 @@ impl Session {
                 images
             }
             State::Light(splats) => splats.images(1 + nl, w, h),
+            State::Bdpt(film) => std::iter::once(film.image())
+                .chain((0..nl).map(|k| film.layer(k)))
+                .collect(),
             State::Sppm(s) => std::iter::once(s.image())
                 .chain((0..nl).map(|k| s.layer(k)))
                 .collect(),
@@ -527,7 +599,7 @@ impl Session {
     pub fn image(&self) -> RgbImage {
         match &self.state {
             _ if !self.colors.is_empty() => self.images().0,
-            State::Path(film, None) => film.image(),
+            State::Path(film, None) | State::Bdpt(film) => film.image(),
             State::Sppm(s) => s.image(),
             State::Path(..) | State::Light(..) => self.all_images().swap_remove(0),
         }
@@ -546,7 +618,8 @@ impl Session {
                 .map(|(_, op)| op)
                 .collect();
             for (b, l) in beauty.pixels.iter_mut().zip(&layer.pixels) {
-                *b += ops.iter().fold(*l, |v, op| op.apply(v)) - *l;
+                // The layer is part of the beauty pass, so this is ≥ 0 up to rounding.
+                *b = (*b + ops.iter().fold(*l, |v, op| op.apply(v)) - *l).max(Rgb::ZERO);
             }
         }
         all.truncate(n_user);
@@ -558,7 +631,7 @@ impl Session {
     /// pixel for light tracing, iterations for SPPM.
     pub fn per_pixel(&self) -> f64 {
         match &self.state {
-            State::Path(film, _) => film.min_spp() as f64,
+            State::Path(film, _) | State::Bdpt(film) => film.min_spp() as f64,
             State::Light(s) => s.traced as f64 / self.camera.pixel_count() as f64,
             State::Sppm(s) => s.iterations() as f64,
         }

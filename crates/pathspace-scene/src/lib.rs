@@ -6,6 +6,7 @@ pub mod camera;
 pub mod error;
 pub mod io;
 pub mod light;
+pub mod limits;
 pub mod material;
 pub mod mesh;
 pub mod names;
@@ -46,6 +47,8 @@ pub struct Scene {
     pub camera: Camera,
     /// Film, sampler and integrator settings from the file.
     pub settings: RenderSettings,
+    /// The files read to build it: the scene file, then meshes and textures as referenced.
+    pub files: Vec<std::path::PathBuf>,
 }
 
 impl Scene {
