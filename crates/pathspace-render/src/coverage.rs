@@ -6,7 +6,7 @@
 //! | `pt` | light from a point, spot or directional light that meets a specular vertex first (`L_delta S X* E`: caustics of delta lights, their reflections in mirrors) |
 //! | `lt` | light reaching the camera through a specular vertex (`X* S E`: mirrors, glass seen directly) and environment light seen directly (`L_env E`) |
 //! | `sppm` | eye-side retargets behind a diffuse or glossy vertex (its eye pass stops at the first one) |
-//! | `bdpt` | light from a point, spot or directional light that meets a specular vertex first *and* reaches the camera through a specular vertex (`L_delta S X* S E`: a delta light's caustic seen in a mirror) |
+//! | `bdpt` | light from a point or spot light that meets a specular vertex first *and* reaches the camera through a specular vertex (`L_delta S X* S E`: a delta light's caustic seen in a mirror); light from a directional light or the environment that meets a specular vertex first (lights at infinity start no light sub-paths) |
 //!
 //! The tests are automaton queries: an edit's filter reaches unreachable transport when, after
 //! the tokens that make a path unreachable, the filter can still match. Only retargets are
@@ -79,7 +79,7 @@ pub fn unreachable_edits(
             }
             Estimator::Sppm => "an eye-side retarget behind a diffuse or glossy surface; use pt",
             Estimator::Bdpt => {
-                "light from a point, spot or directional light meeting a specular surface first and seen through a specular surface; use sppm"
+                "a point or spot light's caustic seen through a specular surface, or a caustic of a directional light or the environment; use sppm"
             }
         },
     );
@@ -109,8 +109,23 @@ pub fn unreachable_edits(
             }
             for l in lights_where(true) {
                 let light = Token::new(Kind::L, Event::None, l);
+                let infinite = s.objects.get(l as usize).is_some_and(|o| {
+                    matches!(o.kind, ObjectKind::Light(i) if matches!(s.lights[i].kind, LightKind::Directional { .. }))
+                });
                 for t in specular_tokens() {
-                    mask |= alive_after(Direction::FromLight, &[light, t]) & from_eye;
+                    let caustic = alive_after(Direction::FromLight, &[light, t]);
+                    // Lights at infinity start no light sub-paths: none of their caustics.
+                    mask |= if infinite {
+                        caustic
+                    } else {
+                        caustic & from_eye
+                    };
+                }
+            }
+            for l in lights_where(false) {
+                let light = Token::new(Kind::L, Event::None, l);
+                for t in specular_tokens() {
+                    mask |= alive_after(Direction::FromLight, &[light, t]);
                 }
             }
         }
