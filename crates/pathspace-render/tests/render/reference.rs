@@ -346,19 +346,25 @@ fn load_ref(scene_file: &str) -> RenderScene {
     RenderScene::new(pathspace_scene::io::load_mitsuba(&refs().join(scene_file), &[]).unwrap())
 }
 
-#[test]
-fn bdpt_matches_mitsuba_reference_on_cornell_box() {
-    // The path tracer's thresholds (relMSE within noise, the README's figure at this spp,
-    // mean luminance within 0.5%), at 16 samples per pixel.
-    let scene = load_ref("scenes/cbox/scene.xml");
-    let reference = read_exr(&refs().join("renders/cbox.exr"), None).unwrap();
-    let spp = 16;
+/// BDPT against a Mitsuba reference with the path tracer's thresholds: relMSE within noise,
+/// below `1.5 × figure / spp` (the reference's own figure of merit), mean luminance within
+/// `lum_tolerance`.
+fn assert_bdpt_matches(
+    scene: &str,
+    render: &str,
+    spp: u32,
+    bias: f64,
+    figure: f64,
+    lum_tolerance: f64,
+) {
+    let scene_ = load_ref(scene);
+    let reference = read_exr(&refs().join(render), None).unwrap();
     let r = compare(
-        &format!("bdpt on cbox at {spp} spp"),
-        &render_bdpt(&scene, spp, 1, Strategies::All),
-        &render_bdpt(&scene, spp, 2, Strategies::All),
+        &format!("bdpt on {scene} at {spp} spp"),
+        &render_bdpt(&scene_, spp, 1, Strategies::All),
+        &render_bdpt(&scene_, spp, 2, Strategies::All),
         &reference,
-        2.8e-5,
+        bias,
     );
     assert!(
         r.rel_mse < 1.25 * r.expected,
@@ -367,12 +373,12 @@ fn bdpt_matches_mitsuba_reference_on_cornell_box() {
         r.expected
     );
     assert!(
-        r.rel_mse < 1.5 * 0.115 / spp as f64,
+        r.rel_mse < 1.5 * figure / spp as f64,
         "relMSE {:.3e}",
         r.rel_mse
     );
     assert!(
-        r.lum_z.abs() < 4.0 && (r.lum_ratio - 1.0).abs() < 0.005,
+        r.lum_z.abs() < 4.0 && (r.lum_ratio - 1.0).abs() < lum_tolerance,
         "luminance ratio {:.4} (z = {:.2})",
         r.lum_ratio,
         r.lum_z
@@ -380,33 +386,27 @@ fn bdpt_matches_mitsuba_reference_on_cornell_box() {
 }
 
 #[test]
+fn bdpt_matches_mitsuba_reference_on_cornell_box() {
+    // The README's figure for the path tracer on cbox: relMSE ≈ 0.115 / N.
+    assert_bdpt_matches(
+        "scenes/cbox/scene.xml",
+        "renders/cbox.exr",
+        16,
+        2.8e-5,
+        0.115,
+        0.005,
+    );
+}
+
+#[test]
 fn bdpt_matches_mitsuba_reference_on_veach_mis() {
-    let scene = load_ref("scenes/veach_mis/scene.xml");
-    let reference = read_exr(&refs().join("renders/veach_mis.exr"), None).unwrap();
-    let spp = 16;
-    let r = compare(
-        &format!("bdpt on veach_mis at {spp} spp"),
-        &render_bdpt(&scene, spp, 1, Strategies::All),
-        &render_bdpt(&scene, spp, 2, Strategies::All),
-        &reference,
-        2.9e-4,
-    );
-    assert!(
-        r.rel_mse < 1.25 * r.expected,
-        "relMSE {:.3e}, noise predicts {:.3e}",
-        r.rel_mse,
-        r.expected
-    );
     // Mitsuba's path tracer scores ≈ 1.2 / N (refs/README.md).
-    assert!(
-        r.rel_mse < 1.5 * 1.2 / spp as f64,
-        "relMSE {:.3e}",
-        r.rel_mse
-    );
-    assert!(
-        r.lum_z.abs() < 4.0 && (r.lum_ratio - 1.0).abs() < 0.01,
-        "luminance ratio {:.4} (z = {:.2})",
-        r.lum_ratio,
-        r.lum_z
+    assert_bdpt_matches(
+        "scenes/veach_mis/scene.xml",
+        "renders/veach_mis.exr",
+        16,
+        2.9e-4,
+        1.2,
+        0.01,
     );
 }
