@@ -1189,3 +1189,60 @@ fn inspect_bundles_go_from_the_spot_through_the_bunny_to_the_floor() {
     let o = inspect(&["--region", &region, "--bundles", "x.txt"]);
     assert!(!o.status.success() && stderr(&o).contains("--bundles writes"));
 }
+
+#[test]
+fn bdpt_warns_about_edits_of_a_directional_lights_caustic() {
+    // Lights at infinity start no BDPT light sub-paths: a retarget of a directional light's or
+    // the environment's caustic under glass reaches transport bdpt cannot render (sppm can).
+    let dir = temp_dir("bdpt-directional");
+    let scene = dir.join("scene.xml");
+    std::fs::write(
+        &scene,
+        r#"<scene version="3.0.0">
+<sensor type="perspective"><transform name="to_world"><lookat origin="0, 3, 3" target="0, 0, 0" up="0, 1, 0"/></transform>
+<film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="12"/></film></sensor>
+<shape type="rectangle" id="floor"><transform name="to_world"><scale value="3"/><rotate x="1" angle="-90"/></transform><bsdf type="diffuse"/></shape>
+<shape type="sphere" id="ball"><point name="center" x="0" y="0.6" z="0"/><float name="radius" value="0.5"/><bsdf type="dielectric"/></shape>
+<emitter type="directional" id="sun"><vector name="direction" x="0" y="-1" z="0.2"/><rgb name="irradiance" value="2"/></emitter>
+<emitter type="constant" id="sky"><rgb name="radiance" value="0.1"/></emitter>
+</scene>"#,
+    )
+    .unwrap();
+    let edits = dir.join("scene.edits.json");
+    std::fs::write(
+        &edits,
+        r#"{"version": 1, "regions": {"P": {"type": "sphere", "center": [0, 0, 0], "radius": 0.4}},
+"edits": [{"name": "move the sun's caustic", "type": "retarget", "filter": "L_sun S+ X_floor@P", "region": "P", "transform": {"translate": [0.5, 0, 0]}},
+{"name": "move the sky's caustic", "type": "retarget", "filter": "L_sky S+ X_floor@P", "region": "P", "transform": {"translate": [0.5, 0, 0]}}]}"#,
+    )
+    .unwrap();
+    let render = |integrator: &str| {
+        bin()
+            .arg("render")
+            .arg(&scene)
+            .arg("--edits")
+            .arg(&edits)
+            .args(["--integrator", integrator, "--spp", "1", "-q", "-o"])
+            .arg(dir.join(format!("{integrator}.png")))
+            .output()
+            .unwrap()
+    };
+    let bdpt = render("bdpt");
+    assert!(bdpt.status.success(), "{}", stderr(&bdpt));
+    for light in ["sun", "sky"] {
+        assert!(
+            stderr(&bdpt).contains(&format!(
+                "warning: edit 'move the {light}'s caustic' selects transport that bdpt cannot render"
+            )),
+            "{}",
+            stderr(&bdpt)
+        );
+    }
+    let sppm = render("sppm");
+    assert!(
+        sppm.status.success() && !stderr(&sppm).contains("warning"),
+        "{}",
+        stderr(&sppm)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
