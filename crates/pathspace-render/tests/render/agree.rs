@@ -60,18 +60,40 @@ pub fn renders_with_layer(
     seeds: std::ops::Range<u64>,
     layer: &str,
 ) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let (beauty, mut layers) = renders_with_layers(scene, edits, setup, seeds, &[layer]);
+    (beauty, layers.remove(0))
+}
+
+/// Luminance images of `seeds` independent renders: the beauty, and per expression of
+/// `layers` that layer's runs (`[layer][seed][pixel]`).
+pub fn renders_with_layers(
+    scene: &Arc<RenderScene>,
+    edits: Option<Arc<FrameEdits>>,
+    setup: Setup,
+    seeds: std::ops::Range<u64>,
+    layers: &[&str],
+) -> (Vec<Vec<f64>>, Vec<Vec<Vec<f64>>>) {
     let names = pathspace_scene::scene_names(&scene.scene, &[]);
-    let pattern = pathspace_paths::parse(layer, &names).unwrap();
-    let layers = Arc::new(Layers::new(vec!["layer".into()], vec![pattern]).unwrap());
+    let patterns = layers
+        .iter()
+        .map(|l| pathspace_paths::parse(l, &names).unwrap())
+        .collect();
+    let labels = (0..layers.len()).map(|i| format!("layer{i}")).collect();
+    let layer_set = Arc::new(Layers::new(labels, patterns).unwrap());
     let lum =
         |img: &RgbImage| -> Vec<f64> { img.pixels.iter().map(|p| luminance(*p) as f64).collect() };
-    seeds
+    let mut per_layer = vec![Vec::new(); layers.len()];
+    let beauty = seeds
         .map(|seed| {
-            let s = session(scene, edits.clone(), setup, seed, Some(layers.clone()));
-            let (beauty, layers) = s.images();
-            (lum(&beauty), lum(&layers[0].1))
+            let s = session(scene, edits.clone(), setup, seed, Some(layer_set.clone()));
+            let (beauty, images) = s.images();
+            for (runs, (_, img)) in per_layer.iter_mut().zip(&images) {
+                runs.push(lum(img));
+            }
+            lum(&beauty)
         })
-        .unzip()
+        .collect();
+    (beauty, per_layer)
 }
 
 /// Luminance images of `seeds` independent renders.

@@ -6,6 +6,7 @@ mod bdpt;
 mod caustics;
 mod consistency;
 mod edits;
+mod gallery;
 mod layers;
 mod linking;
 mod proxies;
