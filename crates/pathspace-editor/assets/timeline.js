@@ -77,7 +77,8 @@ export function createTimeline(ctx) {
     show(t);
     if (queued === null) {
       requestAnimationFrame(() => {
-        ctx.send({ type: 'time', t: queued });
+        // While scrubbing or playing, frames come at reduced resolution until it settles.
+        ctx.send({ type: 'time', t: queued, interactive: dragging || playing !== null });
         queued = null;
       });
     }

@@ -6,6 +6,10 @@
 //! Converged previews are cached by what they show (document, time, estimator, scale, seed):
 //! coming back to a time already rendered (a key time, while scrubbing) shows its image at
 //! once, and the restarted session's frames take over when they have more iterations.
+//!
+//! While a parameter is being dragged (edits marked interactive: a drag's ops), iterations run
+//! at half the preview's resolution in each dimension, about four times as many frames a second;
+//! [`SETTLE`] after the last interactive change the preview restarts at its own resolution.
 
 use crate::tone::{Tonemap, tone_map};
 use pathspace_edit::FrameEdits;
@@ -21,7 +25,11 @@ use std::collections::{HashMap, VecDeque};
 use std::hash::{Hash, Hasher};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, mpsc};
+use std::time::{Duration, Instant};
 use tokio::sync::{oneshot, watch};
+
+/// How long after the last interactive change the preview returns to full resolution.
+pub const SETTLE: Duration = Duration::from_millis(250);
 
 /// What the preview renders and how it is shown.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -92,9 +100,10 @@ pub type Reply<T> = oneshot::Sender<Result<T, String>>;
 
 /// What the render thread is asked to do.
 pub enum Command {
-    /// New compiled edits (or none), the editor's revision they belong to, and a key of what
-    /// they are (document and time) for the preview cache.
-    Edits(Option<Arc<FrameEdits>>, u64, u64),
+    /// New compiled edits (or none), the editor's revision they belong to, a key of what they
+    /// are (document and time) for the preview cache, and whether they come from a drag still
+    /// going on (rendered at reduced resolution until it settles).
+    Edits(Option<Arc<FrameEdits>>, u64, u64, bool),
     /// New preview settings, and the editor's revision.
     Preview(Preview, u64),
     /// Rank the path classes of a selection; the answer is a `ranking` message.
@@ -185,7 +194,7 @@ impl RenderLoop {
         };
         let mut session = Session::new(
             scene.clone(),
-            view.camera(&preview),
+            view.camera(preview.scale),
             None,
             view.settings(&preview),
         );
@@ -199,6 +208,7 @@ impl RenderLoop {
             edit_key: key,
             cache: FrameCache::default(),
             shown: 0,
+            settle: None,
             ranked: None,
             frame_tx,
             stats_tx,
@@ -241,11 +251,9 @@ struct View {
 }
 
 impl View {
-    fn camera(&self, p: &Preview) -> PerspectiveCamera {
-        let (w, h) = (
-            (self.size.0 / p.scale).max(1),
-            (self.size.1 / p.scale).max(1),
-        );
+    /// The camera at resolution divisor `scale`.
+    fn camera(&self, scale: u32) -> PerspectiveCamera {
+        let (w, h) = ((self.size.0 / scale).max(1), (self.size.1 / scale).max(1));
         PerspectiveCamera::new(&self.sensor, w, h, 0.0)
     }
 
@@ -309,6 +317,8 @@ struct Worker {
     cache: FrameCache,
     /// Iterations of a cached image being shown: the session's frames wait until they pass it.
     shown: u32,
+    /// While a drag goes on: when it counts as settled.
+    settle: Option<Instant>,
     ranked: Option<Ranked>,
     frame_tx: watch::Sender<Arc<Frame>>,
     stats_tx: watch::Sender<Value>,
@@ -321,9 +331,16 @@ impl Worker {
         loop {
             if pending.is_empty() {
                 if self.resting() {
-                    match rx.recv() {
+                    let next = match self.settle {
+                        Some(at) => rx
+                            .recv_timeout(at.saturating_duration_since(Instant::now()))
+                            .map_err(|e| e == mpsc::RecvTimeoutError::Disconnected),
+                        None => rx.recv().map_err(|_| true),
+                    };
+                    match next {
                         Ok(c) => pending.push(c),
-                        Err(_) => return,
+                        Err(true) => return,
+                        Err(false) => {}
                     }
                 }
                 pending.extend(rx.try_iter());
@@ -333,8 +350,13 @@ impl Worker {
             for cmd in pending.drain(..) {
                 match cmd {
                     Command::Shutdown => return,
-                    Command::Edits(e, revision, key) => {
+                    Command::Edits(e, revision, key, interactive) => {
                         self.leave();
+                        let was = self.scale();
+                        self.settle = interactive.then(|| Instant::now() + SETTLE);
+                        if self.scale() != was {
+                            self.session.set_camera(self.view.camera(self.scale()));
+                        }
                         if let Err(msg) = self.session.set_edits(e) {
                             tracing::warn!("edits not applied: {msg}");
                         }
@@ -354,7 +376,7 @@ impl Worker {
                         {
                             self.leave();
                             if p.scale != old.scale {
-                                self.session.set_camera(self.view.camera(&p));
+                                self.session.set_camera(self.view.camera(self.scale()));
                             }
                             let settings = self.view.settings(&p);
                             if settings == *self.session.settings() {
@@ -382,6 +404,13 @@ impl Worker {
                     }
                 }
             }
+            // The drag has settled: back to the preview's own resolution.
+            if self.settle.is_some_and(|at| Instant::now() >= at) {
+                self.leave();
+                self.settle = None;
+                self.session.set_camera(self.view.camera(self.scale()));
+                restarted = true;
+            }
             self.session.resume();
             if restarted {
                 self.enter();
@@ -404,6 +433,14 @@ impl Worker {
         }
     }
 
+    /// The resolution divisor rendered now: the preview's, doubled while a drag goes on.
+    fn scale(&self) -> u32 {
+        match self.settle {
+            Some(_) => (self.preview.scale * 2).min(8),
+            None => self.preview.scale,
+        }
+    }
+
     /// Whether the preview has reached its iteration limit (or shows a cached image that has).
     fn resting(&self) -> bool {
         self.session.stats().iterations.max(self.shown) >= self.preview.limit()
@@ -413,7 +450,7 @@ impl Worker {
     fn key(&self) -> u64 {
         let mut h = std::collections::hash_map::DefaultHasher::new();
         let p = &self.preview;
-        (self.edit_key, p.estimator as u8, p.scale, p.seed).hash(&mut h);
+        (self.edit_key, p.estimator as u8, self.scale(), p.seed).hash(&mut h);
         h.finish()
     }
 
@@ -470,6 +507,7 @@ impl Worker {
             "samples": st.samples,
             "ms_per_iteration": st.mean_iteration().as_secs_f64() * 1e3,
             "cached": self.shown > 0,
+            "interactive": self.settle.is_some(),
         }));
     }
 

@@ -380,13 +380,19 @@ fn handles(shared: &Shared, inner: &Inner) -> Vec<Value> {
 }
 
 /// After a document change: new edits to the render loop, the new state to every client.
-fn changed(shared: &Shared, inner: &mut Inner) -> Result<Option<Answer>, String> {
+/// `interactive`: the change is one step of a drag (rendered at reduced resolution).
+fn changed(
+    shared: &Shared,
+    inner: &mut Inner,
+    interactive: bool,
+) -> Result<Option<Answer>, String> {
     let edits = compile(&shared.scene, &inner.doc.doc, inner.time)?;
     inner.revision += 1;
     shared.render.send(Command::Edits(
         Some(edits),
         inner.revision,
         state_key(&inner.doc.json, inner.time),
+        interactive,
     ));
     broadcast(shared, inner);
     Ok(None)
@@ -438,7 +444,7 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Answer>, String> 
             };
             let mut inner = shared.inner.lock().unwrap();
             inner.doc.apply(op, merge)?;
-            changed(shared, &mut inner)
+            changed(shared, &mut inner, merge.is_some())
         }
         "undo" | "redo" => {
             let mut inner = shared.inner.lock().unwrap();
@@ -450,7 +456,7 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Answer>, String> 
             if !done {
                 return Err(format!("nothing to {ty}"));
             }
-            changed(shared, &mut inner)
+            changed(shared, &mut inner, false)
         }
         "save" => {
             let mut inner = shared.inner.lock().unwrap();
@@ -472,7 +478,7 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Answer>, String> 
                 .map_err(|e| e.to_string())?;
             let mut inner = shared.inner.lock().unwrap();
             inner.doc.revert_to(doc);
-            changed(shared, &mut inner)
+            changed(shared, &mut inner, false)
         }
         "time" => {
             let t = msg
@@ -480,9 +486,14 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Answer>, String> 
                 .and_then(Value::as_f64)
                 .filter(|t| t.is_finite())
                 .ok_or("time: 't' must be a finite number")?;
+            let interactive = match msg.get("interactive") {
+                None | Some(Value::Null) => false,
+                Some(Value::Bool(b)) => *b,
+                _ => return Err("time: 'interactive' is a boolean".into()),
+            };
             let mut inner = shared.inner.lock().unwrap();
             inner.time = t as f32;
-            changed(shared, &mut inner)
+            changed(shared, &mut inner, interactive)
         }
         "settings" => {
             let mut inner = shared.inner.lock().unwrap();

@@ -943,3 +943,70 @@ async fn buddha_mesh_upload_size_and_time() {
     );
     e.stop().await;
 }
+
+/// The revision and size of the first frame of `revision` or later.
+async fn size_of(ws: &mut Ws, revision: u64) -> (u64, u32, u32) {
+    loop {
+        let (_, r, _, w, h, _) = next_frame_rev(ws).await;
+        if r >= revision {
+            return (r, w, h);
+        }
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_drag_renders_at_half_resolution_until_it_settles() {
+    let e = editor("drag-scale", Estimator::Sppm).await;
+    let mut ws = connect(&e).await;
+    send(&mut ws, json!({"type": "hello"})).await;
+    next_of(&mut ws, "state").await;
+    let color = json!({"name": "c", "type": "color", "filter": "L D E", "scale": [2, 1, 1]});
+    send(
+        &mut ws,
+        json!({"type": "op", "op": {"kind": "insert_edit", "edit": color}}),
+    )
+    .await;
+    let rev = next_of(&mut ws, "state").await["revision"]
+        .as_u64()
+        .unwrap();
+    assert_eq!(size_of(&mut ws, rev).await, (rev, 48, 36), "not a drag");
+
+    // One step of a drag: its frames are half the size in each dimension...
+    send(&mut ws, json!({"type": "op", "merge": "drag", "op": {"kind": "set", "path": "edits[0].scale", "value": [3, 1, 1]}})).await;
+    let (r, w, h) = size_of(&mut ws, rev + 1).await;
+    assert_eq!((r, w, h), (rev + 1, 24, 18), "a drag step");
+    // ...the statistics say so...
+    let interactive = loop {
+        let st = next_of(&mut ws, "stats").await;
+        if st["revision"].as_u64() == Some(rev + 1) {
+            break st["interactive"].clone();
+        }
+    };
+    assert_eq!(interactive, json!(true));
+    // ...and once the drag has settled, the same revision comes back at full size.
+    let settled = loop {
+        let (_, r, _, w, h, _) = next_frame_rev(&mut ws).await;
+        assert_eq!(r, rev + 1, "no other change was made");
+        if (w, h) != (24, 18) {
+            break (w, h);
+        }
+    };
+    assert_eq!(settled, (48, 36));
+
+    // Scrubbing the timeline is interactive too; a plain time change is not.
+    send(
+        &mut ws,
+        json!({"type": "time", "t": 0.5, "interactive": true}),
+    )
+    .await;
+    assert_eq!(size_of(&mut ws, rev + 2).await, (rev + 2, 24, 18));
+    send(&mut ws, json!({"type": "time", "t": 0.6})).await;
+    assert_eq!(size_of(&mut ws, rev + 3).await, (rev + 3, 48, 36));
+    send(&mut ws, json!({"type": "time", "t": 0.7, "interactive": 1})).await;
+    assert!(
+        next_of(&mut ws, "error").await["message"]
+            .as_str()
+            .unwrap()
+            .contains("interactive")
+    );
+}
