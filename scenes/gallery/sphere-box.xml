@@ -2,7 +2,7 @@
      document sphere-box.edits.json makes three sequential manipulations, one per second of its
      timeline: t = 1 a path proxy enlarges the sphere's shadow, t = 2 a retarget moves the caustic
      onto the right wall, t = 3 a retarget stretches the diffuse light off the left wall across the
-     floor (L X* D_left_wall X). The paper's sphere is bumpy; ours is smooth glass.
+     floor (L X* D_left_wall X_floor@W). The paper's sphere is bumpy; ours is smooth glass.
      Render: pathspace render scenes/gallery/sphere-box.xml -o sphere-box.png -->
 <scene version="3.0.0">
     <default name="spp" value="256"/>
@@ -57,17 +57,23 @@
     </shape>
 
     <shape type="sphere" id="sphere">
-        <point name="center" x="-0.1" y="-0.55" z="0.0"/>
+        <point name="center" x="0.1" y="-0.55" z="0.0"/>
         <float name="radius" value="0.45"/>
         <ref id="glass"/>
     </shape>
 
-    <!-- The spot hangs high on the right, aimed past the sphere so that its caustic and shadow
-         fall on the floor to the left, and the left wall catches part of its cone. -->
+    <!-- The spot hangs high on the left, aimed past the sphere so that its caustic and shadow
+         fall on the floor to the right; a dim ceiling light fills the box. -->
     <emitter type="spot" id="spot">
-        <transform name="to_world"><lookat origin="0.75, 0.95, 0.5" target="-0.3, -1.0, -0.15" up="0, 1, 0"/></transform>
+        <transform name="to_world"><lookat origin="-0.75, 0.95, 0.5" target="0.3, -1.0, -0.15" up="0, 1, 0"/></transform>
         <rgb name="intensity" value="9, 8.5, 7.5"/>
         <float name="cutoff_angle" value="40"/>
         <float name="beam_width" value="30"/>
     </emitter>
+
+    <shape type="rectangle" id="ceiling_light">
+        <transform name="to_world"><scale x="0.25" y="0.2"/><rotate x="1" angle="90"/><translate y="0.998"/></transform>
+        <bsdf type="diffuse"><rgb name="reflectance" value="0.78"/></bsdf>
+        <emitter type="area"><rgb name="radiance" value="6, 5.6, 5"/></emitter>
+    </shape>
 </scene>

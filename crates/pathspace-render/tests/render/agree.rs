@@ -34,6 +34,8 @@ pub struct Setup {
     pub radius: Option<f32>,
     /// Path tracing with proxies: shadow rays pick a representation at random.
     pub random_proxy_shadows: bool,
+    /// SPPM: next-event estimation of direct light in the eye pass.
+    pub nee: bool,
 }
 
 impl Setup {
@@ -47,6 +49,7 @@ impl Setup {
             max_depth: 12,
             radius: None,
             random_proxy_shadows: false,
+            nee: false,
         }
     }
 }
@@ -137,6 +140,7 @@ fn session(
         radius: setup.radius,
         records: 0,
         random_proxy_shadows: setup.random_proxy_shadows,
+        direct_nee: setup.nee,
         ..SessionSettings::new(setup.estimator)
     };
     let mut s = Session::new(scene.clone(), camera, layers, settings);

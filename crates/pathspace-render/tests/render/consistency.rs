@@ -182,6 +182,53 @@ fn every_edit_kind_renders_alike_in_pt_lt_and_sppm_on_the_cornell_box() {
     }
 }
 
+/// SPPM with next-event estimation in the eye pass leaves first-bounce photons to it, except
+/// where a light-side retarget applies: that direct light is moved by the photons and left out
+/// of next-event estimation. (Before, the retarget did nothing with `--nee`.)
+#[test]
+fn sppm_with_next_event_estimation_moves_retargeted_direct_light() {
+    let scene = scene("cornell-box.xml");
+    let size = (48, 36);
+    let all = vec![true; (size.0 * size.1) as usize];
+    let doc = format!(
+        r#"{{"version": 1,
+            "regions": {{"Q": {{"type": "sphere", "center": [0.1, -1, 0.4], "radius": 0.35}}}},
+            "edits": [{}]}}"#,
+        CORNELL_CASES[0].edit
+    );
+    let edited = edits(&scene, &doc, 0.0);
+    let layer = CORNELL_CASES[0].layer;
+    let effect = |nee| {
+        let setup = Setup {
+            photons: 40_000,
+            radius: Some(0.02),
+            nee,
+            ..Setup::new(Estimator::Sppm, 16, size)
+        };
+        let (b0, l0) = renders_with_layer(&scene, None, setup, SEEDS, layer);
+        let (b1, l1) = renders_with_layer(&scene, Some(edited.clone()), setup, SEEDS, layer);
+        [
+            Estimate::paired(&b1, &b0, &all),
+            Estimate::paired(&l1, &l0, &all),
+        ]
+    };
+    let (plain, nee) = (effect(false), effect(true));
+    // The edit moves the floor's direct light from under the short box into view: the
+    // floor's layer gains.
+    assert!(
+        nee[1].mean > 6.0 * nee[1].var.sqrt(),
+        "with NEE the retarget did nothing: {:?}",
+        nee[1]
+    );
+    assert_agree(
+        "SPPM with and without NEE",
+        &[
+            ("image effect", plain[0], nee[0]),
+            ("'L D_floor E' effect", plain[1], nee[1]),
+        ],
+    );
+}
+
 // The caustic box: a light-side retarget moves the spot's direct light from a floor patch Q by
 // d, to a patch the camera sees directly, away from the mirror and the glass (paths that see
 // moved light through a specular vertex, `… X_floor S E`, are out of reach of a light tracer,

@@ -197,10 +197,14 @@ const CASES: &[Case] = &[
         checks: &[
             Check(
                 0,
-                Window::Where("floor", |p| p.x < -0.7),
+                Window::Where("floor", |p| p.x < -0.85),
                 Change::Loses(0.3),
             ),
-            Check(0, Window::Where("floor", |p| p.x > 0.0), Change::Gains(0.3)),
+            Check(
+                0,
+                Window::Where("floor", |p| p.x > -0.6 && p.x < 0.2),
+                Change::Gains(0.3),
+            ),
             Check(1, Window::All, Change::Keeps),
         ],
     },

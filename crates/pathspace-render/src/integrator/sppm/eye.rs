@@ -8,7 +8,9 @@ use crate::integrator::direct::sample_light_ray;
 use crate::integrator::walk::{Next, SubPath};
 use crate::interaction::SurfaceInteraction;
 use crate::layers::{EYE, Layers, MAX_LAYERS, light_token, scatter_token};
+use crate::retarget::{Probe, Retargets};
 use crate::scene::RenderScene;
+use pathspace_edit::Side;
 use pathspace_math::{Pcg32, Rgb, Vec2};
 use pathspace_paths::{Direction, MatchState, Token};
 use rayon::prelude::*;
@@ -35,6 +37,9 @@ impl Sppm {
         let (scene, camera, settings) = (&*self.scene, &self.camera, self.settings);
         let layers = self.layers.as_deref();
         let frame = self.edits.as_deref();
+        // Direct light a light-side retarget moves is the photon pass's (deposited at the first
+        // bounce where it moved), not next-event estimation's.
+        let moved = frame.and_then(|f| Retargets::new(f, Side::Light));
         let (w, it, seed, nl) = (camera.width(), self.iterations, self.seed, self.n_layers());
         let footprint = 2.0 * camera.pixel_angle();
         let stride = self.stride();
@@ -105,6 +110,7 @@ impl Sppm {
                                 &si,
                                 &bsdf,
                                 &walk,
+                                moved.as_ref(),
                                 &tokens[..len],
                                 &mut rng,
                                 layers,
@@ -150,14 +156,16 @@ impl Sppm {
 }
 
 /// Next-event direct light at a visible point (not MIS-weighted: photons of the first bounce
-/// are not deposited then), per lobe, weighted by the path's proxy choices; light links and
-/// shadow links apply as in the path tracer.
+/// are not deposited then), per lobe, weighted by the path's proxy choices, left out where a
+/// light-side retarget (`moved`) applies at the point; light links and shadow links apply as
+/// in the path tracer.
 #[allow(clippy::too_many_arguments)]
 fn direct_light(
     scene: &RenderScene,
     si: &SurfaceInteraction,
     bsdf: &Bsdf,
     walk: &SubPath,
+    moved: Option<&Retargets>,
     suffix: &[Token],
     rng: &mut Pcg32,
     layers: Option<&Layers>,
@@ -190,6 +198,10 @@ fn direct_light(
             .filter_map(|(lb, f)| lb.map(|lb| (lb, *f)))
     {
         let at = scatter_token(lobe, d.wi, si.wo, si.ng, si.object);
+        let here = (Probe::new(si.object, bsdf), at, si.p);
+        if moved.is_some_and(|r| r.touches_path(light, std::iter::once(here))) {
+            continue;
+        }
         let w = match (&linked, &nee) {
             (Some(l), Some(c)) => l.weight(c, &[(at, Some(si.p)), (light, None)]),
             _ => 1.0,

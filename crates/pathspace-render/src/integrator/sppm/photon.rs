@@ -106,7 +106,10 @@ pub fn trace_photon<'a>(
     } else {
         spawn_ray(e.p, e.n, e.d)
     };
-    while let Next::Hit(Vertex { si, bsdf, .. }) = walk.next(scene, &ray, rng) {
+    while let Next::Hit(Vertex {
+        si, bsdf, touched, ..
+    }) = walk.next(scene, &ray, rng)
+    {
         // Segments from the light to this vertex.
         let depth = walk.bounces + 1;
         let vertex = path.prefix.len();
@@ -116,7 +119,9 @@ pub fn trace_photon<'a>(
             si.p,
             arriving,
         );
-        if bsdf.has_smooth() && (!s.direct_nee || depth > 1) {
+        // With next-event estimation in the eye pass, first-bounce photons are its direct
+        // light — except where a retarget applied: that light is the photons' alone.
+        if bsdf.has_smooth() && (!s.direct_nee || depth > 1 || touched) {
             deposit(&Photon {
                 p: si.p,
                 wi: si.wo,
