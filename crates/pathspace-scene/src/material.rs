@@ -2,6 +2,7 @@
 //! reflects (R) or transmits (T); the path notation classifies each vertex by the lobe that
 //! produced it. This module holds the parameters; evaluation lives in `pathspace-render`.
 
+use crate::principled::Principled;
 use crate::texture::Texture;
 use pathspace_math::Rgb;
 
@@ -166,6 +167,8 @@ pub enum Material {
         /// Mitsuba's `nonlinear` flag.
         nonlinear: bool,
     },
+    /// Principled layered BSDF (D^R + G^R, and G^T with transmission); see [`crate::principled`].
+    Principled(Box<Principled>),
     /// Makes a one-sided material two-sided by mirroring the back onto the front.
     TwoSided(Box<Material>),
 }
@@ -182,6 +185,7 @@ impl Material {
             Material::RoughDielectric { .. } => "roughdielectric",
             Material::Plastic { .. } => "plastic",
             Material::RoughPlastic { .. } => "roughplastic",
+            Material::Principled(_) => "principled",
             Material::TwoSided(_) => "twosided",
         }
     }
@@ -200,6 +204,16 @@ impl Material {
             Material::RoughDielectric { .. } => s.with(Glossy, false).with(Glossy, true),
             Material::Plastic { .. } => s.with(Diffuse, false).with(Specular, false),
             Material::RoughPlastic { .. } => s.with(Diffuse, false).with(Glossy, false),
+            Material::Principled(p) => {
+                let mut s = s.with(Glossy, false);
+                if p.has_diffuse() {
+                    s = s.with(Diffuse, false);
+                }
+                if p.has_transmission() {
+                    s = s.with(Glossy, true);
+                }
+                s
+            }
             Material::TwoSided(m) => m.lobes(),
         }
     }

@@ -271,6 +271,8 @@ impl MaterialParams {
                 nonlinear: *nonlinear,
                 rough: Some(Microfacet::new(*distribution, *alpha, *alpha)),
             }),
+            // Interim: the principled lobes land in the next commit.
+            Material::Principled(p) => BsdfModel::Diffuse(p.base_color.eval(uv)),
             Material::TwoSided(_) => unreachable!("MaterialParams::new unwraps twosided"),
         };
         Bsdf {
