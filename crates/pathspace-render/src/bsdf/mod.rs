@@ -11,6 +11,7 @@ pub mod diffuse;
 pub mod fresnel;
 pub mod microfacet;
 pub mod plastic;
+pub mod principled;
 
 #[cfg(test)]
 mod tests;
@@ -19,6 +20,7 @@ use microfacet::Microfacet;
 use pathspace_math::{Rgb, Vec2, Vec3};
 use pathspace_scene::{LobeKind, Material};
 use plastic::{Plastic, PlasticSample};
+use principled::PrincipledBsdf;
 
 /// What a path carries: radiance (from the camera) or importance (from the lights).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -127,6 +129,8 @@ pub enum BsdfModel {
     },
     /// Smooth or rough plastic.
     Plastic(Plastic),
+    /// Principled layered BSDF.
+    Principled(PrincipledBsdf),
 }
 
 /// The BSDF at a surface point.
@@ -271,8 +275,7 @@ impl MaterialParams {
                 nonlinear: *nonlinear,
                 rough: Some(Microfacet::new(*distribution, *alpha, *alpha)),
             }),
-            // Interim: the principled lobes land in the next commit.
-            Material::Principled(p) => BsdfModel::Diffuse(p.base_color.eval(uv)),
+            Material::Principled(p) => BsdfModel::Principled(PrincipledBsdf::new(p, uv)),
             Material::TwoSided(_) => unreachable!("MaterialParams::new unwraps twosided"),
         };
         Bsdf {
@@ -300,6 +303,12 @@ impl Bsdf {
             BsdfModel::RoughDielectric { .. } => &[Lobe::GR, Lobe::GT],
             BsdfModel::Plastic(p) if p.rough.is_some() => &[Lobe::DR, Lobe::GR],
             BsdfModel::Plastic(_) => &[Lobe::DR, Lobe::SR],
+            BsdfModel::Principled(p) => match (p.has_diffuse(), p.has_transmission()) {
+                (true, true) => &[Lobe::DR, Lobe::GR, Lobe::GT],
+                (true, false) => &[Lobe::DR, Lobe::GR],
+                (false, true) => &[Lobe::GR, Lobe::GT],
+                (false, false) => &[Lobe::GR],
+            },
         }
     }
 
@@ -345,6 +354,19 @@ impl Bsdf {
                     values: [(Some(Lobe::DR), base), (Some(coat_lobe), coat)],
                 }
             }
+            BsdfModel::Principled(p) => {
+                let v = p.eval(wo, wi, mode);
+                if wo.z * wi.z < 0.0 {
+                    LobeValues::one(Lobe::GT, v.transmission)
+                } else {
+                    LobeValues {
+                        values: [
+                            (Some(Lobe::DR), v.diffuse),
+                            (Some(Lobe::GR), v.glossy_reflection),
+                        ],
+                    }
+                }
+            }
             BsdfModel::Conductor { .. }
             | BsdfModel::Dielectric { .. }
             | BsdfModel::ThinDielectric { .. } => LobeValues::default(),
@@ -369,6 +391,7 @@ impl Bsdf {
             BsdfModel::RoughConductor { mf, .. } => conductor::pdf_rough(mf, wo, wi),
             BsdfModel::RoughDielectric { mf, eta, .. } => dielectric::pdf_rough(mf, *eta, wo, wi),
             BsdfModel::Plastic(p) => p.pdf(wo, wi),
+            BsdfModel::Principled(p) => p.pdf(wo, wi),
             BsdfModel::Conductor { .. }
             | BsdfModel::Dielectric { .. }
             | BsdfModel::ThinDielectric { .. } => 0.0,
@@ -464,6 +487,10 @@ impl Bsdf {
                     eta: 1.0,
                 }),
             },
+            BsdfModel::Principled(p) => {
+                let s = p.sample(wo, u1, u2)?;
+                self.smooth_sample(wo, s.wi, s.lobe, s.eta, mode)
+            }
         }
     }
 }

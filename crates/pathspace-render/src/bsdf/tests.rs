@@ -4,7 +4,7 @@
 
 use super::*;
 use pathspace_math::{PI, Pcg32};
-use pathspace_scene::{Distribution, Texture};
+use pathspace_scene::{Distribution, Principled, Texture};
 use statrs::distribution::{ContinuousCDF, Normal};
 
 /// Family-wise significance of each test's z-tests.
@@ -174,8 +174,66 @@ fn materials() -> Vec<(&'static str, Bsdf)> {
         ),
     ];
     ms.into_iter()
+        .chain(principled_materials())
         .map(|(n, m)| (n, MaterialParams::new(&m).bsdf(Vec2::ZERO)))
         .collect()
+}
+
+/// Principled configurations: the two with closed-form furnace values (a white metal is a
+/// GGX conductor with F = 1; white glass is a GGX rough dielectric), then every lobe at once,
+/// thick and thin.
+fn principled_materials() -> Vec<(&'static str, Material)> {
+    let p = |f: &dyn Fn(&mut Principled)| {
+        let mut p = Principled::default();
+        f(&mut p);
+        Material::Principled(Box::new(p))
+    };
+    let mixed = |p: &mut Principled| {
+        p.base_color = Texture::Constant(Rgb::new(0.8, 0.5, 0.3));
+        p.metallic = 0.3;
+        p.roughness = 0.6;
+        p.anisotropic = 0.5;
+        p.specular_tint = 0.5;
+        p.transmission = 0.4;
+        p.clearcoat = 0.7;
+        p.clearcoat_alpha = 0.08;
+        p.eta = 1.45;
+    };
+    vec![
+        (
+            "principled-metal",
+            p(&|p| {
+                p.base_color = Texture::Constant(Rgb::ONE);
+                p.metallic = 1.0;
+                p.roughness = 0.5;
+            }),
+        ),
+        (
+            "principled-glass",
+            p(&|p| {
+                p.base_color = Texture::Constant(Rgb::ONE);
+                p.transmission = 1.0;
+                p.roughness = 0.5;
+                p.eta = 1.5;
+            }),
+        ),
+        ("principled-mixed", p(&mixed)),
+        (
+            "principled-mixed-thin",
+            p(&|p| {
+                mixed(p);
+                p.thin = true;
+            }),
+        ),
+    ]
+}
+
+/// ∫ f over the whole sphere: the upper and the mirrored lower hemisphere (see
+/// [`hemisphere_integral`]).
+fn sphere_integral(f: impl Fn(Vec3) -> f64) -> (f64, f64) {
+    let (up, e_up) = hemisphere_integral(&f);
+    let (down, e_down) = hemisphere_integral(|w| f(flip_z(w)));
+    (up + down, e_up + e_down)
 }
 
 fn incident_directions() -> Vec<Vec3> {
@@ -492,6 +550,24 @@ fn reference_albedo(bsdf: &Bsdf, wo: Vec3) -> (Rgb, f64) {
             (
                 coat + base,
                 coat_error + (base.max_element() * identity) as f64,
+            )
+        }
+        // White metal: every Fresnel term is Schlick's with F0 = 1, i.e. 1.
+        BsdfModel::Principled(p) if p.metallic == 1.0 && p.base == Rgb::ONE && front => {
+            microfacet_albedo(&p.mf, wo, |_| (Rgb::ONE, 0.0, 1.0), Rgb::ONE, Rgb::ZERO)
+        }
+        BsdfModel::Principled(p) if p.transmission == 1.0 && p.base == Rgb::ONE && !p.thin => {
+            microfacet_albedo(&p.mf, wo, dielectric(p.eta), Rgb::ONE, Rgb::ONE)
+        }
+        // No closed form: the quadrature of `eval` (so this checks that sampling integrates
+        // it; the physics is checked by the two cases above and the Mitsuba reference).
+        BsdfModel::Principled(_) => {
+            let channel =
+                |c: usize| sphere_integral(|wi| bsdf.eval(wo, wi, Mode::Importance)[c] as f64);
+            let (r, g, b) = (channel(0), channel(1), channel(2));
+            (
+                Rgb::new(r.0 as f32, g.0 as f32, b.0 as f32),
+                r.1.max(g.1).max(b.1),
             )
         }
         _ => (Rgb::ZERO, 0.0),
