@@ -6,12 +6,13 @@ use super::tables::{CONDUCTOR_NAMES, IOR_NAMES, lookup_conductor, lookup_ior};
 use crate::error::SceneError;
 use crate::limits::{ALPHA_RANGE, IOR_RANGE, MAX_CONDUCTOR_IOR};
 use crate::material::{Distribution, Material};
+use crate::principled::{Principled, clearcoat_alpha_from_gloss, eta_from_specular};
 use crate::texture::{Bitmap, Texture};
 use pathspace_math::Rgb;
 use roxmltree::Node;
 use std::sync::Arc;
 
-const BSDF_TYPES: &str = "diffuse, conductor, roughconductor, dielectric, thindielectric, roughdielectric, plastic, roughplastic, twosided";
+const BSDF_TYPES: &str = "diffuse, conductor, roughconductor, dielectric, thindielectric, roughdielectric, plastic, roughplastic, principled, twosided";
 
 impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
     /// A texture-valued parameter: `<rgb>`/`<float>`/`<spectrum>`, a nested `<texture>`, or a
@@ -159,6 +160,104 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
         Ok((eta, k))
     }
 
+    /// Mitsuba 3's `principled` parameters (see [`crate::principled`] for their meaning).
+    fn principled(
+        &mut self,
+        node: Node<'a, 'input>,
+        props: &Props,
+    ) -> Result<Principled, SceneError> {
+        const SCALARS: [&str; 8] = [
+            "roughness",
+            "metallic",
+            "specular",
+            "spec_tint",
+            "anisotropic",
+            "clearcoat",
+            "clearcoat_gloss",
+            "spec_trans",
+        ];
+        if let Some(t) = node.children().find(|c| {
+            matches!(c.tag_name().name(), "texture" | "ref")
+                && c.attribute("name").is_some_and(|n| SCALARS.contains(&n))
+        }) {
+            return Err(self.ctx.invalid(
+                t,
+                "principled: only 'base_color' may be a texture here; give a <float> value",
+            ));
+        }
+        // Sheen and fake subsurface are not modelled: reject them rather than render wrongly.
+        for name in ["sheen", "sheen_tint", "flatness"] {
+            if props.float(self.ctx, name, 0.0)? != 0.0 {
+                return Err(self.ctx.invalid(
+                    node,
+                    format!("principled: '{name}' is not supported (only 0)"),
+                ));
+            }
+        }
+        // Sampling rates change the noise, not the expectation: accepted and not used.
+        for name in [
+            "diffuse_reflectance_sampling_rate",
+            "main_specular_sampling_rate",
+            "clearcoat_sampling_rate",
+        ] {
+            props.float(self.ctx, name, 1.0)?;
+        }
+        let unit = |s: &Self, name: &str, default: f32| {
+            props.float_where(
+                s.ctx,
+                name,
+                default,
+                |v| (0.0..=1.0).contains(&v),
+                "from 0 to 1",
+            )
+        };
+        let spec_trans = unit(self, "spec_trans", 0.0)?;
+        let eta = match (props.has("eta"), props.has("specular")) {
+            (true, true) => {
+                return Err(self.ctx.invalid(
+                    node,
+                    "principled: give either 'eta' or 'specular', not both",
+                ));
+            }
+            (true, false) => {
+                let (lo, hi) = IOR_RANGE;
+                let eta = props.float_where(
+                    self.ctx,
+                    "eta",
+                    1.5,
+                    |v| (lo..=hi).contains(&v),
+                    &format!("from {lo} to {hi}"),
+                )?;
+                // Mitsuba: η = 1 is not plausible for transmission.
+                if spec_trans > 0.0 && eta == 1.0 {
+                    1.001
+                } else {
+                    eta
+                }
+            }
+            _ => {
+                let s = unit(self, "specular", 0.5)?;
+                eta_from_specular(if spec_trans > 0.0 && s == 0.0 {
+                    1e-3
+                } else {
+                    s
+                })
+            }
+        };
+        Ok(Principled {
+            base_color: self.texture_param(node, props, "base_color", Rgb::splat(0.5))?,
+            metallic: unit(self, "metallic", 0.0)?,
+            roughness: unit(self, "roughness", 0.5)?,
+            anisotropic: unit(self, "anisotropic", 0.0)?,
+            eta,
+            specular_tint: unit(self, "spec_tint", 0.0)?,
+            transmission: spec_trans,
+            clearcoat: unit(self, "clearcoat", 0.0)?,
+            clearcoat_alpha: clearcoat_alpha_from_gloss(unit(self, "clearcoat_gloss", 0.0)?),
+            ..Principled::default()
+        })
+    }
+
     /// A `<bsdf>` element.
     pub(super) fn bsdf(&mut self, node: Node<'a, 'input>) -> Result<Material, SceneError> {
         let ty = self.ctx.required_attr(node, "type")?;
@@ -235,6 +334,7 @@ impl<'a, 'input> SceneBuilder<'_, 'a, 'input> {
                     }
                 }
             }
+            "principled" => Material::Principled(Box::new(self.principled(node, &props)?)),
             "twosided" => {
                 let inner: Vec<Node> = node
                     .children()

@@ -316,3 +316,56 @@ fn confined_loading_refuses_files_outside_the_scene_folder() {
     assert!(load_mitsuba_str_with(&xml("inside.obj"), &path, &[], &confined).is_ok());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn principled_parameters_map_as_mitsuba_reads_them() {
+    let s = load(
+        r#"<scene><bsdf type="principled" id="a">
+            <rgb name="base_color" value="0.8, 0.5, 0.3"/>
+            <float name="metallic" value="0.25"/><float name="roughness" value="0.3"/>
+            <float name="specular" value="0.5"/><float name="spec_tint" value="0.1"/>
+            <float name="clearcoat" value="0.6"/><float name="clearcoat_gloss" value="1"/>
+            <float name="spec_trans" value="0.4"/><float name="sheen" value="0"/>
+        </bsdf><bsdf type="principled" id="b"><float name="eta" value="1.33"/></bsdf></scene>"#,
+    )
+    .unwrap();
+    let Material::Principled(p) = &s.materials[0] else {
+        panic!("{:?}", s.materials[0]);
+    };
+    assert_eq!((p.metallic, p.roughness, p.transmission), (0.25, 0.3, 0.4));
+    assert!((p.eta - 1.5).abs() < 1e-5 && (p.clearcoat_alpha - 0.001).abs() < 1e-6);
+    assert!(matches!(p.base_color, crate::Texture::Constant(c) if c.x == 0.8));
+    let Material::Principled(b) = &s.materials[1] else {
+        panic!()
+    };
+    assert_eq!((b.eta, b.roughness), (1.33, 0.5));
+}
+
+#[test]
+fn principled_rejects_what_it_cannot_render() {
+    for (xml, says) in [
+        (
+            r#"<float name="sheen" value="0.3"/>"#,
+            "'sheen' is not supported",
+        ),
+        (
+            r#"<float name="flatness" value="1"/>"#,
+            "'flatness' is not supported",
+        ),
+        (
+            r#"<float name="eta" value="1.3"/><float name="specular" value="0.4"/>"#,
+            "either 'eta' or 'specular'",
+        ),
+        (r#"<float name="metallic" value="1.5"/>"#, "from 0 to 1"),
+        (
+            r#"<texture type="bitmap" name="roughness"><string name="filename" value="r.png"/></texture>"#,
+            "only 'base_color' may be a texture",
+        ),
+    ] {
+        let e = error_of(&format!(
+            r#"<scene><bsdf type="principled">{xml}</bsdf></scene>"#
+        ));
+        assert!(e.contains(says), "{e}");
+        assert!(e.starts_with("/nonexistent/test.xml:1:"), "{e}");
+    }
+}
