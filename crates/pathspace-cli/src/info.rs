@@ -101,6 +101,9 @@ fn describe(s: &Scene) -> String {
                 irradiance,
             } => format!("direction {direction:?}, irradiance {irradiance:?}"),
             LightKind::Constant { radiance } => format!("radiance {radiance:?}"),
+            LightKind::EnvMap { map, scale, .. } => {
+                format!("{} x {} lat-long map, scale {scale}", map.width, map.height)
+            }
         };
         out += &format!(
             "  {:>4}  {:<24} {:<10} {}\n",

@@ -31,6 +31,10 @@ pub struct ViewArgs {
     /// Set a scene parameter, like Mitsuba's -D (repeatable): NAME=VALUE.
     #[arg(short = 'D', value_parser = crate::render::parse_param)]
     pub define: Vec<(String, String)>,
+    /// Light the scene with a lat-long environment map (.exr or .hdr, Mitsuba's `envmap`
+    /// orientation, scale 1): it replaces the scene's environment light or adds one.
+    #[arg(long, value_name = "FILE")]
+    pub envmap: Option<PathBuf>,
 }
 
 impl ViewArgs {
@@ -39,11 +43,20 @@ impl ViewArgs {
         let options = pathspace_scene::io::LoadOptions {
             confine: self.confine,
         };
-        Ok(pathspace_scene::io::load_mitsuba_with(
-            &self.scene,
-            &self.define,
-            &options,
-        )?)
+        let mut scene =
+            pathspace_scene::io::load_mitsuba_with(&self.scene, &self.define, &options)?;
+        if let Some(path) = &self.envmap {
+            let map = pathspace_scene::envmap::load(path)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+                .context("cannot use --envmap")?;
+            scene.set_environment(pathspace_scene::LightKind::EnvMap {
+                map: std::sync::Arc::new(map),
+                scale: 1.0,
+                to_world: pathspace_math::Transform::IDENTITY,
+            });
+            scene.files.push(path.clone());
+        }
+        Ok(scene)
     }
 
     /// Image size: the arguments, else the scene's film.

@@ -48,7 +48,7 @@ pub fn unreachable_edits(
                         k,
                         LightKind::Point { .. } | LightKind::Spot { .. } | LightKind::Directional { .. }
                     );
-                    if delta { is_delta } else { matches!(k, LightKind::Constant { .. }) }
+                    if delta { is_delta } else { k.is_environment() }
                 })
             })
             .map(|o| o.id.0)

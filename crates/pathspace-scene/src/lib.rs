@@ -3,6 +3,7 @@
 //! Loaders for Mitsuba 3 XML, OBJ and PLY live in [`io`].
 
 pub mod camera;
+pub mod envmap;
 pub mod error;
 pub mod io;
 pub mod light;
@@ -94,6 +95,22 @@ impl Scene {
     /// Name of an object.
     pub fn object_name(&self, id: ObjectId) -> &str {
         &self.objects[id.0 as usize].name
+    }
+
+    /// Make `kind` (an environment light) the scene's environment: it replaces the first
+    /// environment light (keeping its object and name), else it is added as a light object
+    /// named `environment` (or a generated name when that is taken).
+    pub fn set_environment(&mut self, kind: LightKind) {
+        if let Some(l) = self.lights.iter_mut().find(|l| l.kind.is_environment()) {
+            l.kind = kind;
+            return;
+        }
+        let name = self
+            .find_object("environment")
+            .is_none()
+            .then(|| "environment".to_string());
+        let object = self.push_object(name, ObjectKind::Light(self.lights.len()));
+        self.lights.push(Light { object, kind });
     }
 
     /// Add an object record and return its id.

@@ -2,7 +2,9 @@
 //! other lights are objects of their own.
 
 use crate::object::ObjectId;
+use crate::texture::Bitmap;
 use pathspace_math::{Rgb, Transform, Vec3};
+use std::sync::Arc;
 
 /// One light source.
 #[derive(Clone, Debug)]
@@ -53,6 +55,15 @@ pub enum LightKind {
         /// Radiance from every direction.
         radiance: Rgb,
     },
+    /// Lat-long environment map (`envmap`); see [`crate::envmap`] for its orientation.
+    EnvMap {
+        /// Linear RGB radiance texels.
+        map: Arc<Bitmap>,
+        /// Multiplier on the texels.
+        scale: f32,
+        /// Map → world rotation.
+        to_world: Transform,
+    },
 }
 
 impl LightKind {
@@ -64,6 +75,12 @@ impl LightKind {
             LightKind::Spot { .. } => "spot",
             LightKind::Directional { .. } => "directional",
             LightKind::Constant { .. } => "constant",
+            LightKind::EnvMap { .. } => "envmap",
         }
+    }
+
+    /// Whether escaped rays see this light (`constant`, `envmap`).
+    pub fn is_environment(&self) -> bool {
+        matches!(self, LightKind::Constant { .. } | LightKind::EnvMap { .. })
     }
 }

@@ -2,7 +2,7 @@
 //! `pathspace expr`, selections, edit documents): object names in id order, and the light
 //! classes OSL expressions need (`O`: emissive surfaces, `B`: environment lights).
 
-use crate::{LightKind, ObjectKind, Scene};
+use crate::{ObjectKind, Scene};
 use pathspace_paths::Names;
 
 /// The scene's object names, with the light classes OSL expressions need and the region names
@@ -20,7 +20,7 @@ pub fn scene_names(scene: &Scene, regions: &[&str]) -> Names {
         .iter()
         .filter(|o| {
             matches!(o.kind, ObjectKind::Light(l)
-                if matches!(scene.lights[l].kind, LightKind::Constant { .. }))
+                if scene.lights[l].kind.is_environment())
         })
         .map(|o| o.id.0)
         .collect();

@@ -9,10 +9,13 @@
 //! | `spot`        | `intensity`, `cutoff_angle` (20°), `beam_width` (15°), `to_world` |
 //! | `directional` | `irradiance`, `direction` or `to_world`                     |
 //! | `constant`    | `radiance`                                                  |
+//! | `envmap`      | `filename` (.exr/.hdr lat-long), `scale`, `to_world` ([`envmap`]) |
 
 pub mod area;
+pub mod envmap;
 
 use area::ShapeSampler;
+use envmap::EnvMapLight;
 use pathspace_math::sampling::{square_to_uniform_sphere, square_to_uniform_sphere_pdf};
 use pathspace_math::{Bounds3, Distribution1D, PI, Rgb, Transform, Vec2, Vec3, luminance};
 use pathspace_scene::{LightKind, ObjectId, Scene};
@@ -63,6 +66,8 @@ pub enum RenderLight {
         /// Radiance.
         radiance: Rgb,
     },
+    /// Lat-long environment map.
+    EnvMap(Box<EnvMapLight>),
 }
 
 /// A ray leaving a light, for tracing from the lights (photons, light tracing).
@@ -149,6 +154,11 @@ impl RenderLight {
             LightKind::Constant { radiance } => RenderLight::Constant {
                 radiance: *radiance,
             },
+            LightKind::EnvMap {
+                map,
+                scale,
+                to_world,
+            } => RenderLight::EnvMap(Box::new(EnvMapLight::new(map.clone(), *scale, *to_world))),
         }
     }
 
@@ -186,12 +196,14 @@ impl RenderLight {
             } => 2.0 * PI * (1.0 - 0.5 * (cos_cutoff + cos_beam)) * luminance(*intensity),
             RenderLight::Directional { irradiance, .. } => PI * r * r * luminance(*irradiance),
             RenderLight::Constant { radiance } => 4.0 * PI * PI * r * r * luminance(*radiance),
+            // Power through the disk of a distant light: π r² ∫ L dω.
+            RenderLight::EnvMap(e) => PI * r * r * e.luminance_integral(),
         }
     }
 
     /// Whether rays that escape the scene see this light.
     pub fn is_environment(&self) -> bool {
-        matches!(self, RenderLight::Constant { .. })
+        matches!(self, RenderLight::Constant { .. } | RenderLight::EnvMap(_))
     }
 
     /// Sample incident radiance at `reference` (point with the scene's `scene_radius`).
@@ -284,6 +296,18 @@ impl RenderLight {
                     wi,
                     li: *radiance,
                     pdf: square_to_uniform_sphere_pdf(),
+                    p: reference + wi * far,
+                    n: Vec3::ZERO,
+                    delta: false,
+                    infinite: true,
+                })
+            }
+            RenderLight::EnvMap(e) => {
+                let (wi, pdf) = e.sample(u)?;
+                Some(LightSample {
+                    wi,
+                    li: e.eval(wi),
+                    pdf,
                     p: reference + wi * far,
                     n: Vec3::ZERO,
                     delta: false,
@@ -392,6 +416,23 @@ impl RenderLight {
                     infinite: true,
                 })
             }
+            RenderLight::EnvMap(e) => {
+                // As `constant`: a direction from the map, then a point on the disk of the
+                // scene's bounding sphere facing it.
+                let (towards, pdf) = e.sample(u2)?;
+                let d = -towards;
+                let frame = Frame::from_normal(d);
+                let q = square_to_uniform_disk_concentric(u1) * r;
+                let p = center - d * r + frame.to_world(Vec3::new(q.x, q.y, 0.0));
+                Some(EmissionSample {
+                    p,
+                    n: Vec3::ZERO,
+                    d,
+                    weight: e.eval(towards) * (PI * r * r / pdf),
+                    positional: Rgb::ZERO,
+                    infinite: true,
+                })
+            }
         }
     }
 
@@ -441,7 +482,9 @@ impl RenderLight {
                 };
                 (1.0, pdf)
             }
-            RenderLight::Directional { .. } | RenderLight::Constant { .. } => (0.0, 0.0),
+            RenderLight::Directional { .. }
+            | RenderLight::Constant { .. }
+            | RenderLight::EnvMap(_) => (0.0, 0.0),
         }
     }
 
@@ -449,7 +492,7 @@ impl RenderLight {
     pub fn is_infinite(&self) -> bool {
         matches!(
             self,
-            RenderLight::Directional { .. } | RenderLight::Constant { .. }
+            RenderLight::Directional { .. } | RenderLight::Constant { .. } | RenderLight::EnvMap(_)
         )
     }
 
@@ -463,14 +506,16 @@ impl RenderLight {
         match self {
             RenderLight::Area { sampler, .. } => sampler.pdf(reference, p, n),
             RenderLight::Constant { .. } => square_to_uniform_sphere_pdf(),
+            RenderLight::EnvMap(e) => (p - reference).try_normalize().map_or(0.0, |d| e.pdf(d)),
             _ => 0.0,
         }
     }
 
     /// Radiance an escaped ray in direction `d` receives from an environment light.
-    pub fn le_environment(&self, _d: Vec3) -> Rgb {
+    pub fn le_environment(&self, d: Vec3) -> Rgb {
         match self {
             RenderLight::Constant { radiance } => *radiance,
+            RenderLight::EnvMap(e) => e.eval(d),
             _ => Rgb::ZERO,
         }
     }

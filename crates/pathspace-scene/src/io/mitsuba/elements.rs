@@ -21,7 +21,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 const SHAPE_TYPES: &str = "obj, ply, sphere, rectangle, cube, disk";
-const EMITTER_TYPES: &str = "area (inside a shape), point, spot, directional, constant";
+const EMITTER_TYPES: &str = "area (inside a shape), point, spot, directional, constant, envmap";
 
 /// Builds a scene from the document's elements.
 pub struct SceneBuilder<'c, 'a, 'input> {
@@ -587,6 +587,28 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
             "constant" => LightKind::Constant {
                 radiance: emission(self.ctx, &props, "radiance")?,
             },
+            "envmap" => {
+                let (file, fnode) = props
+                    .string(self.ctx, "filename")?
+                    .ok_or_else(|| self.ctx.invalid(node, "envmap needs a 'filename' string"))?;
+                let path = self.ctx.resolve(fnode, &file)?;
+                let map = crate::envmap::load(&path).map_err(|message| SceneError::Asset {
+                    at: self.ctx.loc(fnode),
+                    path: path.clone(),
+                    message,
+                })?;
+                LightKind::EnvMap {
+                    map: std::sync::Arc::new(map),
+                    scale: props.float_where(
+                        self.ctx,
+                        "scale",
+                        1.0,
+                        |v| (0.0..=MAX_EMISSION).contains(&v),
+                        &format!("between 0 and {MAX_EMISSION:e}"),
+                    )?,
+                    to_world,
+                }
+            }
             "area" => {
                 return Err(self
                     .ctx

@@ -85,9 +85,9 @@ fn malformed_xml_names_line_and_column() {
 
 #[test]
 fn unknown_plugin_is_an_error_with_position() {
-    let e = error_of("<scene>\n  <bsdf type=\"principled\"/>\n</scene>");
+    let e = error_of("<scene>\n  <bsdf type=\"hair\"/>\n</scene>");
     assert!(
-        e.starts_with("/nonexistent/test.xml:2:3: unsupported bsdf type 'principled'"),
+        e.starts_with("/nonexistent/test.xml:2:3: unsupported bsdf type 'hair'"),
         "{e}"
     );
     assert!(e.contains("roughplastic"), "{e}");
