@@ -410,3 +410,48 @@ fn bdpt_matches_mitsuba_reference_on_veach_mis() {
         0.01,
     );
 }
+
+/// A scene of `tests/render/issue16/` against its two Mitsuba renders (refs.json there has
+/// their settings): the reference's own noise is half their relMSE.
+fn issue16_agreement(name: &str, spp: u32) -> Agreement {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/render/issue16");
+    let scene = RenderScene::new(
+        pathspace_scene::io::load_mitsuba(&dir.join(format!("{name}.xml")), &[]).unwrap(),
+    );
+    let reference = read_exr(&dir.join(format!("{name}.ref.exr")), None).unwrap();
+    let second = read_exr(&dir.join(format!("{name}.ref2.exr")), None).unwrap();
+    let ref_noise = rel_mse(&second, &reference) / 2.0;
+    compare(
+        &format!("{name} at {spp} spp (reference noise {ref_noise:.2e})"),
+        &render(&scene, spp, 1),
+        &render(&scene, spp, 2),
+        &reference,
+        ref_noise,
+    )
+}
+
+fn assert_within_noise(r: &Agreement) {
+    // Twice the noise the two renders and the reference's own predict (issue 16).
+    assert!(
+        r.rel_mse < 2.0 * r.expected,
+        "relMSE {:.3e}, noise predicts {:.3e}",
+        r.rel_mse,
+        r.expected
+    );
+    assert!(
+        r.lum_z.abs() < 4.0,
+        "luminance ratio {:.4} (z = {:.2})",
+        r.lum_ratio,
+        r.lum_z
+    );
+}
+
+#[test]
+fn sun_like_envmap_matches_mitsuba_reference() {
+    assert_within_noise(&issue16_agreement("envmap-sun", 64));
+}
+
+#[test]
+fn principled_spheres_match_mitsuba_reference() {
+    assert_within_noise(&issue16_agreement("principled", 128));
+}
