@@ -1,7 +1,9 @@
 //! The pathspace scene model: objects with stable ids and names, triangle meshes and analytic
 //! shapes, materials as sums of typed lobes, lights, a perspective camera and render settings.
-//! Loaders for Mitsuba 3 XML, OBJ and PLY live in [`io`].
+//! Loaders for Mitsuba 3 XML, glTF 2.0, OBJ and PLY live in [`io`]; an animated glTF scene is a
+//! [`Rig`], evaluated to a [`Scene`] per frame time.
 
+pub mod animation;
 pub mod camera;
 pub mod error;
 pub mod io;
@@ -12,6 +14,7 @@ pub mod mesh;
 pub mod names;
 pub mod object;
 pub mod principled;
+pub mod rig;
 pub mod settings;
 pub mod shape;
 pub mod texture;
@@ -25,6 +28,7 @@ pub use mesh::TriangleMesh;
 pub use names::{light_objects, scene_names};
 pub use object::{ObjectId, ObjectInfo, ObjectKind};
 pub use principled::{Attenuation, NormalMap, Principled};
+pub use rig::Rig;
 pub use settings::{FilmSettings, IntegratorSettings, ReconstructionFilter, RenderSettings};
 pub use shape::{Shape, ShapeInstance};
 pub use texture::{Bitmap, Texture};

@@ -18,7 +18,12 @@ pub struct Bitmap {
 impl Bitmap {
     /// Decode an 8-bit image file; sRGB values are linearised when `srgb` is set.
     pub fn load(path: &std::path::Path, srgb: bool) -> Result<Self, String> {
-        let img = image::open(path).map_err(|e| e.to_string())?.to_rgb8();
+        Ok(Self::from_image(image::open(path).map_err(|e| e.to_string())?, srgb))
+    }
+
+    /// A decoded image; sRGB values are linearised when `srgb` is set.
+    pub fn from_image(img: image::DynamicImage, srgb: bool) -> Self {
+        let img = img.to_rgb8();
         let (w, h) = img.dimensions();
         let lut: Vec<f32> = (0..256)
             .map(|i| {
@@ -33,11 +38,11 @@ impl Bitmap {
             .pixels()
             .map(|p| Rgb::new(lut[p[0] as usize], lut[p[1] as usize], lut[p[2] as usize]))
             .collect();
-        Ok(Self {
+        Self {
             width: w as usize,
             height: h as usize,
             texels,
-        })
+        }
     }
 
     /// Bilinearly filtered lookup; `uv` (0,0) is the bottom-left, as in Mitsuba.

@@ -13,7 +13,8 @@ pub fn load_buffers(
     mut blob: Option<Vec<u8>>,
 ) -> Result<Vec<Vec<u8>>, SceneError> {
     let mut out = vec![];
-    for buffer in loader.doc.buffers() {
+    let doc = loader.doc.clone();
+    for buffer in doc.buffers() {
         let i = buffer.index();
         let data = match buffer.source() {
             Source::Bin => blob.take().ok_or_else(|| {

@@ -47,6 +47,8 @@ pub struct Ctx<'a, 'input> {
 pub struct LoadOptions {
     /// Refuse mesh and texture files outside the scene file's folder.
     pub confine: bool,
+    /// The camera to use, by name (glTF files with several cameras).
+    pub camera: Option<String>,
 }
 
 impl<'a, 'input> Ctx<'a, 'input> {
@@ -134,21 +136,8 @@ impl<'a, 'input> Ctx<'a, 'input> {
         Ok(path)
     }
 
-    /// Whether `path` is within the scene's folder: after following links when it exists,
-    /// else lexically (relative, no `..`).
     fn is_inside(&self, path: &Path) -> bool {
-        let base = if self.base_dir.as_os_str().is_empty() {
-            Path::new(".")
-        } else {
-            &self.base_dir
-        };
-        match (base.canonicalize(), path.canonicalize()) {
-            (Ok(b), Ok(p)) => p.starts_with(b),
-            _ => path.strip_prefix(&self.base_dir).is_ok_and(|rest| {
-                rest.components()
-                    .all(|c| matches!(c, std::path::Component::Normal(_)))
-            }),
-        }
+        crate::io::is_inside(&self.base_dir, path)
     }
 }
 

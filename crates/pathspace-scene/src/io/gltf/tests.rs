@@ -1,0 +1,1 @@
+//! Tests of the glTF loader on the fixtures in scenes/gltf.
