@@ -43,7 +43,7 @@ fn names_for(scene: &Option<PathBuf>) -> Result<Names> {
         return Ok(Names::permissive());
     };
     // Emissive surfaces and environment lights for OSL's `O` and `B`; any region name.
-    let scene = pathspace_scene::io::load_mitsuba(path, &[])?;
+    let scene = pathspace_scene::io::load_scene(path, &[], &Default::default())?.scene;
     Ok(pathspace_scene::scene_names(&scene, &[]))
 }
 

@@ -7,16 +7,31 @@ use std::path::PathBuf;
 /// Arguments of `pathspace info`.
 #[derive(clap::Args, Debug)]
 pub struct InfoArgs {
-    /// Scene file (Mitsuba 3 XML).
+    /// Scene file (Mitsuba 3 XML, or glTF 2.0 .gltf/.glb).
     pub scene: PathBuf,
     /// Set a scene parameter, like Mitsuba's -D (repeatable): NAME=VALUE.
     #[arg(short = 'D', value_parser = crate::render::parse_param)]
     pub define: Vec<(String, String)>,
+    /// glTF: the camera to describe, by node or camera name (default: the first).
+    #[arg(long)]
+    pub camera: Option<String>,
 }
 
 /// Print the scene summary.
 pub fn run(a: InfoArgs) -> Result<()> {
-    let scene = pathspace_scene::io::load_mitsuba(&a.scene, &a.define)?;
+    let options = pathspace_scene::io::LoadOptions {
+        camera: a.camera.clone(),
+        ..Default::default()
+    };
+    let loaded = pathspace_scene::io::load_scene(&a.scene, &a.define, &options)?;
+    if let Some(rig) = &loaded.rig {
+        println!(
+            "animated: {} channels over {:.3} s",
+            rig.channels.len(),
+            rig.duration()
+        );
+    }
+    let scene = loaded.scene;
     print!("{}", describe(&scene));
     Ok(())
 }

@@ -49,15 +49,16 @@ pub struct RenderArgs {
     /// An edit document (`*.edits.json`) to render with.
     #[arg(long)]
     pub edits: Option<PathBuf>,
-    /// Frame time in seconds at which the edits' keyframes are evaluated.
+    /// Frame time in seconds at which the edits' keyframes and the scene's animation (glTF)
+    /// are evaluated.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = parse_time, conflicts_with_all = ["frame", "frames"])]
     pub time: f32,
     /// Render frame N of the sequence: time N / --fps, and frame N's own seed stream.
-    #[arg(long, conflicts_with = "frames", requires = "edits")]
+    #[arg(long, conflicts_with = "frames")]
     pub frame: Option<u32>,
     /// Render frames A through B (inclusive) to the output name, whose run of '#' becomes
     /// the zero-padded frame number (e.g. -o out_####.exr).
-    #[arg(long, value_parser = parse_frames, requires = "edits")]
+    #[arg(long, value_parser = parse_frames)]
     pub frames: Option<(u32, u32)>,
     /// Frames per second of --frame and --frames.
     #[arg(long, default_value_t = 24.0, value_parser = parse_fps)]
@@ -297,8 +298,9 @@ pub fn run(a: RenderArgs) -> Result<()> {
     {
         bail!("{}: the output folder does not exist", dir.display());
     }
-    let scene = a.view.load()?;
+    let loaded = a.view.load_animated()?;
     let frames = frames(&a)?;
+    let scene = loaded.scene_at(frames[0].time)?;
     let mut inputs = scene.files.clone();
     inputs.extend(a.edits.clone());
     let mut outputs: Vec<&std::path::Path> = frames.iter().map(|f| f.output.as_path()).collect();
@@ -342,7 +344,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
             );
         }
     }
-    let build_s = t0.elapsed().as_secs_f64();
+    let mut build_s = t0.elapsed().as_secs_f64();
     let camera = PerspectiveCamera::new(&rscene.scene.camera, width, height, 0.0);
     let npix = width as u64 * height as u64;
     let iterations = a.iterations.unwrap_or(spp);
@@ -367,16 +369,12 @@ pub fn run(a: RenderArgs) -> Result<()> {
             Some(pathspace_edit::EditDocument::load(file, &names, &lights)?)
         }
     };
-    let compile = |time: f32| -> Result<Option<Arc<FrameEdits>>> {
+    // Edits anchored to objects use the objects' places at the frame's time.
+    let compile = |time: f32, scene: &pathspace_scene::Scene| -> Result<Option<Arc<FrameEdits>>> {
         let (Some(doc), Some(file)) = (&doc, &a.edits) else {
             return Ok(None);
         };
-        let origin = |name: &str| {
-            rscene
-                .scene
-                .find_object(name)
-                .and_then(|id| rscene.scene.object_center(id))
-        };
+        let origin = |name: &str| scene.find_object(name).and_then(|id| scene.object_center(id));
         let frame = FrameEdits::compile(doc, time, &origin).map_err(|mut e| {
             e.file = Some(file.clone());
             e
@@ -388,7 +386,11 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let mut edits = Vec::with_capacity(frames.len());
     let mut warnings = std::collections::BTreeSet::new();
     for f in &frames {
-        let e = compile(f.time)?;
+        let moved = match &loaded.rig {
+            Some(_) if doc.is_some() => Some(loaded.scene_at(f.time)?),
+            _ => None,
+        };
+        let e = compile(f.time, moved.as_ref().unwrap_or(&rscene.scene))?;
         if let Some(e) = &e {
             warnings.extend(pathspace_render::coverage::unreachable_edits(
                 &rscene, e, estimator,
@@ -431,6 +433,18 @@ pub fn run(a: RenderArgs) -> Result<()> {
             seed: frame.seed,
             ..settings
         });
+        if k > 0 && loaded.rig.is_some() {
+            // An animated scene: this frame's geometry, lights and camera, and a new BVH.
+            let t = Instant::now();
+            let scene = loaded.scene_at(frame.time)?;
+            let camera = PerspectiveCamera::new(&scene.camera, width, height, 0.0);
+            let rscene = Arc::new(pool.install(|| RenderScene::new(scene)));
+            session
+                .set_scene(rscene)
+                .map_err(|e| anyhow::anyhow!("--edits: {e}"))?;
+            session.set_camera(camera);
+            build_s = t.elapsed().as_secs_f64();
+        }
         if edits.is_some() || a.edits.is_some() {
             session
                 .set_edits(edits)

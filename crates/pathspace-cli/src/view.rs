@@ -11,7 +11,7 @@ pub const MAX_THREADS: u32 = 256;
 /// Scene, view, seed and threads.
 #[derive(clap::Args, Debug)]
 pub struct ViewArgs {
-    /// Scene file (Mitsuba 3 XML).
+    /// Scene file (Mitsuba 3 XML, or glTF 2.0 .gltf/.glb).
     pub scene: PathBuf,
     /// Image width (default: the scene's film).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=65536))]
@@ -31,15 +31,24 @@ pub struct ViewArgs {
     /// Set a scene parameter, like Mitsuba's -D (repeatable): NAME=VALUE.
     #[arg(short = 'D', value_parser = crate::render::parse_param)]
     pub define: Vec<(String, String)>,
+    /// glTF: render from this camera, by node or camera name (default: the first camera).
+    #[arg(long)]
+    pub camera: Option<String>,
 }
 
 impl ViewArgs {
-    /// Load the scene with the `-D` parameters.
+    /// Load the scene (at time 0) with the `-D` parameters.
     pub fn load(&self) -> Result<Scene> {
+        Ok(self.load_animated()?.scene)
+    }
+
+    /// Load the scene, and for an animated glTF file its rig, which gives any frame time.
+    pub fn load_animated(&self) -> Result<pathspace_scene::io::Loaded> {
         let options = pathspace_scene::io::LoadOptions {
             confine: self.confine,
+            camera: self.camera.clone(),
         };
-        Ok(pathspace_scene::io::load_mitsuba_with(
+        Ok(pathspace_scene::io::load_scene(
             &self.scene,
             &self.define,
             &options,

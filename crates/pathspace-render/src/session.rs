@@ -358,6 +358,13 @@ impl Session {
         self.restart();
     }
 
+    /// Change the scene (restarts), keeping the edits: the next frame of an animated scene,
+    /// whose objects keep their ids, so that the edits' object references still hold.
+    pub fn set_scene(&mut self, scene: Arc<RenderScene>) -> Result<(), String> {
+        self.base = scene;
+        self.set_edits(self.edits.clone())
+    }
+
     /// Change the per-class layers (restarts).
     pub fn set_layers(&mut self, layers: Option<Arc<Layers>>) -> Result<(), PatternError> {
         self.layers = layers;

@@ -306,7 +306,10 @@ fn confined_loading_refuses_files_outside_the_scene_folder() {
         )
     };
     let path = dir.join("scene/s.xml");
-    let confined = LoadOptions { confine: true };
+    let confined = LoadOptions {
+        confine: true,
+        ..Default::default()
+    };
     let outside = dir.join("outside.obj");
     for file in ["../outside.obj", outside.to_str().unwrap()] {
         assert!(load_mitsuba_str(&xml(file), &path, &[]).is_ok(), "{file}");
