@@ -318,7 +318,6 @@ pub fn scene(path: &str) -> Arc<RenderScene> {
     .into_iter()
     .find(|p| p.exists())
     .unwrap_or_else(|| panic!("no scene {path}"));
-    Arc::new(RenderScene::new(
-        pathspace_scene::io::load_mitsuba(&file, &[]).unwrap(),
-    ))
+    let loaded = pathspace_scene::io::load_scene(&file, &[], &Default::default()).unwrap();
+    Arc::new(RenderScene::new(loaded.scene))
 }

@@ -6,6 +6,7 @@ mod bdpt;
 mod caustics;
 mod consistency;
 mod edits;
+mod gltf;
 mod layers;
 mod linking;
 mod proxies;

@@ -6,7 +6,7 @@ pub mod mitsuba;
 pub mod obj;
 pub mod ply;
 
-pub use self::gltf::{load_gltf, load_gltf_rig, load_gltf_rig_slice};
+pub use self::gltf::{bake as bake_gltf, load_gltf, load_gltf_rig, load_gltf_rig_slice};
 pub use mitsuba::{
     LoadOptions, load_mitsuba, load_mitsuba_str, load_mitsuba_str_with, load_mitsuba_with,
 };

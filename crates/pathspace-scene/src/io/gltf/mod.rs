@@ -7,6 +7,7 @@
 //! JSON or GLB, missing buffers, unsupported required extensions, out-of-range indices,
 //! non-finite values) is an error naming the file and the accessor, node, mesh or extension.
 
+mod bake;
 mod data;
 mod material;
 mod mesh;
@@ -14,6 +15,8 @@ mod nodes;
 mod punctual;
 #[cfg(test)]
 mod tests;
+
+pub use bake::bake;
 
 use crate::Scene;
 use crate::error::{SceneError, SourceLocation};

@@ -2,7 +2,6 @@
 //! and on broken variants of them.
 
 use super::*;
-use crate::rig::NodeTransform;
 use crate::{LightKind, Material, ObjectKind, Shape};
 use pathspace_math::Vec3;
 use serde_json::Value;
@@ -105,16 +104,7 @@ fn cornell_box_matches_the_xml_scene() {
 
 /// The file with every node at its transform at time `t` and no animations.
 fn baked(name: &str, r: &Rig, t: f32) -> Vec<u8> {
-    let mut json: Value = serde_json::from_slice(&std::fs::read(fixture(name)).unwrap()).unwrap();
-    for (i, node) in json["nodes"].as_array_mut().unwrap().iter_mut().enumerate() {
-        if let NodeTransform::Trs(trs) = r.local_at(i, t) {
-            node["translation"] = serde_json::json!(trs.translation.to_array());
-            node["rotation"] = serde_json::json!(trs.rotation.to_array());
-            node["scale"] = serde_json::json!(trs.scale.to_array());
-        }
-    }
-    json.as_object_mut().unwrap().remove("animations");
-    serde_json::to_vec(&json).unwrap()
+    bake(&std::fs::read(fixture(name)).unwrap(), r, t).unwrap()
 }
 
 #[test]
