@@ -374,7 +374,11 @@ pub fn run(a: RenderArgs) -> Result<()> {
         let (Some(doc), Some(file)) = (&doc, &a.edits) else {
             return Ok(None);
         };
-        let origin = |name: &str| scene.find_object(name).and_then(|id| scene.object_center(id));
+        let origin = |name: &str| {
+            scene
+                .find_object(name)
+                .and_then(|id| scene.object_center(id))
+        };
         let frame = FrameEdits::compile(doc, time, &origin).map_err(|mut e| {
             e.file = Some(file.clone());
             e

@@ -1052,14 +1052,12 @@ fn edit_arguments_are_checked_and_unreachable_edits_warned_about() {
     let scene = workspace().join("scenes/caustic-box.xml");
     let dir = temp_dir("edit-args");
     let out = dir.join("x.png");
-    for args in [
-        vec![
-            "--time",
-            "nan",
-            "--edits",
-            "docs/examples/caustic-box.edits.json",
-        ],
-    ] {
+    for args in [vec![
+        "--time",
+        "nan",
+        "--edits",
+        "docs/examples/caustic-box.edits.json",
+    ]] {
         let o = bin()
             .current_dir(workspace())
             .arg("render")
@@ -1255,7 +1253,9 @@ fn animated_gltf_frames_equal_their_static_poses() {
         bin()
             .arg("render")
             .arg(scene)
-            .args(["--spp", "2", "--width", "24", "--height", "24", "-q", "--fps", "4"])
+            .args([
+                "--spp", "2", "--width", "24", "--height", "24", "-q", "--fps", "4",
+            ])
             .args(extra)
             .arg("-o")
             .arg(out)
@@ -1267,14 +1267,29 @@ fn animated_gltf_frames_equal_their_static_poses() {
     let o = render(&scene, &["--frame", "1"], &dir.join("alone.exr"));
     assert!(o.status.success(), "{}", stderr(&o));
     let rig = pathspace_scene::io::load_gltf_rig(&scene, &Default::default()).unwrap();
-    let posed = pathspace_scene::io::bake_gltf(&std::fs::read(&scene).unwrap(), &rig, 0.25).unwrap();
+    let posed =
+        pathspace_scene::io::bake_gltf(&std::fs::read(&scene).unwrap(), &rig, 0.25).unwrap();
     std::fs::write(dir.join("posed.gltf"), posed).unwrap();
-    std::fs::copy(workspace().join("scenes/gltf/pieces.bin"), dir.join("pieces.bin")).unwrap();
-    let o = render(&dir.join("posed.gltf"), &["--frame", "1"], &dir.join("posed.exr"));
+    std::fs::copy(
+        workspace().join("scenes/gltf/pieces.bin"),
+        dir.join("pieces.bin"),
+    )
+    .unwrap();
+    let o = render(
+        &dir.join("posed.gltf"),
+        &["--frame", "1"],
+        &dir.join("posed.exr"),
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let read = |n: &str| std::fs::read(dir.join(n)).unwrap();
-    assert!(read("alone.exr") == read("p_1.exr"), "frame 1 alone differs from the sequence's");
-    assert!(read("posed.exr") == read("p_1.exr"), "the static pose of frame 1 differs");
+    assert!(
+        read("alone.exr") == read("p_1.exr"),
+        "frame 1 alone differs from the sequence's"
+    );
+    assert!(
+        read("posed.exr") == read("p_1.exr"),
+        "the static pose of frame 1 differs"
+    );
     assert!(read("p_0.exr") != read("p_1.exr") && read("p_1.exr") != read("p_2.exr"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -1283,13 +1298,26 @@ fn animated_gltf_frames_equal_their_static_poses() {
 #[test]
 fn broken_gltf_is_one_error_line() {
     let dir = temp_dir("gltf-broken");
-    std::fs::copy(workspace().join("scenes/gltf/cornell-box.gltf"), dir.join("c.gltf")).unwrap();
+    std::fs::copy(
+        workspace().join("scenes/gltf/cornell-box.gltf"),
+        dir.join("c.gltf"),
+    )
+    .unwrap();
     let out = dir.join("out.png");
-    let o = bin().arg("render").arg(dir.join("c.gltf")).arg("-o").arg(&out).output().unwrap();
+    let o = bin()
+        .arg("render")
+        .arg(dir.join("c.gltf"))
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.contains("c.gltf") && err.contains("cornell-box.bin") && err.contains("buffer 0"), "{err}");
+    assert!(
+        err.contains("c.gltf") && err.contains("cornell-box.bin") && err.contains("buffer 0"),
+        "{err}"
+    );
     assert!(!out.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

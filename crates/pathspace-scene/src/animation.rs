@@ -33,7 +33,13 @@ impl Sampler {
     /// quaternion interpolation.
     pub fn at(&self, t: f32, rotation: bool) -> Vec4 {
         let cubic = self.interpolation == Interpolation::CubicSpline;
-        let value = |k: usize| if cubic { self.values[3 * k + 1] } else { self.values[k] };
+        let value = |k: usize| {
+            if cubic {
+                self.values[3 * k + 1]
+            } else {
+                self.values[k]
+            }
+        };
         let n = self.times.len();
         if n == 1 || t <= self.times[0] {
             return value(0);

@@ -18,7 +18,10 @@ pub struct Bitmap {
 impl Bitmap {
     /// Decode an 8-bit image file; sRGB values are linearised when `srgb` is set.
     pub fn load(path: &std::path::Path, srgb: bool) -> Result<Self, String> {
-        Ok(Self::from_image(image::open(path).map_err(|e| e.to_string())?, srgb))
+        Ok(Self::from_image(
+            image::open(path).map_err(|e| e.to_string())?,
+            srgb,
+        ))
     }
 
     /// A decoded image; sRGB values are linearised when `srgb` is set.

@@ -63,10 +63,9 @@ pub fn load_scene(
             });
         }
         let rig = load_gltf_rig(path, options)?;
-        let scene = rig.scene_at(0.0).map_err(|message| SceneError::Invalid {
-            at: at(),
-            message,
-        })?;
+        let scene = rig
+            .scene_at(0.0)
+            .map_err(|message| SceneError::Invalid { at: at(), message })?;
         let rig = rig.is_animated().then_some(rig);
         return Ok(Loaded { scene, rig });
     }

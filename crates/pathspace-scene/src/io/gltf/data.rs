@@ -49,7 +49,11 @@ pub fn load_buffers(
 }
 
 /// The file a relative URI names (percent-decoded), checked against `--confine`.
-pub fn resolve(loader: &mut Loader, uri: &str, what: &str) -> Result<std::path::PathBuf, SceneError> {
+pub fn resolve(
+    loader: &mut Loader,
+    uri: &str,
+    what: &str,
+) -> Result<std::path::PathBuf, SceneError> {
     let name = percent_decode(uri);
     let p = Path::new(&name);
     let path = if p.is_absolute() {
@@ -124,7 +128,11 @@ pub fn check_accessor(loader: &Loader, a: &Accessor, what: &str) -> Result<(), S
         ));
     }
     let buffer_len = loader.buffers[view.buffer().index()].len();
-    if view.offset().checked_add(view.length()).is_none_or(|n| n > buffer_len) {
+    if view
+        .offset()
+        .checked_add(view.length())
+        .is_none_or(|n| n > buffer_len)
+    {
         return fail(&format!(
             "bufferView {} (offset {}, {} bytes) exceeds buffer {} of {buffer_len} bytes",
             view.index(),

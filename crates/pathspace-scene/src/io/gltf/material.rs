@@ -7,11 +7,11 @@
 
 use super::Loader;
 use super::data::resolve;
+use crate::Material;
 use crate::error::SceneError;
 use crate::limits::{IOR_RANGE, MAX_EMISSION};
 use crate::principled::{Attenuation, NormalMap, Principled};
 use crate::texture::{Bitmap, Texture};
-use crate::Material;
 use pathspace_math::Rgb;
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -67,11 +67,20 @@ pub fn build_all(loader: &mut Loader) -> Result<MaterialTable, SceneError> {
 }
 
 /// A factor that must be finite and within `lo..=hi`.
-fn factor(loader: &Loader, what: &str, field: &str, v: f32, lo: f32, hi: f32) -> Result<f32, SceneError> {
+fn factor(
+    loader: &Loader,
+    what: &str,
+    field: &str,
+    v: f32,
+    lo: f32,
+    hi: f32,
+) -> Result<f32, SceneError> {
     if v.is_finite() && (lo..=hi).contains(&v) {
         Ok(v)
     } else {
-        Err(loader.invalid(format!("{what}: {field} must be between {lo} and {hi}, found {v}")))
+        Err(loader.invalid(format!(
+            "{what}: {field} must be between {lo} and {hi}, found {v}"
+        )))
     }
 }
 
@@ -94,8 +103,22 @@ fn material(
             Texture::Bitmap(scaled(bitmap, base))
         }
     };
-    let metallic = factor(loader, what, "metallicFactor", pbr.metallic_factor(), 0.0, 1.0)?;
-    let roughness = factor(loader, what, "roughnessFactor", pbr.roughness_factor(), 0.0, 1.0)?;
+    let metallic = factor(
+        loader,
+        what,
+        "metallicFactor",
+        pbr.metallic_factor(),
+        0.0,
+        1.0,
+    )?;
+    let roughness = factor(
+        loader,
+        what,
+        "roughnessFactor",
+        pbr.roughness_factor(),
+        0.0,
+        1.0,
+    )?;
     let metallic_roughness = match pbr.metallic_roughness_texture() {
         None => None,
         Some(info) => Some(Texture::Bitmap(texture(
@@ -115,24 +138,50 @@ fn material(
         }),
     };
     let ior = m.ior().unwrap_or(1.5);
-    let eta = factor(loader, what, "KHR_materials_ior ior", ior, IOR_RANGE.0, IOR_RANGE.1)?
-        .max(1.0 + 1e-4);
+    let eta = factor(
+        loader,
+        what,
+        "KHR_materials_ior ior",
+        ior,
+        IOR_RANGE.0,
+        IOR_RANGE.1,
+    )?
+    .max(1.0 + 1e-4);
     let transmission = match m.transmission() {
         None => 0.0,
         Some(t) => {
             if t.transmission_texture().is_some() {
-                warn(loader, what, "transmissionTexture is not supported: the factor is used");
+                warn(
+                    loader,
+                    what,
+                    "transmissionTexture is not supported: the factor is used",
+                );
             }
-            factor(loader, what, "transmissionFactor", t.transmission_factor(), 0.0, 1.0)?
+            factor(
+                loader,
+                what,
+                "transmissionFactor",
+                t.transmission_factor(),
+                0.0,
+                1.0,
+            )?
         }
     };
     let (thin, attenuation) = match m.volume() {
         None => (true, None),
         Some(v) => {
-            let thickness = factor(loader, what, "thicknessFactor", v.thickness_factor(), 0.0, f32::MAX)?;
+            let thickness = factor(
+                loader,
+                what,
+                "thicknessFactor",
+                v.thickness_factor(),
+                0.0,
+                f32::MAX,
+            )?;
             let distance = v.attenuation_distance();
             let color = Rgb::from(v.attenuation_color());
-            let attenuation = (distance.is_finite() && distance > 0.0).then_some(Attenuation { color, distance });
+            let attenuation =
+                (distance.is_finite() && distance > 0.0).then_some(Attenuation { color, distance });
             (thickness == 0.0, attenuation)
         }
     };
@@ -140,16 +189,31 @@ fn material(
         None => Rgb::ONE,
         Some(s) => {
             if s.specular_texture().is_some() || s.specular_color_texture().is_some() {
-                warn(loader, what, "KHR_materials_specular textures are not supported: the factors are used");
+                warn(
+                    loader,
+                    what,
+                    "KHR_materials_specular textures are not supported: the factors are used",
+                );
             }
-            let f = factor(loader, what, "specularFactor", s.specular_factor(), 0.0, 1.0)?;
+            let f = factor(
+                loader,
+                what,
+                "specularFactor",
+                s.specular_factor(),
+                0.0,
+                1.0,
+            )?;
             Rgb::from(s.specular_color_factor()) * f
         }
     };
     let (clearcoat, clearcoat_alpha) = clearcoat(loader, m, what)?;
     let emission = emission(loader, cache, m, what)?;
     if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
-        warn(loader, what, "alphaMode is not supported: the surface is opaque");
+        warn(
+            loader,
+            what,
+            "alphaMode is not supported: the surface is opaque",
+        );
     }
     let lambertian = metallic == 0.0
         && metallic_roughness.is_none()
@@ -187,8 +251,16 @@ fn clearcoat(loader: &Loader, m: &gltf::Material, what: &str) -> Result<(f32, f3
     let Some(ext) = m.extension_value("KHR_materials_clearcoat") else {
         return Ok((0.0, 0.001));
     };
-    let get = |key: &str, default: f64| ext.get(key).and_then(|v| v.as_f64()).unwrap_or(default) as f32;
-    let weight = factor(loader, what, "clearcoatFactor", get("clearcoatFactor", 0.0), 0.0, 1.0)?;
+    let get =
+        |key: &str, default: f64| ext.get(key).and_then(|v| v.as_f64()).unwrap_or(default) as f32;
+    let weight = factor(
+        loader,
+        what,
+        "clearcoatFactor",
+        get("clearcoatFactor", 0.0),
+        0.0,
+        1.0,
+    )?;
     let r = factor(
         loader,
         what,
@@ -197,11 +269,19 @@ fn clearcoat(loader: &Loader, m: &gltf::Material, what: &str) -> Result<(f32, f3
         0.0,
         1.0,
     )?;
-    if ["clearcoatTexture", "clearcoatRoughnessTexture", "clearcoatNormalTexture"]
-        .iter()
-        .any(|k| ext.get(*k).is_some())
+    if [
+        "clearcoatTexture",
+        "clearcoatRoughnessTexture",
+        "clearcoatNormalTexture",
+    ]
+    .iter()
+    .any(|k| ext.get(*k).is_some())
     {
-        warn(loader, what, "KHR_materials_clearcoat textures are not supported: the factors are used");
+        warn(
+            loader,
+            what,
+            "KHR_materials_clearcoat textures are not supported: the factors are used",
+        );
     }
     Ok((weight, (r * r).max(0.001)))
 }
@@ -217,7 +297,11 @@ fn emission(
     let mut e = Rgb::from(m.emissive_factor()) * strength;
     if let Some(info) = m.emissive_texture() {
         let t = texture(loader, cache, &info.texture(), true, what, info.tex_coord())?;
-        warn(loader, what, "emissiveTexture: the shape emits its mean colour uniformly");
+        warn(
+            loader,
+            what,
+            "emissiveTexture: the shape emits its mean colour uniformly",
+        );
         e *= t.mean();
     }
     let ok = |v: f32| v.is_finite() && (0.0..=MAX_EMISSION).contains(&v);
@@ -254,7 +338,11 @@ fn texture(
     tex_coord: u32,
 ) -> Result<Arc<Bitmap>, SceneError> {
     if tex_coord != 0 {
-        warn(loader, what, "textures on TEXCOORD_1 and later are looked up with TEXCOORD_0");
+        warn(
+            loader,
+            what,
+            "textures on TEXCOORD_1 and later are looked up with TEXCOORD_0",
+        );
     }
     let image = t.source();
     let key = (image.index(), srgb);
@@ -269,7 +357,12 @@ fn texture(
                 .offset()
                 .checked_add(view.length())
                 .and_then(|end| buffer.get(view.offset()..end))
-                .ok_or_else(|| loader.invalid(format!("{label}: bufferView {} exceeds its buffer", view.index())))?;
+                .ok_or_else(|| {
+                    loader.invalid(format!(
+                        "{label}: bufferView {} exceeds its buffer",
+                        view.index()
+                    ))
+                })?;
             image::load_from_memory(bytes)
         }
         gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => {

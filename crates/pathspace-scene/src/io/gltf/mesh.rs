@@ -17,7 +17,9 @@ pub fn primitive_mesh(
     mesh: &gltf::Mesh,
     prim: &Primitive,
 ) -> Result<Option<TriangleMesh>, SceneError> {
-    let name = mesh.name().map_or(format!("{}", mesh.index()), |n| format!("'{n}'"));
+    let name = mesh
+        .name()
+        .map_or(format!("{}", mesh.index()), |n| format!("'{n}'"));
     let what = |attr: &str| format!("{attr} of mesh {name} primitive {}", prim.index());
     match prim.mode() {
         Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => {}
@@ -64,7 +66,11 @@ pub fn primitive_mesh(
                 .collect();
             check_finite(loader, &a, &what("NORMAL"), &v)?;
             check_count(loader, &a, &what("NORMAL"), v.len(), n)?;
-            Some(v.into_iter().map(|x| Vec3::from(x).normalize_or_zero()).collect())
+            Some(
+                v.into_iter()
+                    .map(|x| Vec3::from(x).normalize_or_zero())
+                    .collect(),
+            )
         }
     };
     let uvs = match prim.get(&gltf::Semantic::TexCoords(0)) {

@@ -78,7 +78,8 @@ pub fn load_gltf_rig_slice(
     path: &Path,
     options: &LoadOptions,
 ) -> Result<Rig, SceneError> {
-    let malformed = |e: gltf::Error| invalid(path, format!("malformed glTF: {}", describe_error(&e)));
+    let malformed =
+        |e: gltf::Error| invalid(path, format!("malformed glTF: {}", describe_error(&e)));
     let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(malformed)?;
     check_extensions(path, &gltf.document)?;
     // The gltf crate validates indices and required values but refuses required extensions it

@@ -26,7 +26,9 @@ pub fn build(loader: &mut Loader) -> Result<Rig, SceneError> {
     let mut nodes: Vec<RigNode> = doc
         .nodes()
         .map(|n| RigNode {
-            name: n.name().map_or(format!("node_{}", n.index()), str::to_string),
+            name: n
+                .name()
+                .map_or(format!("node_{}", n.index()), str::to_string),
             parent: None,
             rest: rest_transform(&n),
         })
@@ -184,9 +186,9 @@ fn choose_camera<'a>(
     cameras: &'a [(usize, gltf::Camera)],
 ) -> Result<Option<&'a (usize, gltf::Camera<'a>)>, SceneError> {
     let Some(want) = &loader.options.camera else {
-        let first = cameras.iter().find(|(_, c)| {
-            matches!(c.projection(), gltf::camera::Projection::Perspective(_))
-        });
+        let first = cameras
+            .iter()
+            .find(|(_, c)| matches!(c.projection(), gltf::camera::Projection::Perspective(_)));
         if first.is_none() && !cameras.is_empty() {
             tracing::warn!(
                 "{}: only orthographic cameras, which are not supported: using a camera that frames the scene",
@@ -200,7 +202,10 @@ fn choose_camera<'a>(
         .find(|(i, c)| nodes[*i].name == *want || c.name() == Some(want.as_str()))
         .map(Some)
         .ok_or_else(|| {
-            let known: Vec<&str> = cameras.iter().map(|(i, _)| nodes[*i].name.as_str()).collect();
+            let known: Vec<&str> = cameras
+                .iter()
+                .map(|(i, _)| nodes[*i].name.as_str())
+                .collect();
             loader.invalid(format!(
                 "--camera {want}: no camera node or camera of that name (cameras: {})",
                 if known.is_empty() {
@@ -257,7 +262,9 @@ fn channels(
     let buffers = |b: gltf::Buffer| loader.buffers.get(b.index()).map(Vec::as_slice);
     let mut out = vec![];
     for anim in doc.animations() {
-        let aname = anim.name().map_or(format!("{}", anim.index()), |n| format!("'{n}'"));
+        let aname = anim
+            .name()
+            .map_or(format!("{}", anim.index()), |n| format!("'{n}'"));
         for ch in anim.channels() {
             let node = ch.target().node().index();
             let what = format!("animation {aname} channel {}", ch.index());

@@ -7,10 +7,10 @@
 //! is also what Blender's glTF importer and exporter use in their "Standard" lighting mode.
 
 use super::Loader;
+use crate::LightKind;
 use crate::camera::{Camera, FovAxis};
 use crate::error::SceneError;
 use crate::limits::MAX_EMISSION;
-use crate::LightKind;
 use gltf::khr_lights_punctual::{Kind, Light};
 use pathspace_math::{Mat4, Rgb, Transform, Vec3};
 
@@ -25,7 +25,9 @@ pub fn gltf_axes() -> Transform {
 
 /// The light in its node's space.
 pub fn light(loader: &Loader, l: &Light) -> Result<LightKind, SceneError> {
-    let name = l.name().map_or(format!("{}", l.index()), |n| format!("'{n}'"));
+    let name = l
+        .name()
+        .map_or(format!("{}", l.index()), |n| format!("'{n}'"));
     let color = Rgb::from(l.color());
     let watts = color * (l.intensity() / LUMENS_PER_WATT);
     let ok = |v: f32| v.is_finite() && (0.0..=MAX_EMISSION).contains(&v);
@@ -73,8 +75,13 @@ pub fn light(loader: &Loader, l: &Light) -> Result<LightKind, SceneError> {
 
 /// A perspective camera with the node's pose filled in later; `None` for orthographic ones.
 /// Also returns the image aspect ratio when the file gives one.
-pub fn camera(loader: &Loader, c: &gltf::Camera) -> Result<Option<(Camera, Option<f32>)>, SceneError> {
-    let name = c.name().map_or(format!("{}", c.index()), |n| format!("'{n}'"));
+pub fn camera(
+    loader: &Loader,
+    c: &gltf::Camera,
+) -> Result<Option<(Camera, Option<f32>)>, SceneError> {
+    let name = c
+        .name()
+        .map_or(format!("{}", c.index()), |n| format!("'{n}'"));
     let gltf::camera::Projection::Perspective(p) = c.projection() else {
         return Ok(None);
     };

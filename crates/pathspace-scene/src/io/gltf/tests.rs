@@ -7,7 +7,9 @@ use pathspace_math::Vec3;
 use serde_json::Value;
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/gltf").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes/gltf")
+        .join(name)
 }
 
 fn rig(name: &str) -> Rig {
@@ -33,7 +35,13 @@ fn cornell_json() -> Value {
 fn error_of(label: &str, json: &Value, bin: Option<&[u8]>) -> String {
     let cornell_bin = std::fs::read(fixture("cornell-box.bin")).unwrap();
     let text = serde_json::to_vec(json).unwrap();
-    let dir = scratch(label, &[("cornell-box.bin", bin.unwrap_or(&cornell_bin)), ("s.gltf", &text)]);
+    let dir = scratch(
+        label,
+        &[
+            ("cornell-box.bin", bin.unwrap_or(&cornell_bin)),
+            ("s.gltf", &text),
+        ],
+    );
     let e = load_gltf_rig(&dir.join("s.gltf"), &LoadOptions::default())
         .err()
         .unwrap_or_else(|| panic!("{label}: loaded"))
@@ -70,7 +78,8 @@ fn cornell_box_matches_the_xml_scene() {
         assert_eq!(a.triangle_count(), b.triangle_count(), "{}", o.name);
         let (ba, bb) = (a.bounds(), b.bounds());
         assert!(
-            (ba.min - bb.min).abs().max_element() < 1e-5 && (ba.max - bb.max).abs().max_element() < 1e-5,
+            (ba.min - bb.min).abs().max_element() < 1e-5
+                && (ba.max - bb.max).abs().max_element() < 1e-5,
             "{}: {ba:?} vs {bb:?}",
             o.name
         );
@@ -81,7 +90,11 @@ fn cornell_box_matches_the_xml_scene() {
         };
         assert!(n(&a).dot(n(&b)) > 0.999, "{} faces the other way", o.name);
     }
-    let light = g.lights.iter().find(|l| g.object_name(l.object) == "light").unwrap();
+    let light = g
+        .lights
+        .iter()
+        .find(|l| g.object_name(l.object) == "light")
+        .unwrap();
     match light.kind {
         LightKind::Area { radiance, .. } => {
             assert!((radiance - Vec3::new(17.0, 12.0, 4.0)).abs().max_element() < 1e-4)
@@ -98,8 +111,14 @@ fn cornell_box_matches_the_xml_scene() {
     assert!((g.camera.fov - 39.3).abs() < 1e-4);
     let eye = g.camera.to_world.at(0.0);
     assert!((eye.point(Vec3::ZERO) - Vec3::new(0.0, 0.0, 3.85)).length() < 1e-6);
-    assert!((eye.vector(Vec3::Z) - Vec3::NEG_Z).length() < 1e-6, "looks along −z");
-    assert!((eye.vector(Vec3::X) - Vec3::NEG_X).length() < 1e-6, "+x is image-left");
+    assert!(
+        (eye.vector(Vec3::Z) - Vec3::NEG_Z).length() < 1e-6,
+        "looks along −z"
+    );
+    assert!(
+        (eye.vector(Vec3::X) - Vec3::NEG_X).length() < 1e-6,
+        "+x is image-left"
+    );
 }
 
 /// The file with every node at its transform at time `t` and no animations.
@@ -114,14 +133,25 @@ fn an_animated_frame_equals_the_static_scene_at_its_time() {
     assert_eq!(r.duration(), 1.0);
     let bin = std::fs::read(fixture("pieces.bin")).unwrap();
     for t in [0.0, 0.3, 0.5, 0.77, 1.5] {
-        let dir = scratch(&format!("baked{t}"), &[("pieces.bin", &bin), ("s.gltf", &baked("pieces.gltf", &r, t))]);
+        let dir = scratch(
+            &format!("baked{t}"),
+            &[
+                ("pieces.bin", &bin),
+                ("s.gltf", &baked("pieces.gltf", &r, t)),
+            ],
+        );
         let stat = load_gltf_rig(&dir.join("s.gltf"), &LoadOptions::default()).unwrap();
         assert!(!stat.is_animated());
         let (a, b) = (r.scene_at(t).unwrap(), stat.scene_at(0.0).unwrap());
         for o in &a.objects {
             assert_eq!(b.find_object(&o.name), Some(o.id), "ids are stable");
             if let ObjectKind::Shape(_) = o.kind {
-                assert_eq!(mesh(&a, &o.name).positions, mesh(&b, &o.name).positions, "{} at {t}", o.name);
+                assert_eq!(
+                    mesh(&a, &o.name).positions,
+                    mesh(&b, &o.name).positions,
+                    "{} at {t}",
+                    o.name
+                );
             }
         }
         let light_pos = |s: &Scene| match s.lights[0].kind {
@@ -141,13 +171,20 @@ fn pieces_move_apart_with_each_interpolation() {
         s.object_center(s.find_object(name).unwrap()).unwrap()
     };
     let spread = |t: f32| (center(t, "mug_piece_a") - center(t, "mug_piece_b")).length();
-    assert!(spread(1.0) > 2.0 * spread(0.0), "{} vs {}", spread(1.0), spread(0.0));
+    assert!(
+        spread(1.0) > 2.0 * spread(0.0),
+        "{} vs {}",
+        spread(1.0),
+        spread(0.0)
+    );
     // STEP scale: piece c keeps its size until the next key.
     let size = |t: f32| {
         let s = r.scene_at(t).unwrap();
         let m = mesh(&s, "mug_piece_c");
         // Surface area: unchanged by the parent's rotation.
-        (0..m.triangle_count()).map(|i| m.triangle_area(i)).sum::<f32>()
+        (0..m.triangle_count())
+            .map(|i| m.triangle_area(i))
+            .sum::<f32>()
     };
     assert!((size(0.1) - size(0.49)).abs() < 1e-5 * size(0.1));
     assert!(size(0.5) < size(0.49));
@@ -163,10 +200,18 @@ fn lights_cameras_and_materials_of_a_glb() {
     let s = r.scene_at(0.0).unwrap();
     let light = |name: &str| {
         let id = s.find_object(name).unwrap();
-        s.lights.iter().find(|l| l.object == id).unwrap().kind.clone()
+        s.lights
+            .iter()
+            .find(|l| l.object == id)
+            .unwrap()
+            .kind
+            .clone()
     };
     match light("point_light") {
-        LightKind::Point { position, intensity } => {
+        LightKind::Point {
+            position,
+            intensity,
+        } => {
             // 683 cd = 1 W/sr.
             assert!((intensity - Vec3::ONE).abs().max_element() < 1e-6);
             assert!((position - Vec3::new(0.0, 1.5, 0.5)).length() < 1e-6);
@@ -174,40 +219,72 @@ fn lights_cameras_and_materials_of_a_glb() {
         k => panic!("{k:?}"),
     }
     match light("spot_light") {
-        LightKind::Spot { to_world, intensity, cutoff_angle, beam_width } => {
+        LightKind::Spot {
+            to_world,
+            intensity,
+            cutoff_angle,
+            beam_width,
+        } => {
             assert!((intensity - Vec3::splat(2.0)).abs().max_element() < 1e-6);
             assert!((cutoff_angle - 0.5f32.to_degrees()).abs() < 1e-4);
             assert!((beam_width - 0.2f32.to_degrees()).abs() < 1e-4);
-            assert!((to_world.vector(Vec3::Z) - Vec3::NEG_Y).length() < 1e-5, "points down");
+            assert!(
+                (to_world.vector(Vec3::Z) - Vec3::NEG_Y).length() < 1e-5,
+                "points down"
+            );
         }
         k => panic!("{k:?}"),
     }
     match light("sun_light") {
-        LightKind::Directional { direction, irradiance } => {
-            assert!((irradiance - Vec3::new(0.1, 0.05, 0.025)).abs().max_element() < 1e-6);
+        LightKind::Directional {
+            direction,
+            irradiance,
+        } => {
+            assert!(
+                (irradiance - Vec3::new(0.1, 0.05, 0.025))
+                    .abs()
+                    .max_element()
+                    < 1e-6
+            );
             let h = std::f32::consts::FRAC_1_SQRT_2;
-            assert!((direction - Vec3::new(0.0, -h, -h)).length() < 1e-5, "{direction:?}");
+            assert!(
+                (direction - Vec3::new(0.0, -h, -h)).length() < 1e-5,
+                "{direction:?}"
+            );
         }
         k => panic!("{k:?}"),
     }
-    assert!((s.camera.fov - 0.7f32.to_degrees()).abs() < 1e-4, "the first camera");
+    assert!(
+        (s.camera.fov - 0.7f32.to_degrees()).abs() < 1e-4,
+        "the first camera"
+    );
     let top = LoadOptions {
         camera: Some("top".into()),
         ..Default::default()
     };
     let t = load_gltf(&fixture("lights.glb"), &top, 0.0).unwrap();
     assert!((t.camera.fov - 0.9f32.to_degrees()).abs() < 1e-4);
-    assert_eq!(t.settings.film.width, 864, "aspect ratio 1.5 at the default height 576");
+    assert_eq!(
+        t.settings.film.width, 864,
+        "aspect ratio 1.5 at the default height 576"
+    );
     let missing = LoadOptions {
         camera: Some("side".into()),
         ..Default::default()
     };
-    let e = load_gltf(&fixture("lights.glb"), &missing, 0.0).unwrap_err().to_string();
-    assert!(e.contains("--camera side") && e.contains("front_camera, top_camera"), "{e}");
+    let e = load_gltf(&fixture("lights.glb"), &missing, 0.0)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("--camera side") && e.contains("front_camera, top_camera"),
+        "{e}"
+    );
 
     let material = |name: &str| {
         let id = s.find_object(name).unwrap();
-        let ObjectKind::Shape(i) = s.objects[id.0 as usize].kind else { panic!() };
+        let ObjectKind::Shape(i) = s.objects[id.0 as usize].kind else {
+            panic!()
+        };
         match &s.materials[s.shapes[i].material.0 as usize] {
             Material::Principled(p) => p.clone(),
             m => panic!("{name}: {}", m.type_name()),
@@ -217,19 +294,30 @@ fn lights_cameras_and_materials_of_a_glb() {
     assert!(matches!(checker.base_color, crate::Texture::Bitmap(_)));
     assert!(checker.metallic_roughness.is_some() && checker.normal_map.is_some());
     let glass = material("glass_box");
-    assert_eq!((glass.transmission, glass.eta, glass.thin), (1.0, 1.45, false));
+    assert_eq!(
+        (glass.transmission, glass.eta, glass.thin),
+        (1.0, 1.45, false)
+    );
     assert_eq!(glass.attenuation.map(|a| a.distance), Some(2.0));
     let paint = material("coated_box");
     assert_eq!(paint.clearcoat, 1.0);
     assert!((paint.clearcoat_alpha - 0.01).abs() < 1e-6);
-    assert!(s.materials.iter().all(|m| m.lobes().0 != 0), "every material has typed lobes");
+    assert!(
+        s.materials.iter().all(|m| m.lobes().0 != 0),
+        "every material has typed lobes"
+    );
 }
 
 #[test]
 fn bad_input_is_one_line_naming_what_is_wrong() {
     // Broken JSON.
-    let dir = scratch("broken", &[("s.gltf", b"{\"asset\": {\"version\": \"2.0\"")]);
-    let e = load_gltf_rig(&dir.join("s.gltf"), &LoadOptions::default()).unwrap_err().to_string();
+    let dir = scratch(
+        "broken",
+        &[("s.gltf", b"{\"asset\": {\"version\": \"2.0\"")],
+    );
+    let e = load_gltf_rig(&dir.join("s.gltf"), &LoadOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("s.gltf") && e.contains("malformed glTF"), "{e}");
 
     // Missing buffer file.
@@ -247,12 +335,17 @@ fn bad_input_is_one_line_naming_what_is_wrong() {
     j["extensionsRequired"] = serde_json::json!(["KHR_draco_mesh_compression"]);
     j["extensionsUsed"] = serde_json::json!(["KHR_draco_mesh_compression"]);
     let e = error_of("required", &j, None);
-    assert!(e.contains("'KHR_draco_mesh_compression' is not supported"), "{e}");
+    assert!(
+        e.contains("'KHR_draco_mesh_compression' is not supported"),
+        "{e}"
+    );
 
     // NaN in the positions of mesh 0.
     let mut bin = std::fs::read(fixture("cornell-box.bin")).unwrap();
     let j = cornell_json();
-    let acc = j["meshes"][0]["primitives"][0]["attributes"]["POSITION"].as_u64().unwrap() as usize;
+    let acc = j["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+        .as_u64()
+        .unwrap() as usize;
     let view = j["accessors"][acc]["bufferView"].as_u64().unwrap() as usize;
     let off = j["bufferViews"][view]["byteOffset"].as_u64().unwrap() as usize + 4;
     bin[off..off + 4].copy_from_slice(&f32::NAN.to_le_bytes());
@@ -272,7 +365,10 @@ fn bad_input_is_one_line_naming_what_is_wrong() {
     let mut j = cornell_json();
     j["accessors"][acc]["byteOffset"] = 8.into();
     let e = error_of("overrun", &j, None);
-    assert!(e.contains(&format!("accessor {acc}")) && e.contains("exceed bufferView"), "{e}");
+    assert!(
+        e.contains(&format!("accessor {acc}")) && e.contains("exceed bufferView"),
+        "{e}"
+    );
 
     // A reference to a node that does not exist (the gltf crate's validation).
     let mut j = cornell_json();
@@ -293,7 +389,13 @@ fn points_and_lines_are_skipped() {
     let mut j = cornell_json();
     j["meshes"][1]["primitives"][0]["mode"] = 1.into();
     let bin = std::fs::read(fixture("cornell-box.bin")).unwrap();
-    let dir = scratch("lines", &[("cornell-box.bin", &bin), ("s.gltf", &serde_json::to_vec(&j).unwrap())]);
+    let dir = scratch(
+        "lines",
+        &[
+            ("cornell-box.bin", &bin),
+            ("s.gltf", &serde_json::to_vec(&j).unwrap()),
+        ],
+    );
     let s = load_gltf(&dir.join("s.gltf"), &LoadOptions::default(), 0.0).unwrap();
     assert!(s.find_object("red_wall").is_none());
     assert_eq!(s.objects.len(), 7);
