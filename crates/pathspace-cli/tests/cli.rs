@@ -1052,12 +1052,15 @@ fn edit_arguments_are_checked_and_unreachable_edits_warned_about() {
     let scene = workspace().join("scenes/caustic-box.xml");
     let dir = temp_dir("edit-args");
     let out = dir.join("x.png");
-    for args in [vec![
-        "--time",
-        "nan",
-        "--edits",
-        "docs/examples/caustic-box.edits.json",
-    ]] {
+    for args in [
+        vec!["--frame", "1", "--frames", "1..2"],
+        vec![
+            "--time",
+            "nan",
+            "--edits",
+            "docs/examples/caustic-box.edits.json",
+        ],
+    ] {
         let o = bin()
             .current_dir(workspace())
             .arg("render")
