@@ -11,7 +11,7 @@ pub const MAX_THREADS: u32 = 256;
 /// Scene, view, seed and threads.
 #[derive(clap::Args, Debug)]
 pub struct ViewArgs {
-    /// Scene file (Mitsuba 3 XML).
+    /// Scene file (Mitsuba 3 XML, or glTF 2.0 .gltf/.glb).
     pub scene: PathBuf,
     /// Image width (default: the scene's film).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=65536))]
@@ -35,28 +35,36 @@ pub struct ViewArgs {
     /// orientation, scale 1): it replaces the scene's environment light or adds one.
     #[arg(long, value_name = "FILE")]
     pub envmap: Option<PathBuf>,
+    /// glTF: render from this camera, by node or camera name (default: the first camera).
+    #[arg(long)]
+    pub camera: Option<String>,
 }
 
 impl ViewArgs {
-    /// Load the scene with the `-D` parameters.
+    /// Load the scene (at time 0) with the `-D` parameters.
     pub fn load(&self) -> Result<Scene> {
+        Ok(self.load_animated()?.scene)
+    }
+
+    /// Load the scene, and for an animated glTF file its rig, which gives any frame time.
+    pub fn load_animated(&self) -> Result<pathspace_scene::io::Loaded> {
         let options = pathspace_scene::io::LoadOptions {
             confine: self.confine,
+            camera: self.camera.clone(),
         };
-        let mut scene =
-            pathspace_scene::io::load_mitsuba_with(&self.scene, &self.define, &options)?;
+        let mut loaded = pathspace_scene::io::load_scene(&self.scene, &self.define, &options)?;
         if let Some(path) = &self.envmap {
             let map = pathspace_scene::envmap::load(path)
                 .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
                 .context("cannot use --envmap")?;
-            scene.set_environment(pathspace_scene::LightKind::EnvMap {
+            let kind = pathspace_scene::LightKind::EnvMap {
                 map: std::sync::Arc::new(map),
                 scale: 1.0,
                 to_world: pathspace_math::Transform::IDENTITY,
-            });
-            scene.files.push(path.clone());
+            };
+            loaded.set_environment(kind, path);
         }
-        Ok(scene)
+        Ok(loaded)
     }
 
     /// Image size: the arguments, else the scene's film.

@@ -8,6 +8,7 @@ mod consistency;
 mod edits;
 mod environment_map;
 mod gallery;
+mod gltf;
 mod layers;
 mod linking;
 mod proxies;
