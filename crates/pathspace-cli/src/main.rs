@@ -2,10 +2,16 @@
 
 mod bundles;
 mod compare;
+mod display;
 mod edit;
 mod expr;
+mod frames;
 mod info;
 mod inspect;
+mod merge;
+mod output;
+mod pipeline;
+mod progress;
 mod render;
 mod view;
 
@@ -32,6 +38,8 @@ enum Command {
     Expr(expr::ExprArgs),
     /// Where does the light in a region come from? Rank its path classes.
     Inspect(inspect::InspectArgs),
+    /// Join `render --pixel-bounds` tiles into the full frame (bit for bit a full render).
+    Merge(merge::MergeArgs),
     /// The interactive editor: a local web page with a progressive preview and the edit stack.
     Edit(edit::EditArgs),
 }
@@ -71,6 +79,7 @@ fn main() -> ExitCode {
         Command::Expr(a) => expr::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Edit(a) => edit::run(a),
+        Command::Merge(a) => merge::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

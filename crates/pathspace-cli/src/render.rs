@@ -1,7 +1,6 @@
 //! `pathspace render`: load, render with progress, write the image (also on Ctrl-C).
 
 use anyhow::{Context, Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
 use pathspace_edit::{FrameEdit, FrameEdits};
 use pathspace_render::{
     Estimator, Layers, MAX_LAYER_NAME, MAX_LAYERS, PathSettings, PerspectiveCamera, RenderScene,
@@ -55,10 +54,11 @@ pub struct RenderArgs {
     /// Render frame N of the sequence: time N / --fps, and frame N's own seed stream.
     #[arg(long, conflicts_with = "frames", requires = "edits")]
     pub frame: Option<u32>,
-    /// Render frames A through B (inclusive) to the output name, whose run of '#' becomes
-    /// the zero-padded frame number (e.g. -o out_####.exr).
-    #[arg(long, value_parser = parse_frames, requires = "edits")]
-    pub frames: Option<(u32, u32)>,
+    /// Render a frame list to the output name, whose run of '#' becomes the zero-padded frame
+    /// number (e.g. -o out_####.exr): A..B, or an Open Job Description range expression such
+    /// as 1-10 or 1,3,7-20:2.
+    #[arg(long, value_parser = crate::frames::parse_frame_list, requires = "edits")]
+    pub frames: Option<Vec<u32>>,
     /// Frames per second of --frame and --frames.
     #[arg(long, default_value_t = 24.0, value_parser = parse_fps)]
     pub fps: f64,
@@ -78,9 +78,42 @@ pub struct RenderArgs {
     /// Output image: .exr (linear float RGB) or .png (sRGB).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// No progress bar.
+    /// No progress bar (nor `openjd_progress` lines).
     #[arg(long, short)]
     pub quiet: bool,
+    /// EXR compression: zip (16 scanlines, lossless), piz (lossless), dwaa (lossy) or none.
+    #[arg(long, value_enum, default_value_t = crate::output::Compression::Zip)]
+    pub exr_compression: crate::output::Compression,
+    /// Write 16-bit (half) EXR samples instead of 32-bit floats.
+    #[arg(long)]
+    pub half: bool,
+    /// Render only pixels X0..X1 × Y0..Y1 (half-open, as pbrt-v4's --pixelbounds) into an EXR
+    /// whose data window is that tile; `pathspace merge` joins tiles into the full frame.
+    #[arg(long, value_parser = parse_pixel_bounds)]
+    pub pixel_bounds: Option<pathspace_render::PixelBounds>,
+    /// Stream the image and its layers to tev at HOST:PORT while rendering.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub display_server: Option<String>,
+}
+
+/// Parse `--pixel-bounds X0,Y0,X1,Y1`.
+fn parse_pixel_bounds(s: &str) -> Result<pathspace_render::PixelBounds, String> {
+    let v: Vec<u32> = s
+        .split(',')
+        .map(|t| t.trim().parse::<u32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("expected X0,Y0,X1,Y1 (four pixel coordinates), found '{s}'"))?;
+    let [x0, y0, x1, y1] = v[..] else {
+        return Err(format!(
+            "expected X0,Y0,X1,Y1 (four pixel coordinates), found '{s}'"
+        ));
+    };
+    if x0 >= x1 || y0 >= y1 {
+        return Err(format!(
+            "the pixel bounds {s} are empty (X0 < X1 and Y0 < Y1 are needed)"
+        ));
+    }
+    Ok(pathspace_render::PixelBounds { x0, y0, x1, y1 })
 }
 
 /// How shadow rays meet proxies.
@@ -120,17 +153,14 @@ fn compile_layers(
     let mut patterns = vec![];
     let mut layer_names: Vec<String> = vec![];
     for (name, expr) in args {
-        if !name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-        {
-            bail!("--layer {name}: layer names use letters, digits, '_' and '-'");
-        }
         if name.len() > MAX_LAYER_NAME {
             bail!(
                 "--layer: a layer name of {} characters is too long (at most {MAX_LAYER_NAME}, the OpenEXR channel name limit)",
                 name.len()
             );
+        }
+        if let Some(e) = pathspace_render::layer_name_error(name) {
+            bail!("--layer {name}: {e}");
         }
         if layer_names.contains(name) || name == "R" || name == "G" || name == "B" {
             bail!("--layer {name}: the name is already taken");
@@ -211,19 +241,6 @@ fn check_outputs(outputs: &[&std::path::Path], inputs: &[PathBuf]) -> Result<()>
             .with_context(|| format!("{}: the output folder is not writable", dir.display()))?;
     }
     Ok(())
-}
-
-/// Parse a frame range `A..B` (inclusive).
-fn parse_frames(s: &str) -> Result<(u32, u32), String> {
-    let err = || format!("expected a frame range A..B (inclusive), found '{s}'");
-    let (a, b) = s.split_once("..").ok_or_else(err)?;
-    let (a, b): (u32, u32) = (a.parse().map_err(|_| err())?, b.parse().map_err(|_| err())?);
-    if a > b {
-        return Err(format!(
-            "the frame range {s} is empty (A must not exceed B)"
-        ));
-    }
-    Ok((a, b))
 }
 
 /// Parse frames per second.
@@ -344,6 +361,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     }
     let build_s = t0.elapsed().as_secs_f64();
     let camera = PerspectiveCamera::new(&rscene.scene.camera, width, height, 0.0);
+    let pipeline = crate::pipeline::Pipeline::new(&a, (width, height), spp, max_depth)?;
     let npix = width as u64 * height as u64;
     let iterations = a.iterations.unwrap_or(spp);
     let settings = SessionSettings {
@@ -408,6 +426,8 @@ pub fn run(a: RenderArgs) -> Result<()> {
             ..settings
         },
     );
+    session.set_pixel_bounds(a.pixel_bounds);
+    let mut progress = crate::progress::Progress::new(a.quiet, frames.len());
 
     let cancel = session.cancel_flag();
     let interrupted = Arc::new(AtomicBool::new(false));
@@ -456,6 +476,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
             iterations,
             build_s,
             &interrupted,
+            (&pipeline, &mut progress, k),
         )?;
         current.store(u64::MAX, Ordering::SeqCst);
         if interrupted.load(Ordering::SeqCst) {
@@ -485,9 +506,9 @@ fn frames(a: &RenderArgs) -> Result<Vec<Frame>> {
         seed: frame_seed(a.view.seed, n),
         output,
     };
-    Ok(match (a.frames, a.frame) {
-        (Some((first, last)), _) => (first..=last)
-            .map(|n| frame_path(&a.output, n).map(|o| one(n, o)))
+    Ok(match (&a.frames, a.frame) {
+        (Some(list), _) => (list.iter())
+            .map(|&n| frame_path(&a.output, n).map(|o| one(n, o)))
             .collect::<Option<Vec<_>>>()
             .ok_or_else(|| {
                 anyhow::anyhow!(
@@ -541,6 +562,7 @@ fn render_frame(
     iterations: u32,
     build_s: f64,
     interrupted: &AtomicBool,
+    (pipeline, progress, index): (&crate::pipeline::Pipeline, &mut crate::progress::Progress, usize),
 ) -> Result<()> {
     let estimator = session.settings().estimator;
     let camera = session.camera();
@@ -550,24 +572,19 @@ fn render_frame(
         Estimator::Path | Estimator::Bdpt => width as u64 * height as u64,
         Estimator::Light | Estimator::Sppm => session.settings().photons,
     };
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(per_iteration * iterations as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {wide_bar} {percent}% ({eta} left) {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    progress.start_frame(
+        index,
+        per_iteration * iterations as u64,
+        &format!("{label}rendering {}", frame.output.display()),
     );
+    let mut display = pipeline.display(session, &frame.output);
     let t1 = Instant::now();
     let mut last_preview: Option<Instant> = None;
     while session.stats().iterations < iterations && !session.is_cancelled() {
         let base = session.stats().iterations as u64 * per_iteration;
-        pool.install(|| session.iterate_with(&|d| bar.set_position(base + d.min(per_iteration))));
+        pool.install(|| session.iterate_with(&|d| progress.set(base + d.min(per_iteration))));
         let st = session.stats();
-        bar.set_message(format!(
+        progress.message(format!(
             "{label}{} it, {:.0} ms/it",
             st.iterations,
             st.last_iteration.as_secs_f64() * 1e3
@@ -578,9 +595,12 @@ fn render_frame(
             write_image(p, &session.image(), &[]).context("cannot write the preview")?;
             last_preview = Some(Instant::now());
         }
+        if let Some(d) = &mut display {
+            crate::pipeline::show(d, session, false);
+        }
     }
     let render_s = t1.elapsed().as_secs_f64();
-    bar.finish_and_clear();
+    progress.finish_frame(&format!("{label}rendered, writing {}", frame.output.display()));
     let stats = session.stats();
     let cancelled = stats.iterations < iterations;
     let (image, named) = session.images();
@@ -598,7 +618,11 @@ fn render_frame(
     if let Some(p) = &a.preview {
         write_image(p, &image, &[]).context("cannot write the preview")?;
     }
-    write_image(output, &image, &named).with_context(|| "cannot write the image".to_string())?;
+    let alpha = pool.install(|| session.alpha());
+    if let Some(d) = &mut display {
+        crate::pipeline::show_final(d, (&image, &alpha), &named);
+    }
+    pipeline.write(output, (&image, &alpha), &named, frame.number, frame.time, frame.seed)?;
     let per_pixel = session.per_pixel();
     let unit = match estimator {
         Estimator::Path | Estimator::Bdpt => "samples",

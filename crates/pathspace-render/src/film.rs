@@ -47,6 +47,59 @@ impl PixelFilter {
     }
 }
 
+/// A rectangle of pixels `[x0, x1) × [y0, y1)` (pbrt-v4's `--pixelbounds`, half-open): the part
+/// of the frame a `--pixel-bounds` tile renders.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PixelBounds {
+    /// First column.
+    pub x0: u32,
+    /// First row.
+    pub y0: u32,
+    /// One past the last column.
+    pub x1: u32,
+    /// One past the last row.
+    pub y1: u32,
+}
+
+impl PixelBounds {
+    /// The whole `width` × `height` frame.
+    pub fn full(width: u32, height: u32) -> Self {
+        Self {
+            x0: 0,
+            y0: 0,
+            x1: width,
+            y1: height,
+        }
+    }
+
+    /// Columns covered.
+    pub fn width(&self) -> u32 {
+        self.x1.saturating_sub(self.x0)
+    }
+
+    /// Rows covered.
+    pub fn height(&self) -> u32 {
+        self.y1.saturating_sub(self.y0)
+    }
+
+    /// True when no pixel is covered.
+    pub fn is_empty(&self) -> bool {
+        self.width() == 0 || self.height() == 0
+    }
+
+    /// Whether pixel (x, y) is inside.
+    #[inline]
+    pub fn contains(&self, x: u32, y: u32) -> bool {
+        (self.x0..self.x1).contains(&x) && (self.y0..self.y1).contains(&y)
+    }
+}
+
+impl std::fmt::Display for PixelBounds {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{},{},{},{}", self.x0, self.y0, self.x1, self.y1)
+    }
+}
+
 /// A rectangle of pixels with its own sample sums.
 #[derive(Clone, Debug)]
 pub struct Tile {
@@ -79,6 +132,10 @@ pub struct Film {
     pub splats: Vec<Rgb>,
     /// Values per pixel: 1 (beauty) + number of layers.
     pub channels: usize,
+    /// Only these pixels take samples (the others stay black but count theirs as taken);
+    /// `None` = every pixel. Each pixel sample has its own random stream, so the pixels
+    /// inside are bit for bit those of a full render.
+    pub bounds: Option<PixelBounds>,
 }
 
 /// Edge length of a tile in pixels.
@@ -113,6 +170,7 @@ impl Film {
             tiles,
             channels,
             splats: vec![],
+            bounds: None,
         }
     }
 
@@ -120,6 +178,12 @@ impl Film {
     pub fn with_splats(mut self) -> Self {
         self.splats = vec![Rgb::ZERO; (self.width * self.height) as usize * self.channels];
         self
+    }
+
+    /// Samples taken by pixel (x, y).
+    pub fn spp_at(&self, x: u32, y: u32) -> u32 {
+        let cols = self.width.div_ceil(TILE_SIZE);
+        self.tiles[((y / TILE_SIZE) * cols + x / TILE_SIZE) as usize].spp
     }
 
     /// Pixel samples taken over the whole image.

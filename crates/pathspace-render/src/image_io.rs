@@ -87,52 +87,37 @@ fn write_atomic(
     }
 }
 
+/// Write bytes atomically (a temporary file beside `path`, then renamed).
+pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> std::result::Result<(), ImageError> {
+    write_atomic(path, |tmp| std::fs::write(tmp, bytes).map_err(|e| e.to_string()))
+}
+
 /// Write an EXR with the beauty pass as `R`, `G`, `B` and each extra layer as `NAME.R` etc.
+/// (float samples, ZIP compression, no alpha; see [`crate::exr_file`] for the full form).
 pub fn write_exr(
     path: &Path,
     beauty: &RgbImage,
     layers: &[(String, RgbImage)],
 ) -> std::result::Result<(), ImageError> {
-    let mut channels: Vec<AnyChannel<FlatSamples>> = vec![];
-    let mut push = |prefix: &str, img: &RgbImage| {
-        for (c, name) in ["R", "G", "B"].iter().enumerate() {
-            let data: Vec<f32> = img.pixels.iter().map(|p| p[c]).collect();
-            let full = if prefix.is_empty() {
-                name.to_string()
-            } else {
-                format!("{prefix}.{name}")
-            };
-            channels.push(AnyChannel::new(full.as_str(), FlatSamples::F32(data)));
-        }
-    };
-    for (name, _) in layers {
-        if name.len() > crate::MAX_LAYER_NAME {
-            return Err(io_err(
-                path,
-                format!(
-                    "layer name of {} bytes is too long for OpenEXR (at most {})",
-                    name.len(),
-                    crate::MAX_LAYER_NAME
-                ),
-            ));
-        }
-    }
-    push("", beauty);
-    for (name, img) in layers {
-        push(name, img);
-    }
-    let image = Image::from_channels(
-        (beauty.width, beauty.height),
-        AnyChannels::sort(SmallVec::from_vec(channels)),
-    );
-    // Sequential block order, so that the same pixels always give the same bytes.
-    write_atomic(path, |tmp| {
-        image
-            .write()
-            .non_parallel()
-            .to_file(tmp)
-            .map_err(|e| e.to_string())
-    })
+    let layers: Vec<_> = (layers.iter())
+        .map(|(name, image)| crate::exr_file::ExrLayer {
+            name,
+            image,
+            expression: "",
+        })
+        .collect();
+    let window = crate::film::PixelBounds::full(beauty.width as u32, beauty.height as u32);
+    crate::exr_file::ExrFile::from_render(
+        beauty,
+        None,
+        &layers,
+        window,
+        false,
+        Default::default(),
+        &[],
+    )
+    .map_err(|e| io_err(path, e))?
+    .write(path)
 }
 
 /// Write an 8-bit sRGB PNG (values clamped to [0, 1] after the transfer function).

@@ -1,10 +1,12 @@
 //! Rendering for pathspace: BSDFs, lights, the camera, film, integrators, the tile scheduler
 //! and image output.
 
+pub mod alpha;
 pub mod bsdf;
 pub mod camera;
 pub mod coverage;
 pub mod edit_state;
+pub mod exr_file;
 pub mod film;
 pub mod image_io;
 pub mod integrator;
@@ -19,7 +21,8 @@ pub mod scene;
 pub mod session;
 
 pub use camera::PerspectiveCamera;
-pub use film::{Film, PixelFilter};
+pub use exr_file::{ExrCompression, ExrFile, ExrLayer, layer_name_error};
+pub use film::{Film, PixelBounds, PixelFilter};
 pub use image_io::{RgbImage, read_exr, write_image};
 pub use integrator::bdpt::{Bdpt, Strategies};
 pub use integrator::light::LightTracer;

@@ -4,7 +4,7 @@
 //! threads or on how the samples were split into passes.
 
 use crate::camera::PerspectiveCamera;
-use crate::film::{Film, PixelFilter, Tile};
+use crate::film::{Film, PixelBounds, PixelFilter, Tile};
 use crate::image_io::RgbImage;
 use crate::integrator::PixelIntegrator;
 use crate::layers::LayerValues;
@@ -64,6 +64,7 @@ fn render_tile(
     n: u32,
     (width, height): (u32, u32),
     channels: usize,
+    bounds: Option<PixelBounds>,
 ) -> (u64, TileSplats) {
     let mut invalid = 0;
     let nl = channels - 1;
@@ -74,6 +75,9 @@ fn render_tile(
     for y in 0..tile.h {
         for x in 0..tile.w {
             let (px, py) = (tile.x0 + x, tile.y0 + y);
+            if bounds.is_some_and(|b| !b.contains(px, py)) {
+                continue;
+            }
             let key = py as u64 * width as u64 + px as u64;
             let base = (y * tile.w + x) as usize * channels;
             for s in tile.spp..tile.spp + n {
@@ -127,6 +131,11 @@ pub fn render_film(
     let done = AtomicU64::new(0);
     let invalid = AtomicU64::new(0);
     let (width, height, spp, channels) = (film.width, film.height, job.spp, film.channels);
+    let bounds = film.bounds;
+    assert!(
+        bounds.is_none() || !job.integrator.splats(),
+        "a splatting estimator renders every pixel (its samples land anywhere)"
+    );
     assert!(
         !job.integrator.splats() || !film.splats.is_empty(),
         "a splatting estimator needs a film with splats"
@@ -140,7 +149,7 @@ pub fn render_film(
                     return TileSplats::default();
                 }
                 let n = PASS_SPP.min(spp - tile.spp);
-                let (bad, splats) = render_tile(job, tile, n, (width, height), channels);
+                let (bad, splats) = render_tile(job, tile, n, (width, height), channels, bounds);
                 invalid.fetch_add(bad, Ordering::Relaxed);
                 let k = (tile.w * tile.h * n) as u64;
                 progress(done.fetch_add(k, Ordering::Relaxed) + k);

@@ -10,7 +10,8 @@
 //! unfinished iteration.
 
 use crate::camera::PerspectiveCamera;
-use crate::film::{Film, PixelFilter};
+use crate::alpha::{MAX_ALPHA_SPP, coverage};
+use crate::film::{Film, PixelBounds, PixelFilter};
 use crate::image_io::RgbImage;
 use crate::integrator::PathSettings;
 use crate::integrator::bdpt::Bdpt;
@@ -225,6 +226,9 @@ enum State {
     Bdpt(Film),
 }
 
+/// Distinguishes the coverage pass of estimators without pixel samples from other streams.
+const ALPHA_STREAM: u64 = 0xa1fa_0000_c0be_0001;
+
 /// Distinguishes the light paths that complete a path-traced render from the pixel streams.
 const MOVED_STREAM: u64 = 0x11d7_a7ed_0000_0001;
 
@@ -245,6 +249,8 @@ pub struct Session {
     state: State,
     stats: SessionStats,
     cancel: Arc<AtomicBool>,
+    /// Pixels the path tracer samples (`None`: all); other estimators render every pixel.
+    bounds: Option<PixelBounds>,
 }
 
 impl Session {
@@ -268,6 +274,7 @@ impl Session {
             state,
             stats: SessionStats::default(),
             cancel: Arc::new(AtomicBool::new(false)),
+            bounds: None,
         }
     }
 
@@ -338,6 +345,9 @@ impl Session {
             &self.edits,
             &self.settings,
         );
+        if let State::Path(film, _) = &mut self.state {
+            film.bounds = self.bounds;
+        }
         self.stats = SessionStats {
             generation: self.stats.generation + 1,
             ..SessionStats::default()
@@ -349,6 +359,36 @@ impl Session {
         if settings != self.settings {
             self.settings = settings;
             self.restart();
+        }
+    }
+
+    /// Render only the pixels in `bounds` where that saves work (restarts). The path tracer
+    /// then samples only those pixels; light tracing, SPPM and BDPT send light to any pixel
+    /// from anywhere, so they still render the whole frame. Either way the pixels inside are
+    /// bit for bit those of a render without bounds (each pixel sample and each light path
+    /// has its own random stream).
+    pub fn set_pixel_bounds(&mut self, bounds: Option<PixelBounds>) {
+        self.bounds = bounds;
+        self.restart();
+    }
+
+    /// Coverage alpha of the current estimate (see [`crate::alpha`]), row-major.
+    pub fn alpha(&self) -> Vec<f32> {
+        let (scene, camera) = (&*self.base, &self.camera);
+        let s = &self.settings;
+        match &self.state {
+            State::Path(film, _) => {
+                coverage(scene, camera, s.filter, s.seed, self.bounds, &|x, y| {
+                    film.spp_at(x, y)
+                })
+            }
+            State::Bdpt(film) => coverage(scene, camera, PixelFilter::Box, s.seed, None, &|x, y| {
+                film.spp_at(x, y)
+            }),
+            State::Light(_) | State::Sppm(_) => {
+                let n = (self.per_pixel().round() as u32).clamp(1, MAX_ALPHA_SPP);
+                coverage(scene, camera, s.filter, s.seed ^ ALPHA_STREAM, None, &|_, _| n)
+            }
         }
     }
 
