@@ -5,6 +5,15 @@
 /// Most frames one `--frames` list may name.
 pub const MAX_FRAMES: usize = 1 << 20;
 
+/// A parsed frame list (a newtype, so that clap takes it as one value).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FrameList(pub Vec<u32>);
+
+/// [`parse_frame_list`] for clap.
+pub fn frame_list(s: &str) -> Result<FrameList, String> {
+    parse_frame_list(s).map(FrameList)
+}
+
 /// The frames of `s`, ascending. Ranges may not run backwards or overlap (as in Open Job
 /// Description), steps are positive, and frame numbers are 0 or more.
 pub fn parse_frame_list(s: &str) -> Result<Vec<u32>, String> {
@@ -59,13 +68,51 @@ fn push_range(s: &str, frames: &mut Vec<i64>, a: i64, b: i64, step: i64) -> Resu
         return Err(format!("--frames '{s}': the step must be positive, found {step}"));
     }
     if a > b {
-        return Err(format!("--frames '{s}': the range {a}-{b} runs backwards (its start exceeds its end)"));
+        return Err(format!("--frames '{s}': the range {a}-{b} is empty (it runs backwards: its start exceeds its end)"));
     }
     let n = ((b - a) / step + 1) as usize;
     if frames.len() + n > MAX_FRAMES {
         return Err(format!("--frames '{s}': more than {MAX_FRAMES} frames"));
     }
     frames.extend((0..n as i64).map(|k| a + k * step));
+    Ok(())
+}
+
+/// Arguments of `pathspace frames`.
+#[derive(clap::Args, Debug)]
+pub struct FramesArgs {
+    /// A frame list, as `render --frames` takes it.
+    #[arg(value_parser = frame_list, allow_hyphen_values = true)]
+    pub frames: FrameList,
+    /// Frames per chunk (a farm task renders one chunk).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub chunk_size: u32,
+    /// Print the frames of this chunk (0-based) as a list `render --frames` takes.
+    #[arg(long, conflicts_with = "count")]
+    pub chunk: Option<u64>,
+    /// Print the number of chunks.
+    #[arg(long)]
+    pub count: bool,
+}
+
+/// `pathspace frames`: the chunks a farm splits a frame list into (used by
+/// `farm/slurm/pathspace-array.sh`). Without `--chunk` or `--count`, prints every frame.
+pub fn run(a: FramesArgs) -> anyhow::Result<()> {
+    let chunks: Vec<&[u32]> = a.frames.0.chunks(a.chunk_size as usize).collect();
+    let list = |c: &[u32]| c.iter().map(u32::to_string).collect::<Vec<_>>().join(",");
+    match a.chunk {
+        _ if a.count => println!("{}", chunks.len()),
+        Some(k) => match chunks.get(k as usize) {
+            Some(c) => println!("{}", list(c)),
+            None => anyhow::bail!(
+                "--chunk {k}: the list has {} chunks of up to {} frames (0 to {}); no chunk {k}",
+                chunks.len(),
+                a.chunk_size,
+                chunks.len() - 1
+            ),
+        },
+        None => println!("{}", list(&a.frames.0)),
+    }
     Ok(())
 }
 

@@ -38,6 +38,8 @@ enum Command {
     Expr(expr::ExprArgs),
     /// Where does the light in a region come from? Rank its path classes.
     Inspect(inspect::InspectArgs),
+    /// Split a frame list into farm chunks: print a chunk's frames, or the chunk count.
+    Frames(frames::FramesArgs),
     /// Join `render --pixel-bounds` tiles into the full frame (bit for bit a full render).
     Merge(merge::MergeArgs),
     /// The interactive editor: a local web page with a progressive preview and the edit stack.
@@ -80,6 +82,7 @@ fn main() -> ExitCode {
         Command::Inspect(a) => inspect::run(a),
         Command::Edit(a) => edit::run(a),
         Command::Merge(a) => merge::run(a),
+        Command::Frames(a) => frames::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -57,8 +57,8 @@ pub struct RenderArgs {
     /// Render a frame list to the output name, whose run of '#' becomes the zero-padded frame
     /// number (e.g. -o out_####.exr): A..B, or an Open Job Description range expression such
     /// as 1-10 or 1,3,7-20:2.
-    #[arg(long, value_parser = crate::frames::parse_frame_list, requires = "edits")]
-    pub frames: Option<Vec<u32>>,
+    #[arg(long, value_parser = crate::frames::frame_list, requires = "edits")]
+    pub frames: Option<crate::frames::FrameList>,
     /// Frames per second of --frame and --frames.
     #[arg(long, default_value_t = 24.0, value_parser = parse_fps)]
     pub fps: f64,
@@ -507,7 +507,7 @@ fn frames(a: &RenderArgs) -> Result<Vec<Frame>> {
         output,
     };
     Ok(match (&a.frames, a.frame) {
-        (Some(list), _) => (list.iter())
+        (Some(list), _) => (list.0.iter())
             .map(|&n| frame_path(&a.output, n).map(|o| one(n, o)))
             .collect::<Option<Vec<_>>>()
             .ok_or_else(|| {

@@ -50,6 +50,11 @@ impl ExrCompression {
     }
 }
 
+/// The value a half sample stores for `x` (round to nearest even).
+pub fn f16_round(x: f32) -> f32 {
+    f16::from_f32(x).to_f32()
+}
+
 /// The samples of one channel, row-major over the data window.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ExrSamples {
