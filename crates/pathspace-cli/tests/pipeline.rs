@@ -157,13 +157,13 @@ fn merged_pixel_bounds_tiles_are_the_full_render_bit_for_bit() {
     let dir = temp_dir("tiles");
     for integrator in ["pt", "bdpt"] {
         let full = dir.join(format!("{integrator}-full.exr"));
-        run(cornell(&["-q", "--integrator", integrator], &full));
+        run(&mut cornell(&["-q", "--integrator", integrator], &full));
         // Uneven tiles, not aligned with the film's 16-pixel tiles.
         let bounds = ["0,0,17,11", "17,0,40,11", "0,11,40,30"];
         let mut tiles = vec![];
         for (k, b) in bounds.iter().enumerate() {
             let t = dir.join(format!("{integrator}-tile{k}.exr"));
-            run(cornell(&["-q", "--integrator", integrator, "--pixel-bounds", b], &t));
+            run(&mut cornell(&["-q", "--integrator", integrator, "--pixel-bounds", b], &t));
             let f = ExrFile::read(&t).unwrap();
             assert_eq!(f.display, (40, 30));
             assert_eq!(f.window.to_string(), *b);
@@ -209,7 +209,7 @@ fn sequence(extra: &[&str], out: &Path) -> Command {
 #[test]
 fn frame_lists_and_the_slurm_array_script_render_the_same_files() {
     let dir = temp_dir("seq");
-    let o = run(sequence(&["--frames", "1..4"], &dir.join("all_####.exr")));
+    let o = run(&mut sequence(&["--frames", "1..4"], &dir.join("all_####.exr")));
     // Not a terminal: progress as openjd lines, increasing, ending at 100.
     let err = stderr(&o);
     let pct: Vec<u32> = (err.lines())
@@ -219,7 +219,7 @@ fn frame_lists_and_the_slurm_array_script_render_the_same_files() {
     assert!(pct.windows(2).all(|w| w[0] < w[1]), "{pct:?}");
     assert_eq!(pct.last(), Some(&100), "{err}");
     assert!(err.contains("openjd_status: frame 3: "), "{err}");
-    run(sequence(&["-q", "--frames", "1,3-4:1"], &dir.join("list_####.exr")));
+    run(&mut sequence(&["-q", "--frames", "1,3-4:1"], &dir.join("list_####.exr")));
     assert!(!dir.join("list_0002.exr").exists());
     let read = |n: String| std::fs::read(dir.join(n)).unwrap();
     for n in [1, 3, 4] {
