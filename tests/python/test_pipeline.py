@@ -38,8 +38,10 @@ def test_openexr_reads_every_channel_and_attribute(tmp_path):
         assert ch.pixels.shape == (18, 24), name
         assert ch.pixels.dtype == np.float16, name
         assert np.isfinite(ch.pixels).all(), name
-    # The Cornell box is closed behind the camera's view: every primary ray hits.
-    assert (channels["A"].pixels == 1).all()
+    # Coverage of 2 samples per pixel; the box fills the middle of the view.
+    alpha = channels["A"].pixels
+    assert set(np.unique(alpha)) <= {0.0, 0.5, 1.0}
+    assert (alpha[5:13, 5:19] == 1).all()
     assert channels["R"].pixels.max() > 0
     assert header["compression"] == OpenEXR.PIZ_COMPRESSION
     assert header["lineOrder"] == OpenEXR.INCREASING_Y

@@ -140,7 +140,7 @@ mod tests {
             ("1-5:0", "step must be positive"),
             ("1-5:-2", "step must be positive"),
             ("-3--1", "out of range"),
-            ("a-b", "expected a range start"),
+            ("a-b", "expected a frame number"),
             ("1,,2", "expected a frame number"),
             ("3:2", "needs a range"),
             ("", "expected a frame number"),

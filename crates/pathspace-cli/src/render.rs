@@ -155,7 +155,7 @@ fn compile_layers(
     for (name, expr) in args {
         if name.len() > MAX_LAYER_NAME {
             bail!(
-                "--layer: a layer name of {} characters is too long (at most {MAX_LAYER_NAME}, the OpenEXR channel name limit)",
+                "--layer: a layer name of {} characters is too long (at most {MAX_LAYER_NAME}, for OpenEXR's 255-byte attribute names)",
                 name.len()
             );
         }

@@ -779,6 +779,11 @@ fn edits_documents_render_and_bad_ones_write_nothing() {
         pathspace_render::read_exr(&dir.join(name), layer).unwrap()
     };
     let bytes = |name: &str| std::fs::read(dir.join(name)).unwrap();
+    let pixels = |name: &str| {
+        pathspace_render::ExrFile::read(&dir.join(name))
+            .unwrap()
+            .channels
+    };
 
     let example = workspace().join("docs/examples/caustic-box.edits.json");
     let o = render(&example, &dir.join("ok.exr"), "sppm");
@@ -889,7 +894,8 @@ fn edits_documents_render_and_bad_ones_write_nothing() {
             let o = render(doc, &dir.join(&name), integrator);
             assert!(o.status.success(), "{integrator} {what}: {}", stderr(&o));
             assert!(
-                bytes(&name) == bytes(&format!("plain-{integrator}.exr")),
+                // The pixels; the settings attribute names the document.
+                pixels(&name) == pixels(&format!("plain-{integrator}.exr")),
                 "{integrator}: the {what} document changes the image by up to {}",
                 max_abs_diff(
                     &read(&name, None),

@@ -14,9 +14,10 @@ use pathspace_scene::{LobeKind, ObjectId};
 /// Most layers one render can write.
 pub const MAX_LAYERS: usize = 16;
 
-/// Longest layer name in bytes: OpenEXR channel names hold at most 255 bytes (with the long
-/// names of EXR 2), and a layer's channels add `.R`, `.G`, `.B`.
-pub const MAX_LAYER_NAME: usize = 253;
+/// Longest layer name in bytes: OpenEXR attribute and channel names hold at most 255 bytes
+/// (with the long names of EXR 2), and the layer's expression attribute `pathspace/layer/NAME`
+/// adds 16.
+pub const MAX_LAYER_NAME: usize = 239;
 
 /// Per-sample layer values.
 pub type LayerValues = [Rgb; MAX_LAYERS];
