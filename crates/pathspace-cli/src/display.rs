@@ -140,7 +140,8 @@ impl Display {
         for ty in (0..h).step_by(TILE) {
             for tx in (0..w).step_by(TILE) {
                 let (tw, th) = (TILE.min(w - tx), TILE.min(h - ty));
-                let pixels = || (ty..ty + th).flat_map(move |y| (tx..tx + tw).map(move |x| y * w + x));
+                let pixels =
+                    || (ty..ty + th).flat_map(move |y| (tx..tx + tw).map(move |x| y * w + x));
                 let changed = (index.iter().zip(planes)).any(|(&c, plane)| {
                     pixels().any(|i| plane[i].to_bits() != self.sent[c][i].to_bits())
                 });
@@ -153,7 +154,10 @@ impl Display {
                 for name in names {
                     p.text(name);
                 }
-                p.i32(tx as i32).i32(ty as i32).i32(tw as i32).i32(th as i32);
+                p.i32(tx as i32)
+                    .i32(ty as i32)
+                    .i32(tw as i32)
+                    .i32(th as i32);
                 for c in 0..n {
                     p.i64(c as i64);
                 }

@@ -19,12 +19,21 @@ pub fn frame_list(s: &str) -> Result<FrameList, String> {
 pub fn parse_frame_list(s: &str) -> Result<Vec<u32>, String> {
     let number = |t: &str, what: &str| -> Result<i64, String> {
         t.trim().parse::<i64>().map_err(|_| {
-            format!("--frames '{s}': expected {what} (an integer), found '{}'", t.trim())
+            format!(
+                "--frames '{s}': expected {what} (an integer), found '{}'",
+                t.trim()
+            )
         })
     };
     let mut frames: Vec<i64> = vec![];
     if let Some((a, b)) = s.split_once("..") {
-        push_range(s, &mut frames, number(a, "A of A..B")?, number(b, "B of A..B")?, 1)?;
+        push_range(
+            s,
+            &mut frames,
+            number(a, "A of A..B")?,
+            number(b, "B of A..B")?,
+            1,
+        )?;
     } else {
         for item in s.split(',') {
             let item = item.trim();
@@ -34,12 +43,22 @@ pub fn parse_frame_list(s: &str) -> Result<Vec<u32>, String> {
             };
             // The '-' between the bounds is the first one after a digit (bounds may be negative).
             let dash = (range.char_indices().skip(1))
-                .find(|&(i, c)| c == '-' && range[..i].trim_end().ends_with(|d: char| d.is_ascii_digit()))
+                .find(|&(i, c)| {
+                    c == '-'
+                        && range[..i]
+                            .trim_end()
+                            .ends_with(|d: char| d.is_ascii_digit())
+                })
                 .map(|(i, _)| i);
             let (a, b) = match dash {
-                Some(i) => (number(&range[..i], "a range start")?, number(&range[i + 1..], "a range end")?),
+                Some(i) => (
+                    number(&range[..i], "a range start")?,
+                    number(&range[i + 1..], "a range end")?,
+                ),
                 None if item.contains(':') => {
-                    return Err(format!("--frames '{s}': a step needs a range A-B:STEP, found '{item}'"));
+                    return Err(format!(
+                        "--frames '{s}': a step needs a range A-B:STEP, found '{item}'"
+                    ));
                 }
                 None => {
                     let n = number(range, "a frame number")?;
@@ -57,7 +76,10 @@ pub fn parse_frame_list(s: &str) -> Result<Vec<u32>, String> {
         .into_iter()
         .map(|f| {
             u32::try_from(f).map_err(|_| {
-                format!("--frames '{s}': frame {f} is out of range (frame numbers are 0 to {})", u32::MAX)
+                format!(
+                    "--frames '{s}': frame {f} is out of range (frame numbers are 0 to {})",
+                    u32::MAX
+                )
             })
         })
         .collect()
@@ -65,10 +87,14 @@ pub fn parse_frame_list(s: &str) -> Result<Vec<u32>, String> {
 
 fn push_range(s: &str, frames: &mut Vec<i64>, a: i64, b: i64, step: i64) -> Result<(), String> {
     if step <= 0 {
-        return Err(format!("--frames '{s}': the step must be positive, found {step}"));
+        return Err(format!(
+            "--frames '{s}': the step must be positive, found {step}"
+        ));
     }
     if a > b {
-        return Err(format!("--frames '{s}': the range {a}-{b} is empty (it runs backwards: its start exceeds its end)"));
+        return Err(format!(
+            "--frames '{s}': the range {a}-{b} is empty (it runs backwards: its start exceeds its end)"
+        ));
     }
     let n = ((b - a) / step + 1) as usize;
     if frames.len() + n > MAX_FRAMES {

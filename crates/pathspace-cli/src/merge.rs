@@ -4,8 +4,8 @@
 //! compression it is byte for byte the file a render without `--pixel-bounds` writes.
 
 use anyhow::{Context, Result, bail};
-use pathspace_render::{ExrFile, PixelBounds};
 use pathspace_render::exr_file::{ExrChannel, ExrSamples};
+use pathspace_render::{ExrFile, PixelBounds};
 use std::path::PathBuf;
 
 /// Arguments of `pathspace merge`.
@@ -21,7 +21,10 @@ pub struct MergeArgs {
 /// Merge as the arguments say.
 pub fn run(a: MergeArgs) -> Result<()> {
     if !crate::output::is_exr(&a.output) {
-        bail!("{}: merge writes an EXR file (expected a .exr file name)", a.output.display());
+        bail!(
+            "{}: merge writes an EXR file (expected a .exr file name)",
+            a.output.display()
+        );
     }
     if a.tiles.iter().any(|t| t == &a.output) {
         bail!("{}: the output is one of the tiles", a.output.display());
@@ -30,7 +33,9 @@ pub fn run(a: MergeArgs) -> Result<()> {
         .map(|t| ExrFile::read(t).with_context(|| "cannot read a tile".to_string()))
         .collect::<Result<_>>()?;
     let merged = merge(&tiles, &a.tiles)?;
-    merged.write(&a.output).context("cannot write the merged image")?;
+    merged
+        .write(&a.output)
+        .context("cannot write the merged image")?;
     eprintln!(
         "{}: {}x{} from {} tiles",
         a.output.display(),
@@ -87,7 +92,11 @@ pub fn merge(tiles: &[ExrFile], names: &[PathBuf]) -> Result<ExrFile> {
         }
     }
     if let Some(i) = owner.iter().position(|o| o.is_none()) {
-        bail!("pixel {},{} is in no tile (the tiles do not cover the {w}x{h} frame)", i % w, i / w);
+        bail!(
+            "pixel {},{} is in no tile (the tiles do not cover the {w}x{h} frame)",
+            i % w,
+            i / w
+        );
     }
     let channels = (first.channels.iter().enumerate())
         .map(|(c, ch)| {

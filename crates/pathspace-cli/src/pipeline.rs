@@ -20,7 +20,12 @@ pub struct Pipeline {
 
 impl Pipeline {
     /// Check the pipeline arguments of `a` for a `width` × `height` render.
-    pub fn new(a: &RenderArgs, (width, height): (u32, u32), spp: u32, max_depth: i32) -> Result<Self> {
+    pub fn new(
+        a: &RenderArgs,
+        (width, height): (u32, u32),
+        spp: u32,
+        max_depth: i32,
+    ) -> Result<Self> {
         let exr = crate::output::is_exr(&a.output);
         if !exr && (a.half || a.pixel_bounds.is_some()) {
             bail!(
@@ -130,7 +135,11 @@ pub fn show(d: &mut Display, session: &Session, last: bool) {
 }
 
 /// Send the final image with its alpha: what the EXR holds.
-pub fn show_final(d: &mut Display, (beauty, alpha): (&RgbImage, &[f32]), named: &[(String, RgbImage)]) {
+pub fn show_final(
+    d: &mut Display,
+    (beauty, alpha): (&RgbImage, &[f32]),
+    named: &[(String, RgbImage)],
+) {
     if d.due(true) {
         send(d, &planes(beauty, Some(alpha), named));
     }

@@ -562,7 +562,11 @@ fn render_frame(
     iterations: u32,
     build_s: f64,
     interrupted: &AtomicBool,
-    (pipeline, progress, index): (&crate::pipeline::Pipeline, &mut crate::progress::Progress, usize),
+    (pipeline, progress, index): (
+        &crate::pipeline::Pipeline,
+        &mut crate::progress::Progress,
+        usize,
+    ),
 ) -> Result<()> {
     let estimator = session.settings().estimator;
     let camera = session.camera();
@@ -600,7 +604,10 @@ fn render_frame(
         }
     }
     let render_s = t1.elapsed().as_secs_f64();
-    progress.finish_frame(&format!("{label}rendered, writing {}", frame.output.display()));
+    progress.finish_frame(&format!(
+        "{label}rendered, writing {}",
+        frame.output.display()
+    ));
     let stats = session.stats();
     let cancelled = stats.iterations < iterations;
     let (image, named) = session.images();
@@ -618,11 +625,23 @@ fn render_frame(
     if let Some(p) = &a.preview {
         write_image(p, &image, &[]).context("cannot write the preview")?;
     }
-    let alpha = pool.install(|| session.alpha());
+    // A PNG has no alpha; the coverage pass is only for EXR files and the live view.
+    let alpha = if crate::output::is_exr(output) || display.is_some() {
+        pool.install(|| session.alpha())
+    } else {
+        vec![]
+    };
     if let Some(d) = &mut display {
         crate::pipeline::show_final(d, (&image, &alpha), &named);
     }
-    pipeline.write(output, (&image, &alpha), &named, frame.number, frame.time, frame.seed)?;
+    pipeline.write(
+        output,
+        (&image, &alpha),
+        &named,
+        frame.number,
+        frame.time,
+        frame.seed,
+    )?;
     let per_pixel = session.per_pixel();
     let unit = match estimator {
         Estimator::Path | Estimator::Bdpt => "samples",

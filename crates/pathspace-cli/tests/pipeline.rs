@@ -115,7 +115,10 @@ fn exr_files_carry_rgba_layers_and_settings() {
     );
     assert_eq!(f.attribute("pathspace/layer/indirect"), Some("L D D+ E"));
     let settings = f.attribute("pathspace/settings").unwrap();
-    assert!(settings.contains("integrator=pt") && settings.contains("seed=3"), "{settings}");
+    assert!(
+        settings.contains("integrator=pt") && settings.contains("seed=3"),
+        "{settings}"
+    );
     assert_eq!(f.compression, pathspace_render::ExrCompression::Zip);
     for (c, want) in [
         ("piz", pathspace_render::ExrCompression::Piz),
@@ -141,10 +144,17 @@ fn exr_files_carry_rgba_layers_and_settings() {
     }
     // Names Nuke would mangle or reserves are refused before rendering.
     for bad in ["2nd", "my-layer", "rgba", "depth"] {
-        let o = cornell(&["-q", "--layer", &format!("{bad}=L D E")], &dir.join("x.exr"))
-            .output()
-            .unwrap();
-        assert!(!o.status.success() && stderr(&o).contains(bad), "{}", stderr(&o));
+        let o = cornell(
+            &["-q", "--layer", &format!("{bad}=L D E")],
+            &dir.join("x.exr"),
+        )
+        .output()
+        .unwrap();
+        assert!(
+            !o.status.success() && stderr(&o).contains(bad),
+            "{}",
+            stderr(&o)
+        );
         assert!(!dir.join("x.exr").exists());
     }
     std::fs::remove_dir_all(&dir).unwrap();
@@ -163,7 +173,10 @@ fn merged_pixel_bounds_tiles_are_the_full_render_bit_for_bit() {
         let mut tiles = vec![];
         for (k, b) in bounds.iter().enumerate() {
             let t = dir.join(format!("{integrator}-tile{k}.exr"));
-            run(&mut cornell(&["-q", "--integrator", integrator, "--pixel-bounds", b], &t));
+            run(&mut cornell(
+                &["-q", "--integrator", integrator, "--pixel-bounds", b],
+                &t,
+            ));
             let f = ExrFile::read(&t).unwrap();
             assert_eq!(f.display, (40, 30));
             assert_eq!(f.window.to_string(), *b);
@@ -176,8 +189,17 @@ fn merged_pixel_bounds_tiles_are_the_full_render_bit_for_bit() {
             "{integrator}: merged tiles differ from the full render"
         );
         // Missing and overlapping tiles are errors.
-        let o = bin().arg("merge").arg(dir.join("m.exr")).args(&tiles[..2]).output().unwrap();
-        assert!(!o.status.success() && stderr(&o).contains("in no tile"), "{}", stderr(&o));
+        let o = bin()
+            .arg("merge")
+            .arg(dir.join("m.exr"))
+            .args(&tiles[..2])
+            .output()
+            .unwrap();
+        assert!(
+            !o.status.success() && stderr(&o).contains("in no tile"),
+            "{}",
+            stderr(&o)
+        );
         let o = bin()
             .arg("merge")
             .arg(dir.join("m.exr"))
@@ -185,10 +207,20 @@ fn merged_pixel_bounds_tiles_are_the_full_render_bit_for_bit() {
             .arg(&tiles[0])
             .output()
             .unwrap();
-        assert!(!o.status.success() && stderr(&o).contains("overlap"), "{}", stderr(&o));
+        assert!(
+            !o.status.success() && stderr(&o).contains("overlap"),
+            "{}",
+            stderr(&o)
+        );
     }
-    let o = cornell(&["-q", "--pixel-bounds", "0,0,41,30"], &dir.join("x.exr")).output().unwrap();
-    assert!(!o.status.success() && stderr(&o).contains("not inside"), "{}", stderr(&o));
+    let o = cornell(&["-q", "--pixel-bounds", "0,0,41,30"], &dir.join("x.exr"))
+        .output()
+        .unwrap();
+    assert!(
+        !o.status.success() && stderr(&o).contains("not inside"),
+        "{}",
+        stderr(&o)
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -196,7 +228,9 @@ fn sequence(extra: &[&str], out: &Path) -> Command {
     let mut c = bin();
     c.arg("render")
         .arg(workspace().join("scenes/cornell-box.xml"))
-        .args(["--spp", "2", "--width", "24", "--height", "18", "--fps", "2", "--edits"])
+        .args([
+            "--spp", "2", "--width", "24", "--height", "18", "--fps", "2", "--edits",
+        ])
         .arg(workspace().join("docs/examples/cornell-box.edits.json"))
         .args(extra)
         .arg("-o")
@@ -209,7 +243,10 @@ fn sequence(extra: &[&str], out: &Path) -> Command {
 #[test]
 fn frame_lists_and_the_slurm_array_script_render_the_same_files() {
     let dir = temp_dir("seq");
-    let o = run(&mut sequence(&["--frames", "1..4"], &dir.join("all_####.exr")));
+    let o = run(&mut sequence(
+        &["--frames", "1..4"],
+        &dir.join("all_####.exr"),
+    ));
     // Not a terminal: progress as openjd lines, increasing, ending at 100.
     let err = stderr(&o);
     let pct: Vec<u32> = (err.lines())
@@ -219,11 +256,17 @@ fn frame_lists_and_the_slurm_array_script_render_the_same_files() {
     assert!(pct.windows(2).all(|w| w[0] < w[1]), "{pct:?}");
     assert_eq!(pct.last(), Some(&100), "{err}");
     assert!(err.contains("openjd_status: frame 3: "), "{err}");
-    run(&mut sequence(&["-q", "--frames", "1,3-4:1"], &dir.join("list_####.exr")));
+    run(&mut sequence(
+        &["-q", "--frames", "1,3-4:1"],
+        &dir.join("list_####.exr"),
+    ));
     assert!(!dir.join("list_0002.exr").exists());
     let read = |n: String| std::fs::read(dir.join(n)).unwrap();
     for n in [1, 3, 4] {
-        assert!(read(format!("all_{n:04}.exr")) == read(format!("list_{n:04}.exr")), "frame {n}");
+        assert!(
+            read(format!("all_{n:04}.exr")) == read(format!("list_{n:04}.exr")),
+            "frame {n}"
+        );
     }
     // Two array tasks of chunk 3 over frames 1-4.
     for task in ["0", "1"] {
@@ -232,14 +275,23 @@ fn frame_lists_and_the_slurm_array_script_render_the_same_files() {
             .env("SLURM_ARRAY_TASK_ID", task)
             .env("PATHSPACE", env!("CARGO_BIN_EXE_pathspace"))
             .env("SCENE", workspace().join("scenes/cornell-box.xml"))
-            .env("EDITS", workspace().join("docs/examples/cornell-box.edits.json"))
+            .env(
+                "EDITS",
+                workspace().join("docs/examples/cornell-box.edits.json"),
+            )
             .env("FRAMES", "1-4")
             .env("CHUNK", "3")
             .env("OUTPUT", dir.join("slurm_####.exr"))
-            .env("PATHSPACE_ARGS", "--spp 2 --width 24 --height 18 --fps 2 -q"));
+            .env(
+                "PATHSPACE_ARGS",
+                "--spp 2 --width 24 --height 18 --fps 2 -q",
+            ));
     }
     for n in 1..=4 {
-        assert!(read(format!("all_{n:04}.exr")) == read(format!("slurm_{n:04}.exr")), "frame {n}");
+        assert!(
+            read(format!("all_{n:04}.exr")) == read(format!("slurm_{n:04}.exr")),
+            "frame {n}"
+        );
     }
     // A task id past the last chunk is an error, and renders nothing.
     let o = Command::new("bash")
@@ -252,7 +304,11 @@ fn frame_lists_and_the_slurm_array_script_render_the_same_files() {
         .env("OUTPUT", dir.join("late_####.exr"))
         .output()
         .unwrap();
-    assert!(!o.status.success() && stderr(&o).contains("no chunk"), "{}", stderr(&o));
+    assert!(
+        !o.status.success() && stderr(&o).contains("no chunk"),
+        "{}",
+        stderr(&o)
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -339,7 +395,8 @@ fn the_tev_stream_ends_with_the_written_pixels() {
     let address = listener.local_addr().unwrap().to_string();
     let server = std::thread::spawn(move || {
         let (mut s, _) = listener.accept().unwrap();
-        s.set_read_timeout(Some(std::time::Duration::from_secs(120))).unwrap();
+        s.set_read_timeout(Some(std::time::Duration::from_secs(120)))
+            .unwrap();
         let mut bytes = vec![];
         s.read_to_end(&mut bytes).unwrap();
         bytes
@@ -350,10 +407,19 @@ fn the_tev_stream_ends_with_the_written_pixels() {
         .arg("render")
         .arg(workspace().join("scenes/cornell-box.xml"))
         .args(["--spp", "4", "--width", "70", "--height", "20", "-q"])
-        .args(["--layer", "direct=L D E", "--display-server", &address, "-o"])
+        .args([
+            "--layer",
+            "direct=L D E",
+            "--display-server",
+            &address,
+            "-o",
+        ])
         .arg(&out));
     let tev = decode_tev(&server.join().unwrap());
-    assert_eq!((tev.name.as_str(), tev.width, tev.height), ("live.exr", 70, 20));
+    assert_eq!(
+        (tev.name.as_str(), tev.width, tev.height),
+        ("live.exr", 70, 20)
+    );
     assert!(tev.updates >= 2, "{} updates", tev.updates);
     let f = ExrFile::read(&out).unwrap();
     let mut names: Vec<&str> = tev.channels.iter().map(|s| s.as_str()).collect();
@@ -363,7 +429,10 @@ fn the_tev_stream_ends_with_the_written_pixels() {
     for (name, plane) in tev.channels.iter().zip(&tev.planes) {
         let want = f.channel(name).unwrap().samples.to_f32();
         assert!(
-            plane.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()),
+            plane
+                .iter()
+                .zip(&want)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
             "channel {name} differs from the EXR"
         );
     }
@@ -377,6 +446,10 @@ fn the_tev_stream_ends_with_the_written_pixels() {
         .args(["--spp", "1", "--width", "8", "--height", "8", "-q"])
         .args(["--display-server", &gone, "-o"])
         .arg(dir.join("alone.exr")));
-    assert!(stderr(&o).contains("rendering without it"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("rendering without it"),
+        "{}",
+        stderr(&o)
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -275,10 +275,8 @@ impl ExrFile {
             AnyChannels::sort(SmallVec::from_vec(channels)),
         );
         let mut image = Image::from_layer(layer);
-        image.attributes.display_window = IntegerBounds::new(
-            (0, 0),
-            (self.display.0, self.display.1),
-        );
+        image.attributes.display_window =
+            IntegerBounds::new((0, 0), (self.display.0, self.display.1));
         let [r, g, b, white] = REC709.map(|(x, y)| Vec2(x, y));
         image.attributes.chromaticities = Some(Chromaticities {
             red: r,
@@ -326,9 +324,14 @@ impl ExrFile {
         if d.position != Vec2(0, 0) {
             return Err(err("the display window does not start at 0,0".into()));
         }
-        let (x0, y0) = (layer.attributes.layer_position.0, layer.attributes.layer_position.1);
+        let (x0, y0) = (
+            layer.attributes.layer_position.0,
+            layer.attributes.layer_position.1,
+        );
         if x0 < 0 || y0 < 0 {
-            return Err(err("the data window starts left of or above the frame".into()));
+            return Err(err(
+                "the data window starts left of or above the frame".into()
+            ));
         }
         let (x0, y0) = (x0 as u32, y0 as u32);
         let window = PixelBounds {
@@ -361,12 +364,13 @@ impl ExrFile {
             })
             .collect();
         attributes.sort();
-        let compression = ExrCompression::from_exr(layer.encoding.compression).ok_or_else(|| {
-            err(format!(
-                "compression {} is not one pathspace writes (none, zip, piz, dwaa)",
-                layer.encoding.compression
-            ))
-        })?;
+        let compression =
+            ExrCompression::from_exr(layer.encoding.compression).ok_or_else(|| {
+                err(format!(
+                    "compression {} is not one pathspace writes (none, zip, piz, dwaa)",
+                    layer.encoding.compression
+                ))
+            })?;
         Ok(Self {
             display: (d.size.width(), d.size.height()),
             window,
@@ -527,7 +531,10 @@ mod tests {
         sorted.sort();
         assert_eq!(seen, sorted);
         assert!(seen.contains(&"chromaticities".to_string()), "{seen:?}");
-        assert!(seen.contains(&"pathspace/layer/mid".to_string()), "{seen:?}");
+        assert!(
+            seen.contains(&"pathspace/layer/mid".to_string()),
+            "{seen:?}"
+        );
     }
 
     #[test]

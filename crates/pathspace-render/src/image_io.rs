@@ -89,7 +89,9 @@ fn write_atomic(
 
 /// Write bytes atomically (a temporary file beside `path`, then renamed).
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> std::result::Result<(), ImageError> {
-    write_atomic(path, |tmp| std::fs::write(tmp, bytes).map_err(|e| e.to_string()))
+    write_atomic(path, |tmp| {
+        std::fs::write(tmp, bytes).map_err(|e| e.to_string())
+    })
 }
 
 /// Write an EXR with the beauty pass as `R`, `G`, `B` and each extra layer as `NAME.R` etc.

@@ -9,8 +9,8 @@
 //! the samples they finished (every pixel's mean stays an unbiased estimate), SPPM drops the
 //! unfinished iteration.
 
-use crate::camera::PerspectiveCamera;
 use crate::alpha::{MAX_ALPHA_SPP, coverage};
+use crate::camera::PerspectiveCamera;
 use crate::film::{Film, PixelBounds, PixelFilter};
 use crate::image_io::RgbImage;
 use crate::integrator::PathSettings;
@@ -382,12 +382,21 @@ impl Session {
                     film.spp_at(x, y)
                 })
             }
-            State::Bdpt(film) => coverage(scene, camera, PixelFilter::Box, s.seed, None, &|x, y| {
-                film.spp_at(x, y)
-            }),
+            State::Bdpt(film) => {
+                coverage(scene, camera, PixelFilter::Box, s.seed, None, &|x, y| {
+                    film.spp_at(x, y)
+                })
+            }
             State::Light(_) | State::Sppm(_) => {
                 let n = (self.per_pixel().round() as u32).clamp(1, MAX_ALPHA_SPP);
-                coverage(scene, camera, s.filter, s.seed ^ ALPHA_STREAM, None, &|_, _| n)
+                coverage(
+                    scene,
+                    camera,
+                    s.filter,
+                    s.seed ^ ALPHA_STREAM,
+                    None,
+                    &|_, _| n,
+                )
             }
         }
     }
