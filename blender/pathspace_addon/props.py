@@ -35,7 +35,7 @@ class PathspaceLayer(bpy.types.PropertyGroup):
     render pass of the same name."""
 
     name: StringProperty(name="Name", default="layer",
-                         description="Pass name (letters, digits, '_' and '-')")
+                         description="Pass name ([A-Za-z_][A-Za-z0-9_]*, not rgba, alpha, depth or another name Nuke reserves)")
     expression: StringProperty(name="Expression", default="C <R D> .* L",
                                description="Which light transport the pass holds")
     syntax: EnumProperty(name="Syntax", items=[

@@ -778,7 +778,6 @@ fn edits_documents_render_and_bad_ones_write_nothing() {
     let read = |name: &str, layer: Option<&str>| {
         pathspace_render::read_exr(&dir.join(name), layer).unwrap()
     };
-    let bytes = |name: &str| std::fs::read(dir.join(name)).unwrap();
     let pixels = |name: &str| {
         pathspace_render::ExrFile::read(&dir.join(name))
             .unwrap()
