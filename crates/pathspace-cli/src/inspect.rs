@@ -3,13 +3,10 @@
 //! classes, and prints them (text or JSON), optionally with a highlight image of one class.
 
 use anyhow::{Context, Result, bail};
-use pathspace_math::{Vec2, Vec3};
-use pathspace_render::{
-    Estimator, PathSettings, PerspectiveCamera, RenderScene, Session, SessionSettings, write_image,
-};
+use pathspace_render::{PathSettings, PerspectiveCamera, RenderScene, write_image};
 use pathspace_select::{
-    BundleOptions, Entry, Grouping, Histogram, RankOptions, Ranking, Region, Selector, Side,
-    StrokeRadius, highlight, rank, selected_paths, stroke_region, trace_importons,
+    BundleOptions, Entry, Grouping, InspectOptions, Inspection, RankOptions, Ranking, Selector,
+    Side, highlight, inspect, parse_region, rank, selected_paths,
 };
 use serde_json::json;
 use std::path::PathBuf;
@@ -112,117 +109,6 @@ pub enum GroupArg {
     Kinds,
 }
 
-fn numbers(s: &str, what: &str) -> Result<Vec<f32>> {
-    s.split(',')
-        .map(|v| {
-            v.trim()
-                .parse::<f32>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .with_context(|| format!("{what}: expected a number, found '{}'", v.trim()))
-        })
-        .collect()
-}
-
-/// Parse a region spec; strokes are traced into the scene.
-fn parse_region(spec: &str, scene: &RenderScene, camera: &PerspectiveCamera) -> Result<Region> {
-    let (kind, rest) = spec
-        .split_once(':')
-        .with_context(|| format!("--region '{spec}': expected sphere:…, box:… or stroke:…"))?;
-    match kind {
-        "sphere" => {
-            let v = numbers(rest, "--region sphere")?;
-            let [x, y, z, r] = v[..] else {
-                bail!("--region sphere:X,Y,Z,R takes 4 numbers, found {}", v.len());
-            };
-            if r <= 0.0 {
-                bail!("--region sphere: the radius must be positive");
-            }
-            Ok(Region::Sphere {
-                center: Vec3::new(x, y, z),
-                radius: r,
-            })
-        }
-        "box" => {
-            let v = numbers(rest, "--region box")?;
-            if v.len() != 6 && v.len() != 9 {
-                bail!(
-                    "--region box:CX,CY,CZ,HX,HY,HZ[,RX,RY,RZ] takes 6 or 9 numbers, found {}",
-                    v.len()
-                );
-            }
-            let rot = if v.len() == 9 {
-                Vec3::new(v[6], v[7], v[8])
-            } else {
-                Vec3::ZERO
-            };
-            if v[3] <= 0.0 || v[4] <= 0.0 || v[5] <= 0.0 {
-                bail!("--region box: half extents must be positive");
-            }
-            Ok(Region::oriented_box(
-                Vec3::new(v[0], v[1], v[2]),
-                Vec3::new(v[3], v[4], v[5]),
-                rot,
-            ))
-        }
-        "stroke" => {
-            let (pts, radius) = rest.split_once(';').with_context(|| {
-                "--region stroke:U1,V1,U2,V2,...;RADIUS[;WxH] needs ';' and a radius".to_string()
-            })?;
-            // The picture the stroke was drawn on: its pixel coordinates are scaled to the
-            // render's size, so the stroke selects the same geometry at any --width/--height.
-            let (radius, scale) = match radius.split_once(';') {
-                None => (radius, Vec2::ONE),
-                Some((r, size)) => {
-                    let (w, h) = size
-                        .trim()
-                        .split_once('x')
-                        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)))
-                        .filter(|&(w, h)| w > 0 && h > 0)
-                        .with_context(|| {
-                            format!("--region stroke: expected the picture's size as WxH (e.g. 640x480), found '{size}'")
-                        })?;
-                    let sx = camera.width() as f32 / w as f32;
-                    let sy = camera.height() as f32 / h as f32;
-                    if (sx - sy).abs() > 1e-3 * sx.max(sy) {
-                        bail!(
-                            "--region stroke: the picture ({w}x{h}) and the render ({}x{}) have different aspect ratios",
-                            camera.width(),
-                            camera.height()
-                        );
-                    }
-                    (r, Vec2::new(sx, sy))
-                }
-            };
-            let v = numbers(pts, "--region stroke")?;
-            if v.is_empty() || v.len() % 2 != 0 {
-                bail!(
-                    "--region stroke: expected pixel coordinate pairs U,V, found {} numbers",
-                    v.len()
-                );
-            }
-            let radius = match radius.trim().strip_suffix('w') {
-                Some(w) => StrokeRadius::World(numbers(w, "--region stroke radius")?[0]),
-                None => {
-                    StrokeRadius::Pixels(numbers(radius, "--region stroke radius")?[0] * scale.x)
-                }
-            };
-            if matches!(radius, StrokeRadius::World(r) | StrokeRadius::Pixels(r) if r <= 0.0) {
-                bail!("--region stroke: the radius must be positive");
-            }
-            let points: Vec<Vec2> = v.chunks(2).map(|c| Vec2::new(c[0], c[1]) * scale).collect();
-            stroke_region(scene, camera, &points, radius).with_context(|| {
-                format!(
-                    "--region stroke: no eye ray along the stroke hits the scene (image is {}x{} pixels)",
-                    camera.width(),
-                    camera.height()
-                )
-            })
-        }
-        other => bail!("--region '{other}:…': expected sphere, box or stroke"),
-    }
-}
-
 fn entry_json(i: usize, e: &Entry) -> serde_json::Value {
     json!({
         "rank": i + 1,
@@ -302,7 +188,10 @@ pub fn run(a: InspectArgs) -> Result<()> {
     let rscene = Arc::new(pool.install(|| RenderScene::new(scene)));
     let camera = PerspectiveCamera::new(&rscene.scene.camera, width, height, 0.0);
     let selector = match (&a.region, objects) {
-        (Some(spec), _) => Selector::region(parse_region(spec, &rscene, &camera)?, a.enlarge),
+        (Some(spec), _) => Selector::region(
+            parse_region(spec, &rscene, &camera).map_err(|e| anyhow::anyhow!("--region {e}"))?,
+            a.enlarge,
+        ),
         (None, Some(objects)) => Selector::Objects(objects),
         (None, None) => bail!("give --region or --objects"),
     };
@@ -310,69 +199,33 @@ pub fn run(a: InspectArgs) -> Result<()> {
         SideArg::Light => Side::Light,
         SideArg::Eye => Side::Eye,
     };
-    let mut histogram = Histogram::new(side, selector);
-    let mut importons = vec![];
-    // SPPM gives the photons (with records) and the beauty image for highlights.
-    let need_session = side == Side::Light || a.highlight.is_some() || a.bundles.is_some();
-    let settings = SessionSettings {
-        path,
-        seed: a.view.seed,
-        photons: a.photons.unwrap_or(0),
-        records: if side == Side::Light { 256 << 20 } else { 0 },
-        ..SessionSettings::new(Estimator::Sppm)
-    };
-    let mut session = Session::new(rscene.clone(), camera.clone(), None, settings);
     let bar = if a.quiet {
         indicatif::ProgressBar::hidden()
     } else {
         indicatif::ProgressBar::new(a.iterations as u64)
     };
-    for it in 0..a.iterations {
-        bar.set_position(it as u64);
-        if need_session {
-            pool.install(|| session.iterate());
-        }
-        match side {
-            Side::Light => {
-                let records = session.records().into_iter().flat_map(|r| r.blocks());
-                pool.install(|| histogram.add_blocks(records.filter(|b| b.iteration == it)));
-            }
-            Side::Eye => {
-                let block =
-                    pool.install(|| trace_importons(&rscene, &camera, 1, 8, a.view.seed, it));
-                histogram.add_block(&block);
-                if a.highlight.is_some() || a.bundles.is_some() {
-                    importons.push(block);
-                }
-            }
-        }
-    }
+    let traced = InspectOptions {
+        side,
+        iterations: a.iterations,
+        photons: a.photons.unwrap_or(0),
+        seed: a.view.seed,
+        path,
+        render: a.highlight.is_some() || a.bundles.is_some(),
+    };
+    let inspection = pool.install(|| {
+        inspect(&rscene, &camera, selector, &traced, &|it| {
+            bar.set_position(it as u64)
+        })
+    });
     bar.finish_and_clear();
-    if histogram.photons() == 0 {
-        let what = if side == Side::Light {
-            "photon"
-        } else {
-            "importon"
-        };
-        match &a.objects {
-            Some(objects) => bail!(
-                "nothing visits {} in that order: no {what} of {} traced does; list the objects \
-                 in the order {} meets them, or run more --iterations",
-                objects.join(", "),
-                histogram.emitted(),
-                if side == Side::Light {
-                    "light"
-                } else {
-                    "the eye"
-                },
-            ),
-            None => bail!(
-                "nothing lands in the selection: no {what} of {} traced reaches it; enlarge the \
-                 region, move it onto lit geometry, or run more --iterations",
-                histogram.emitted()
-            ),
-        }
-    }
+    inspection
+        .check_selected(a.objects.as_deref())
+        .map_err(anyhow::Error::msg)?;
+    let Inspection {
+        histogram,
+        session,
+        importons,
+    } = inspection;
     let options = RankOptions {
         ranking: match a.rank {
             RankArg::Contribution => Ranking::Contribution,

@@ -2,10 +2,9 @@
 
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use pathspace_edit::{FrameEdit, FrameEdits};
+use pathspace_edit::FrameEdits;
 use pathspace_render::{
-    Estimator, Layers, MAX_LAYER_NAME, MAX_LAYERS, PathSettings, PerspectiveCamera, RenderScene,
-    Session, SessionSettings, write_image,
+    Estimator, PathSettings, PerspectiveCamera, RenderScene, Session, SessionSettings, write_image,
 };
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -103,48 +102,6 @@ pub enum Integrator {
     Sppm,
     /// Bidirectional path tracing (renders caustics of small and point lights).
     Bdpt,
-}
-
-/// Compile `--layer` arguments against the scene's names.
-fn compile_layers(
-    args: &[(String, String)],
-    scene: &pathspace_scene::Scene,
-) -> Result<Option<Layers>> {
-    if args.is_empty() {
-        return Ok(None);
-    }
-    if args.len() > MAX_LAYERS {
-        bail!("at most {MAX_LAYERS} layers, got {}", args.len());
-    }
-    let names = pathspace_scene::scene_names(scene, &[]);
-    let mut patterns = vec![];
-    let mut layer_names: Vec<String> = vec![];
-    for (name, expr) in args {
-        if !name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-        {
-            bail!("--layer {name}: layer names use letters, digits, '_' and '-'");
-        }
-        if name.len() > MAX_LAYER_NAME {
-            bail!(
-                "--layer: a layer name of {} characters is too long (at most {MAX_LAYER_NAME}, the OpenEXR channel name limit)",
-                name.len()
-            );
-        }
-        if layer_names.contains(name) || name == "R" || name == "G" || name == "B" {
-            bail!("--layer {name}: the name is already taken");
-        }
-        let parsed = match expr.strip_prefix("lpe:") {
-            Some(lpe) => pathspace_paths::parse_lpe(lpe, &names),
-            None => pathspace_paths::parse(expr, &names),
-        };
-        patterns.push(parsed.map_err(|e| anyhow::anyhow!("--layer {name}={expr}: {e}"))?);
-        layer_names.push(name.clone());
-    }
-    Ok(Some(
-        Layers::new(layer_names, patterns).map_err(|e| anyhow::anyhow!("--layer: {e}"))?,
-    ))
 }
 
 /// Longest `--time-limit`, in seconds (about 31 years).
@@ -324,7 +281,9 @@ pub fn run(a: RenderArgs) -> Result<()> {
     }
     let pool = a.view.pool()?;
     let t0 = Instant::now();
-    let layers = compile_layers(&a.layers, &scene)?.map(Arc::new);
+    let layers = pathspace_render::compile_layers(&a.layers, &scene)
+        .map_err(|e| anyhow::anyhow!("--layer {e}"))?
+        .map(Arc::new);
     let n_layers = layers.as_ref().map_or(0, |l| l.len());
     let estimator = match a.integrator {
         Integrator::Pt => Estimator::Path,
@@ -356,32 +315,19 @@ pub fn run(a: RenderArgs) -> Result<()> {
         random_proxy_shadows: a.proxy_shadows == ProxyShadows::Random,
         ..SessionSettings::for_scene(&rscene.scene.settings, estimator)
     };
-    let doc = match &a.edits {
-        None => None,
-        Some(file) => {
-            let scene = &rscene.scene;
-            let (names, lights) = (
-                pathspace_scene::scene_names(scene, &[]),
-                pathspace_scene::light_objects(scene),
-            );
-            Some(pathspace_edit::EditDocument::load(file, &names, &lights)?)
-        }
-    };
+    let doc = (a.edits.as_deref())
+        .map(|file| pathspace_render::load_edits(&rscene.scene, file))
+        .transpose()?;
     let compile = |time: f32| -> Result<Option<Arc<FrameEdits>>> {
         let (Some(doc), Some(file)) = (&doc, &a.edits) else {
             return Ok(None);
         };
-        let origin = |name: &str| {
-            rscene
-                .scene
-                .find_object(name)
-                .and_then(|id| rscene.scene.object_center(id))
-        };
-        let frame = FrameEdits::compile(doc, time, &origin).map_err(|mut e| {
+        let frame = pathspace_render::compile_edits(&rscene, doc, time).map_err(|mut e| {
             e.file = Some(file.clone());
             e
         })?;
-        check_edits(&frame, estimator, n_layers)?;
+        pathspace_render::check_edits(&frame, estimator, n_layers)
+            .map_err(|e| anyhow::anyhow!("--edits: {e}"))?;
         Ok(Some(Arc::new(frame)))
     };
     // Every frame's edits compile before anything renders.
@@ -503,31 +449,6 @@ fn frames(a: &RenderArgs) -> Result<Vec<Frame>> {
             output: a.output.clone(),
         }],
     })
-}
-
-/// Reject edits the estimator cannot render.
-fn check_edits(frame: &FrameEdits, estimator: Estimator, n_layers: usize) -> Result<()> {
-    for (name, e) in &frame.edits {
-        match e {
-            FrameEdit::Retarget {
-                side: pathspace_edit::Side::Eye,
-                ..
-            } if estimator == Estimator::Light => bail!(
-                "--edits: '{name}': eye-side retargets are rendered by --integrator pt or sppm (a light tracer builds no eye paths)"
-            ),
-            _ => {}
-        }
-    }
-    let colors = (frame.edits.iter())
-        .filter(|(_, e)| matches!(e, FrameEdit::Color(_)))
-        .count();
-    let needed = n_layers + (1usize << colors.min(16)) - 1;
-    if needed > MAX_LAYERS {
-        bail!(
-            "--edits: {n_layers} layers and {colors} overlapping colour edits need {needed} layers (at most {MAX_LAYERS})"
-        );
-    }
-    Ok(())
 }
 
 /// Render one frame with progress, and write it (also when stopped early).

@@ -187,8 +187,7 @@ impl Editor {
 
 /// The document's edits compiled at `time`.
 fn compile(scene: &RenderScene, doc: &EditDocument, time: f32) -> Result<Arc<FrameEdits>, String> {
-    let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
-    FrameEdits::compile(doc, time, &origin)
+    pathspace_render::compile_edits(scene, doc, time)
         .map(Arc::new)
         .map_err(|e| e.to_string())
 }

@@ -3,6 +3,7 @@
 
 pub mod bsdf;
 pub mod camera;
+pub mod compile;
 pub mod coverage;
 pub mod edit_state;
 pub mod film;
@@ -19,6 +20,7 @@ pub mod scene;
 pub mod session;
 
 pub use camera::PerspectiveCamera;
+pub use compile::{check_edits, compile_edits, compile_layers, load_edits};
 pub use film::{Film, PixelFilter};
 pub use image_io::{RgbImage, read_exr, write_image};
 pub use integrator::bdpt::{Bdpt, Strategies};
