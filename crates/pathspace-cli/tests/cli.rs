@@ -821,7 +821,7 @@ fn edits_documents_render_and_bad_ones_write_nothing() {
     )
     .unwrap();
     let o = render(&eye, &dir.join("eye-lt.exr"), "lt");
-    assert!(!o.status.success() && stderr(&o).contains("--integrator pt or sppm"));
+    assert!(!o.status.success() && stderr(&o).contains("rendered by the pt or sppm integrators"));
     assert!(!dir.join("eye-lt.exr").exists());
     // Colour edits alone render with every integrator, and change exactly the light of their
     // paths: doubling the red of `L S+ X E` adds that layer's red to the unedited image and
