@@ -1,10 +1,9 @@
 //! `pathspace render`: load, render with progress, write the image (also on Ctrl-C).
 
 use anyhow::{Context, Result, bail};
-use pathspace_edit::{FrameEdit, FrameEdits};
+use pathspace_edit::FrameEdits;
 use pathspace_render::{
-    Estimator, Layers, MAX_LAYER_NAME, MAX_LAYERS, PathSettings, PerspectiveCamera, RenderScene,
-    Session, SessionSettings, write_image,
+    Estimator, PathSettings, PerspectiveCamera, RenderScene, Session, SessionSettings, write_image,
 };
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -137,45 +136,6 @@ pub enum Integrator {
     Sppm,
     /// Bidirectional path tracing (renders caustics of small and point lights).
     Bdpt,
-}
-
-/// Compile `--layer` arguments against the scene's names.
-fn compile_layers(
-    args: &[(String, String)],
-    scene: &pathspace_scene::Scene,
-) -> Result<Option<Layers>> {
-    if args.is_empty() {
-        return Ok(None);
-    }
-    if args.len() > MAX_LAYERS {
-        bail!("at most {MAX_LAYERS} layers, got {}", args.len());
-    }
-    let names = pathspace_scene::scene_names(scene, &[]);
-    let mut patterns = vec![];
-    let mut layer_names: Vec<String> = vec![];
-    for (name, expr) in args {
-        if name.len() > MAX_LAYER_NAME {
-            bail!(
-                "--layer: a layer name of {} characters is too long (at most {MAX_LAYER_NAME}, for OpenEXR's 255-byte attribute names)",
-                name.len()
-            );
-        }
-        if let Some(e) = pathspace_render::layer_name_error(name) {
-            bail!("--layer {name}: {e}");
-        }
-        if layer_names.contains(name) || name == "R" || name == "G" || name == "B" {
-            bail!("--layer {name}: the name is already taken");
-        }
-        let parsed = match expr.strip_prefix("lpe:") {
-            Some(lpe) => pathspace_paths::parse_lpe(lpe, &names),
-            None => pathspace_paths::parse(expr, &names),
-        };
-        patterns.push(parsed.map_err(|e| anyhow::anyhow!("--layer {name}={expr}: {e}"))?);
-        layer_names.push(name.clone());
-    }
-    Ok(Some(
-        Layers::new(layer_names, patterns).map_err(|e| anyhow::anyhow!("--layer: {e}"))?,
-    ))
 }
 
 /// Longest `--time-limit`, in seconds (about 31 years).
@@ -343,7 +303,9 @@ pub fn run(a: RenderArgs) -> Result<()> {
     }
     let pool = a.view.pool()?;
     let t0 = Instant::now();
-    let layers = compile_layers(&a.layers, &scene)?.map(Arc::new);
+    let layers = pathspace_render::compile_layers(&a.layers, &scene)
+        .map_err(|e| anyhow::anyhow!("--layer {e}"))?
+        .map(Arc::new);
     let n_layers = layers.as_ref().map_or(0, |l| l.len());
     let estimator = match a.integrator {
         Integrator::Pt => Estimator::Path,
@@ -376,32 +338,20 @@ pub fn run(a: RenderArgs) -> Result<()> {
         random_proxy_shadows: a.proxy_shadows == ProxyShadows::Random,
         ..SessionSettings::for_scene(&rscene.scene.settings, estimator)
     };
-    let doc = match &a.edits {
-        None => None,
-        Some(file) => {
-            let scene = &rscene.scene;
-            let (names, lights) = (
-                pathspace_scene::scene_names(scene, &[]),
-                pathspace_scene::light_objects(scene),
-            );
-            Some(pathspace_edit::EditDocument::load(file, &names, &lights)?)
-        }
-    };
+    let doc = (a.edits.as_deref())
+        .map(|file| pathspace_render::load_edits(&rscene.scene, file))
+        .transpose()?;
     // Edits anchored to objects use the objects' places at the frame's time.
     let compile = |time: f32, scene: &pathspace_scene::Scene| -> Result<Option<Arc<FrameEdits>>> {
         let (Some(doc), Some(file)) = (&doc, &a.edits) else {
             return Ok(None);
         };
-        let origin = |name: &str| {
-            scene
-                .find_object(name)
-                .and_then(|id| scene.object_center(id))
-        };
-        let frame = FrameEdits::compile(doc, time, &origin).map_err(|mut e| {
+        let frame = pathspace_render::compile_edits(scene, doc, time).map_err(|mut e| {
             e.file = Some(file.clone());
             e
         })?;
-        check_edits(&frame, estimator, n_layers)?;
+        pathspace_render::check_edits(&frame, estimator, n_layers)
+            .map_err(|e| anyhow::anyhow!("--edits: {e}"))?;
         Ok(Some(Arc::new(frame)))
     };
     // Every frame's edits compile before anything renders.
@@ -542,31 +492,6 @@ fn frames(a: &RenderArgs) -> Result<Vec<Frame>> {
             output: a.output.clone(),
         }],
     })
-}
-
-/// Reject edits the estimator cannot render.
-fn check_edits(frame: &FrameEdits, estimator: Estimator, n_layers: usize) -> Result<()> {
-    for (name, e) in &frame.edits {
-        match e {
-            FrameEdit::Retarget {
-                side: pathspace_edit::Side::Eye,
-                ..
-            } if estimator == Estimator::Light => bail!(
-                "--edits: '{name}': eye-side retargets are rendered by --integrator pt or sppm (a light tracer builds no eye paths)"
-            ),
-            _ => {}
-        }
-    }
-    let colors = (frame.edits.iter())
-        .filter(|(_, e)| matches!(e, FrameEdit::Color(_)))
-        .count();
-    let needed = n_layers + (1usize << colors.min(16)) - 1;
-    if needed > MAX_LAYERS {
-        bail!(
-            "--edits: {n_layers} layers and {colors} overlapping colour edits need {needed} layers (at most {MAX_LAYERS})"
-        );
-    }
-    Ok(())
 }
 
 /// Render one frame with progress, and write it (also when stopped early).

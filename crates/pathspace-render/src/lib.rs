@@ -4,6 +4,7 @@
 pub mod alpha;
 pub mod bsdf;
 pub mod camera;
+pub mod compile;
 pub mod coverage;
 pub mod edit_state;
 pub mod exr_file;
@@ -21,6 +22,7 @@ pub mod scene;
 pub mod session;
 
 pub use camera::PerspectiveCamera;
+pub use compile::{check_edits, compile_edits, compile_layers, load_edits};
 pub use exr_file::{ExrCompression, ExrFile, ExrLayer, layer_name_error};
 pub use film::{Film, PixelBounds, PixelFilter};
 pub use image_io::{RgbImage, read_exr, write_image};
