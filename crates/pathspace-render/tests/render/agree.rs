@@ -336,6 +336,11 @@ pub fn edits(scene: &RenderScene, text: &str, time: f32) -> Arc<FrameEdits> {
 
 /// A scene from a file beside the tests or in the repository's `scenes/`.
 pub fn scene(path: &str) -> Arc<RenderScene> {
+    scene_at(path, 0.0)
+}
+
+/// A scene as [`scene`] gives it, posed at `time` seconds (an animated glTF file moves).
+pub fn scene_at(path: &str, time: f32) -> Arc<RenderScene> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let file = [
         root.join("tests/render").join(path),
@@ -345,5 +350,5 @@ pub fn scene(path: &str) -> Arc<RenderScene> {
     .find(|p| p.exists())
     .unwrap_or_else(|| panic!("no scene {path}"));
     let loaded = pathspace_scene::io::load_scene(&file, &[], &Default::default()).unwrap();
-    Arc::new(RenderScene::new(loaded.scene))
+    Arc::new(RenderScene::new(loaded.scene_at(time).unwrap()))
 }

@@ -11,7 +11,7 @@
 //! over these checks: failing one means the edit leaks).
 
 use crate::agree::{
-    Estimate, Setup, edits, mask, renders_with_layers, scene, threshold, threshold_at,
+    Estimate, Setup, edits, mask, renders_with_layers, scene_at, threshold, threshold_at,
 };
 use pathspace_math::{Ray, Vec3};
 use pathspace_render::{Estimator, RenderScene};
@@ -48,7 +48,8 @@ enum Change {
 /// One expectation: layer index into [`Case::layers`], window and change.
 struct Check(usize, Window, Change);
 
-/// One edit of a gallery document, rendered alone at `time`.
+/// One edit of a gallery document, rendered alone at `time` (which also poses an animated
+/// scene).
 struct Case {
     scene: &'static str,
     doc: &'static str,
@@ -275,7 +276,7 @@ fn each_gallery_edit_changes_what_it_should_and_nothing_else() {
     let changes = CASES.iter().map(|c| c.checks.len()).sum::<usize>() - keeps;
     let mut failures = vec![];
     for case in CASES {
-        let scene = scene(case.scene);
+        let scene = scene_at(case.scene, case.time);
         let mut setup = Setup::new(Estimator::Sppm, 6, case.size);
         setup.photons = 30_000;
         let edited = edits(&scene, &only(case.doc, case.edit), case.time);

@@ -221,9 +221,36 @@ fn material(
         && transmission == 0.0
         && clearcoat == 0.0
         && normal_map.is_none();
+    // Perfectly smooth, fully transmissive glass without a volume tint: a delta interface
+    // (S^R, S^T), which path expressions like `L S+ D E` name as artists expect. Principled
+    // would clamp the roughness to α = 0.001, making it glossy (G) and the caustic of a point
+    // light unreachable by next-event estimation.
+    let smooth_glass = metallic == 0.0
+        && roughness == 0.0
+        && metallic_roughness.is_none()
+        && transmission == 1.0
+        && clearcoat == 0.0
+        && normal_map.is_none()
+        && attenuation.is_none();
     let material = if lambertian {
         Material::Diffuse {
             reflectance: base_color,
+        }
+    } else if smooth_glass {
+        let (specular_reflectance, specular_transmittance) =
+            (Texture::Constant(specular_color), base_color);
+        if thin {
+            Material::ThinDielectric {
+                eta,
+                specular_reflectance,
+                specular_transmittance,
+            }
+        } else {
+            Material::Dielectric {
+                eta,
+                specular_reflectance,
+                specular_transmittance,
+            }
         }
     } else {
         Material::Principled(Box::new(Principled {

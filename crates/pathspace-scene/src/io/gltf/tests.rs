@@ -400,3 +400,23 @@ fn points_and_lines_are_skipped() {
     assert!(s.find_object("red_wall").is_none());
     assert_eq!(s.objects.len(), 7);
 }
+
+/// Smooth, fully transmissive glass is a delta interface (its vertices are S, as `L S+ D E`
+/// expects); the mug's glaze (roughness 0.25) stays principled and glossy.
+#[test]
+fn smooth_glass_is_a_dielectric_interface() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/gallery/mug.gltf");
+    let s = load_gltf(&path, &LoadOptions::default(), 0.0).unwrap();
+    let material = |name: &str| {
+        let id = s.find_object(name).unwrap();
+        let ObjectKind::Shape(i) = s.objects[id.0 as usize].kind else {
+            panic!()
+        };
+        &s.materials[s.shapes[i].material.0 as usize]
+    };
+    match material("glass_ball") {
+        Material::Dielectric { eta, .. } => assert_eq!(*eta, 1.5),
+        m => panic!("glass_ball: {}", m.type_name()),
+    }
+    assert!(matches!(material("mug_shard_0"), Material::Principled(_)));
+}
