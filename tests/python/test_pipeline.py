@@ -13,7 +13,9 @@ import OpenEXR
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-BIN = pathlib.Path(os.environ.get("PATHSPACE_BIN", ROOT / "target" / "release" / "pathspace"))
+# Absolute, since the Slurm and OpenJD tests run it from another working directory.
+BIN = pathlib.Path(
+    os.environ.get("PATHSPACE_BIN", ROOT / "target" / "release" / "pathspace")).resolve()
 OPENJD = pathlib.Path(sys.executable).with_name("openjd")
 SCENE = ROOT / "scenes" / "cornell-box.xml"
 EDITS = ROOT / "docs" / "examples" / "cornell-box.edits.json"
@@ -93,8 +95,10 @@ def test_slurm_array_on_a_cluster(tmp_path):
     env = dict(os.environ, SCENE=str(SCENE), EDITS=str(EDITS), FRAMES="1-4", CHUNK="2",
                OUTPUT=str(tmp_path / "s_####.exr"), PATHSPACE=str(BIN),
                PATHSPACE_ARGS=" ".join(SMALL + ["-q"]))
-    subprocess.run(["sbatch", "--wait", "--array=0-1", "--export=ALL", str(script)],
-                   check=True, env=env, cwd=tmp_path)
+    # --cpus-per-task=1 overrides the script's #SBATCH --cpus-per-task=8, which a small test
+    # cluster (one node, a few CPUs) can never satisfy: the array would pend forever.
+    subprocess.run(["sbatch", "--wait", "--array=0-1", "--cpus-per-task=1", "--export=ALL",
+                    str(script)], check=True, env=env, cwd=tmp_path, timeout=600)
     render(SCENE, "--edits", EDITS, *SMALL, "--frames", "1..4", "-q",
            "-o", tmp_path / "one_####.exr")
     for n in range(1, 5):

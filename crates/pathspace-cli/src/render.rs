@@ -304,7 +304,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let pool = a.view.pool()?;
     let t0 = Instant::now();
     let layers = pathspace_render::compile_layers(&a.layers, &scene)
-        .map_err(|e| anyhow::anyhow!("--layer {e}"))?
+        .map_err(|e| anyhow::anyhow!("--layer: {e}"))?
         .map(Arc::new);
     let n_layers = layers.as_ref().map_or(0, |l| l.len());
     let estimator = match a.integrator {

@@ -1294,8 +1294,14 @@ fn animated_gltf_frames_equal_their_static_poses() {
         read("alone.exr") == read("p_1.exr"),
         "frame 1 alone differs from the sequence's"
     );
+    // The posed file is another scene file, which the EXR's settings attribute names: compare
+    // the pixels, bit for bit.
+    let pixels = |n: &str| {
+        let img = pathspace_render::read_exr(&dir.join(n), None).unwrap();
+        img.pixels.iter().map(|p| p.to_array().map(f32::to_bits)).collect::<Vec<_>>()
+    };
     assert!(
-        read("posed.exr") == read("p_1.exr"),
+        pixels("posed.exr") == pixels("p_1.exr"),
         "the static pose of frame 1 differs"
     );
     assert!(read("p_0.exr") != read("p_1.exr") && read("p_1.exr") != read("p_2.exr"));

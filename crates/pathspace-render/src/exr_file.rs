@@ -141,7 +141,7 @@ pub fn layer_name_error(name: &str) -> Option<String> {
     }
     if name.len() > crate::MAX_LAYER_NAME {
         return Some(format!(
-            "a layer name of {} bytes is too long for OpenEXR (at most {})",
+            "a layer name of {} bytes is too long (at most {}, for OpenEXR attribute names)",
             name.len(),
             crate::MAX_LAYER_NAME
         ));

@@ -27,6 +27,8 @@ enum Window {
     Near(&'static str, [f32; 3], f32),
     /// Points of an object where `f(point)` holds.
     Where(&'static str, fn(Vec3) -> bool),
+    /// Points of any of these objects (the pieces of one thing).
+    AnyOf(&'static [&'static str]),
     /// Points of a receiver in the shadow that an object casts from a spot or point light.
     Shadow {
         receiver: &'static str,
@@ -59,6 +61,16 @@ struct Case {
     layers: &'static [&'static str],
     checks: &'static [Check],
 }
+
+/// The pieces of fig. 9's mug.
+const MUG: &[&str] = &[
+    "mug_shard_0",
+    "mug_shard_1",
+    "mug_shard_2",
+    "mug_shard_3",
+    "mug_handle",
+    "mug_bottom",
+];
 
 const CASES: &[Case] = &[
     Case {
@@ -209,6 +221,41 @@ const CASES: &[Case] = &[
             Check(1, Window::All, Change::Keeps),
         ],
     },
+    Case {
+        scene: "gallery/mug.gltf",
+        doc: "gallery/mug.edits.json",
+        edit: "throw the ball's caustic onto the mug",
+        time: 0.0,
+        size: (64, 48),
+        layers: &["L S+ X E", "L D E"],
+        checks: &[
+            Check(
+                0,
+                Window::Near("table", [-0.246, 0.0, 0.059], 0.06),
+                Change::Loses(0.5),
+            ),
+            Check(0, Window::AnyOf(MUG), Change::Gains(0.5)),
+            Check(1, Window::All, Change::Keeps),
+        ],
+    },
+    // The mug has shattered: the same edit's light flies on to the books behind it.
+    Case {
+        scene: "gallery/mug.gltf",
+        doc: "gallery/mug.edits.json",
+        edit: "throw the ball's caustic onto the mug",
+        time: 1.8,
+        size: (64, 48),
+        layers: &["L S+ X E", "L D E"],
+        checks: &[
+            Check(
+                0,
+                Window::Near("table", [-0.246, 0.0, 0.059], 0.06),
+                Change::Loses(0.5),
+            ),
+            Check(0, Window::Where("book_1", |_| true), Change::Gains(0.5)),
+            Check(1, Window::All, Change::Keeps),
+        ],
+    },
 ];
 
 /// The document's text with only the edit named `edit` enabled.
@@ -240,6 +287,10 @@ fn pixels(scene: &RenderScene, size: (u32, u32), window: &Window) -> Vec<bool> {
         Window::Where(object, f) => {
             let o = id(object);
             mask(scene, size, &|hit| hit.is_some_and(|(h, p)| h == o && f(p)))
+        }
+        Window::AnyOf(objects) => {
+            let ids: Vec<_> = objects.iter().map(|o| id(o)).collect();
+            mask(scene, size, &|hit| hit.is_some_and(|(h, _)| ids.contains(&h)))
         }
         Window::Shadow {
             receiver,
@@ -338,6 +389,7 @@ fn describe(window: &Window) -> String {
         Window::All => "the image".into(),
         Window::Near(o, c, r) => format!("{o} within {r} of {c:?}"),
         Window::Where(o, _) => format!("part of {o}"),
+        Window::AnyOf(objects) => objects.join(" + "),
         Window::Shadow {
             receiver, caster, ..
         } => format!("{caster}'s shadow on {receiver}"),
