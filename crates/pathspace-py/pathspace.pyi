@@ -28,8 +28,16 @@ class Scene:
     @property
     def files(self) -> list[str]: ...
 
-def load(path: _Path, *, confine: bool = False, **defaults: Any) -> Scene:
-    """Load a Mitsuba 3 XML scene; keywords set its `$name` parameters (like `-D name=value`)."""
+def load(
+    path: _Path,
+    *,
+    confine: bool = False,
+    camera: Optional[str] = None,
+    time: float = 0.0,
+    **defaults: Any,
+) -> Scene:
+    """Load a Mitsuba 3 XML or glTF 2.0 scene; keywords set XML `$name` parameters (like `-D`);
+    `camera` picks a glTF camera, `time` poses an animated glTF scene (seconds)."""
 
 class EditDocument:
     """An edit document (`*.edits.json`, docs/edits.md) for one scene."""

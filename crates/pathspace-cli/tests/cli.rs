@@ -1298,7 +1298,10 @@ fn animated_gltf_frames_equal_their_static_poses() {
     // the pixels, bit for bit.
     let pixels = |n: &str| {
         let img = pathspace_render::read_exr(&dir.join(n), None).unwrap();
-        img.pixels.iter().map(|p| p.to_array().map(f32::to_bits)).collect::<Vec<_>>()
+        img.pixels
+            .iter()
+            .map(|p| p.to_array().map(f32::to_bits))
+            .collect::<Vec<_>>()
     };
     assert!(
         pixels("posed.exr") == pixels("p_1.exr"),

@@ -1,4 +1,4 @@
-//! `pathspace.load` and `Scene`: a Mitsuba scene with its acceleration structure, shared by
+//! `pathspace.load` and `Scene`: a Mitsuba or glTF scene with its acceleration structure, shared by
 //! every session and inspection made from it.
 
 use pathspace_render::RenderScene;
@@ -14,23 +14,27 @@ pub struct Scene {
     pub(crate) path: PathBuf,
 }
 
-/// Load a Mitsuba 3 XML scene; keyword arguments set its `$name` parameters like
-/// `pathspace render -D name=value` (values are converted with `str`). `confine` refuses mesh
-/// and texture files outside the scene's folder.
+/// Load a scene: Mitsuba 3 XML, or glTF 2.0 (`.gltf`, `.glb`) by extension. Keyword arguments
+/// set an XML scene's `$name` parameters like `pathspace render -D name=value` (values are
+/// converted with `str`); `camera` picks a glTF camera by name, `time` poses an animated glTF
+/// scene (seconds), and `confine` refuses mesh and texture files outside the scene's folder.
 #[pyfunction]
-#[pyo3(signature = (path, *, confine=false, **defaults))]
+#[pyo3(signature = (path, *, confine=false, camera=None, time=0.0, **defaults))]
 pub fn load(
     py: Python<'_>,
     path: PathBuf,
     confine: bool,
+    camera: Option<String>,
+    time: f32,
     defaults: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Scene> {
     let params = (defaults.iter().flat_map(|d| d.iter()))
         .map(|(k, v)| Ok((k.extract::<String>()?, v.str()?.to_string())))
         .collect::<PyResult<Vec<_>>>()?;
-    let options = pathspace_scene::io::LoadOptions { confine };
+    let options = pathspace_scene::io::LoadOptions { confine, camera };
     let scene = py.detach(|| {
-        pathspace_scene::io::load_mitsuba_with(&path, &params, &options)
+        pathspace_scene::io::load_scene(&path, &params, &options)
+            .and_then(|loaded| loaded.scene_at(time))
             .map(|s| Arc::new(RenderScene::new(s)))
     });
     Ok(Scene {

@@ -51,10 +51,11 @@ impl Session {
             return Ok(());
         };
         let scene = self.session.scene().clone();
-        let frame = pathspace_render::compile_edits(&scene.scene, doc, self.time).map_err(|mut e| {
-            e.file = file.clone();
-            crate::error(e)
-        })?;
+        let frame =
+            pathspace_render::compile_edits(&scene.scene, doc, self.time).map_err(|mut e| {
+                e.file = file.clone();
+                crate::error(e)
+            })?;
         let estimator = self.session.settings().estimator;
         pathspace_render::check_edits(&frame, estimator, self.n_layers).map_err(crate::error)?;
         let warn = py.import("warnings")?;

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import pathspace
-from conftest import EDITS, SCENE
+from conftest import EDITS, ROOT, SCENE
 
 
 def test_load_sets_scene_parameters():
@@ -15,6 +15,22 @@ def test_load_sets_scene_parameters():
     assert scene.spp == 5
     assert "glass_bunny" in scene.objects
     assert scene.files[0] == SCENE
+
+
+def test_load_reads_gltf_at_a_time_and_camera():
+    mug = ROOT / "scenes" / "gallery" / "mug.gltf"
+    before, after = pathspace.load(mug), pathspace.load(mug, time=1.8)
+    assert before.objects == after.objects and "glass_ball" in before.objects
+    render = lambda s: pathspace.Session(s, integrator="pt", width=32, height=24, seed=3)
+    a, b = render(before), render(after)
+    a.iterate(2)
+    b.iterate(2)
+    assert not np.array_equal(a.image(), b.image()), "the mug shatters by t = 1.8"
+    pathspace.load(mug, camera="camera")
+    with pytest.raises(pathspace.Error, match="--camera side"):
+        pathspace.load(mug, camera="side")
+    with pytest.raises(pathspace.Error, match="no parameters"):
+        pathspace.load(mug, spp=4)
 
 
 def test_bad_input_raises_pathspace_errors(scene, tmp_path):

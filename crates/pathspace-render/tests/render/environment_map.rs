@@ -38,7 +38,10 @@ fn a_constant_valued_envmap_renders_as_the_constant_environment() {
         let b = renders(&envmap, None, setup, 100..108);
         // Escaped camera rays see the radiance exactly.
         for (v, _) in b[0].iter().zip(&background).filter(|(_, m)| **m) {
-            assert!((v - 0.8).abs() < 1e-5, "{estimator:?}: background {v}, expected 0.8");
+            assert!(
+                (v - 0.8).abs() < 1e-5,
+                "{estimator:?}: background {v}, expected 0.8"
+            );
         }
         let label = format!("{estimator:?}, constant envmap");
         if estimator == Estimator::Path {
@@ -52,8 +55,16 @@ fn a_constant_valued_envmap_renders_as_the_constant_environment() {
             assert_agree(
                 &label,
                 &[
-                    ("ball", Estimate::window(&b, &ball), Estimate::window(&a, &ball)),
-                    ("ground", Estimate::window(&b, &ground), Estimate::window(&a, &ground)),
+                    (
+                        "ball",
+                        Estimate::window(&b, &ball),
+                        Estimate::window(&a, &ball),
+                    ),
+                    (
+                        "ground",
+                        Estimate::window(&b, &ground),
+                        Estimate::window(&a, &ground),
+                    ),
                 ],
             );
         }

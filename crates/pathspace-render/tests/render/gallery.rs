@@ -290,7 +290,9 @@ fn pixels(scene: &RenderScene, size: (u32, u32), window: &Window) -> Vec<bool> {
         }
         Window::AnyOf(objects) => {
             let ids: Vec<_> = objects.iter().map(|o| id(o)).collect();
-            mask(scene, size, &|hit| hit.is_some_and(|(h, _)| ids.contains(&h)))
+            mask(scene, size, &|hit| {
+                hit.is_some_and(|(h, _)| ids.contains(&h))
+            })
         }
         Window::Shadow {
             receiver,
