@@ -100,22 +100,29 @@ fn describe(s: &Scene) -> String {
     out += "lights:\n";
     for l in &s.lights {
         let detail = match &l.kind {
-            LightKind::Area { radiance, .. } => format!("radiance {radiance:?}"),
+            LightKind::Area { radiance, .. } => format!("radiance {}", triple(*radiance)),
             LightKind::Point {
                 position,
                 intensity,
-            } => format!("at {position:?}, intensity {intensity:?}"),
+            } => format!("at {}, intensity {}", triple(*position), triple(*intensity)),
             LightKind::Spot {
                 intensity,
                 cutoff_angle,
                 beam_width,
                 ..
-            } => format!("intensity {intensity:?}, cutoff {cutoff_angle}°, beam {beam_width}°"),
+            } => format!(
+                "intensity {}, cutoff {cutoff_angle}°, beam {beam_width}°",
+                triple(*intensity)
+            ),
             LightKind::Directional {
                 direction,
                 irradiance,
-            } => format!("direction {direction:?}, irradiance {irradiance:?}"),
-            LightKind::Constant { radiance } => format!("radiance {radiance:?}"),
+            } => format!(
+                "direction {}, irradiance {}",
+                triple(*direction),
+                triple(*irradiance)
+            ),
+            LightKind::Constant { radiance } => format!("radiance {}", triple(*radiance)),
             LightKind::EnvMap { map, scale, .. } => {
                 format!("{} x {} lat-long map, scale {scale}", map.width, map.height)
             }
@@ -129,4 +136,9 @@ fn describe(s: &Scene) -> String {
         );
     }
     out
+}
+
+/// A vector or colour as `(x, y, z)`.
+fn triple(v: pathspace_math::Vec3) -> String {
+    format!("({}, {}, {})", v.x, v.y, v.z)
 }

@@ -199,6 +199,7 @@ impl RenderLoop {
             view.settings(&preview),
         );
         let cancel = session.cancel_flag();
+        session.set_eye_cache_budget(EYE_CACHE_BYTES);
         let _ = session.set_edits(edits);
         let mut worker = Worker {
             session,
@@ -277,6 +278,9 @@ struct FrameCache {
 
 /// States kept; a 512×384 image is 2.4 MB.
 const CACHED_STATES: usize = 48;
+/// Memory for the SPPM eye passes that restarts after light-side and colour edits replay.
+const EYE_CACHE_BYTES: usize = 512 << 20;
+
 /// Iterations a state needs before it is worth keeping.
 const CACHE_FROM: u32 = 8;
 

@@ -1,11 +1,12 @@
 //! SPPM iterations/s at 256x256 with 50k photons per iteration on the caustic box, with path
-//! bookkeeping (4 layers) on and off, and light-tracer photons/s.
+//! bookkeeping (4 layers) on and off; the first iteration after a light-side edit restarts the
+//! render, with its eye pass traced and replayed (the editor's drags); light-tracer photons/s.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use pathspace_paths::Names;
 use pathspace_render::{
-    Layers, LightJob, LightTracer, PathSettings, PerspectiveCamera, RenderScene, Sppm,
-    SppmSettings, render_light_paths,
+    Estimator, Layers, LightJob, LightTracer, PathSettings, PerspectiveCamera, RenderScene,
+    Session, SessionSettings, Sppm, SppmSettings, render_light_paths,
 };
 use std::path::Path;
 use std::sync::Arc;
@@ -100,6 +101,40 @@ fn sppm(c: &mut Criterion) {
         s.iterate();
         g.bench_function(format!("iteration_with_{n}_{kind}"), |b| {
             b.iter(|| s.iterate())
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("sppm/caustic-box-256/restart-after-light-edit");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(1));
+    let moved = |x: f32| {
+        let doc = format!(
+            r#"{{"version": 1, "regions": {{"Q": {{"type": "sphere", "center": [0, 0, 0], "radius": 1.5}}}},
+                 "edits": [{{"type": "retarget", "region": "Q", "filter": "L_key_spot X_floor@Q",
+                             "transform": {{"translate": [{x}, 0, 0]}}}}]}}"#
+        );
+        let doc = pathspace_edit::EditDocument::parse(&doc, &names, &lights)
+            .expect("the document parses");
+        Arc::new(pathspace_edit::FrameEdits::compile(&doc, 0.0, &origin).expect("it compiles"))
+    };
+    for (name, budget) in [("eye_pass_traced", 0), ("eye_pass_replayed", 256 << 20)] {
+        let settings = SessionSettings {
+            path: settings.path,
+            photons: 50_000,
+            ..SessionSettings::new(Estimator::Sppm)
+        };
+        let mut s = Session::new(scene.clone(), camera.clone(), None, settings);
+        s.set_eye_cache_budget(budget);
+        s.set_edits(Some(moved(0.0))).expect("the edits apply");
+        s.iterate();
+        let mut k = 0;
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                k += 1;
+                s.set_edits(Some(moved(0.01 * (k % 8) as f32)))
+                    .expect("the edits apply");
+                s.iterate()
+            })
         });
     }
     g.finish();

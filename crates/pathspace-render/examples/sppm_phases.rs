@@ -1,5 +1,9 @@
-//! Prints SPPM phase timings on the caustic box (profiling aid).
-use pathspace_render::{PathSettings, PerspectiveCamera, RenderScene, Sppm, SppmSettings};
+//! Prints SPPM phase timings on the caustic box (profiling aid). With `RESTART=1` every
+//! iteration is the first of a restarted render (as after each change in the editor), with its
+//! eye pass replayed from the eye-pass cache.
+use pathspace_render::{
+    EyeCache, PathSettings, PerspectiveCamera, RenderScene, Sppm, SppmSettings,
+};
 use std::sync::Arc;
 fn main() {
     let path =
@@ -68,11 +72,21 @@ fn main() {
     let origin = |n: &str| scene.scene.object_center(scene.scene.find_object(n)?);
     let frame = pathspace_edit::FrameEdits::compile(&doc, 0.0, &origin).unwrap();
     let scene = Arc::new(scene.with_edits(&frame).unwrap());
-    let mut sppm =
-        Sppm::new(scene, camera, s, 1, layers).with_edits((n_edits > 0).then(|| Arc::new(frame)));
+    let frame = (n_edits > 0).then(|| Arc::new(frame));
+    let fresh = || Sppm::new(scene.clone(), camera.clone(), s, 1, layers.clone());
+    let mut sppm = fresh().with_edits(frame.clone());
+    let restart = std::env::var("RESTART").is_ok_and(|v| v == "1");
+    if restart {
+        sppm.set_eye_cache(EyeCache::with_budget(256 << 20));
+    }
     let mut sum = [0.0f64; 4];
     let n: usize = std::env::var("N").map_or(30, |v| v.parse().unwrap());
     for i in 0..n + 2 {
+        if restart && i > 0 {
+            let cache = sppm.take_eye_cache();
+            sppm = fresh().with_edits(frame.clone());
+            sppm.set_eye_cache(cache);
+        }
         sppm.iterate();
         let t = sppm.timings();
         if i >= 2 {
@@ -91,6 +105,9 @@ fn main() {
         sum[3] * 1e3,
         1.0 / tot
     );
+    if restart {
+        println!("eye passes replayed: {}", sppm.eye_passes_reused());
+    }
     if let Some(r) = sppm.records() {
         println!(
             "records {} bytes/rec {:.1} MiB {:.1}",

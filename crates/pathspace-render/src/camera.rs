@@ -20,7 +20,7 @@ pub struct CameraConnection {
 }
 
 /// A camera prepared for one image resolution and time.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct PerspectiveCamera {
     to_world: Transform,
     tan_half: (f32, f32),

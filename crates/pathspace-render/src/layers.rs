@@ -37,6 +37,12 @@ pub struct Layers {
 }
 
 impl Layers {
+    /// Whether `other` classifies paths into the same layers (same names, expressions and
+    /// partition).
+    pub fn same_classes(&self, other: &Self) -> bool {
+        (&self.names, &self.patterns, self.split) == (&other.names, &other.patterns, other.split)
+    }
+
     /// Compile named expressions into layers.
     pub fn new(names: Vec<String>, patterns: Vec<Pattern>) -> Result<Self, PatternError> {
         Ok(Self {

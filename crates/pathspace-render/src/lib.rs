@@ -29,7 +29,9 @@ pub use image_io::{RgbImage, read_exr, write_image};
 pub use integrator::bdpt::{Bdpt, Strategies};
 pub use integrator::light::LightTracer;
 pub use integrator::path::PathTracer;
-pub use integrator::sppm::{PathRecords, Record, RecordBlock, Sppm, SppmSettings, SppmTimings};
+pub use integrator::sppm::{
+    EyeCache, PathRecords, Record, RecordBlock, Sppm, SppmSettings, SppmTimings,
+};
 pub use integrator::{PathSettings, PixelIntegrator};
 pub use layers::{Layers, MAX_LAYER_NAME, MAX_LAYERS};
 pub use render::{

@@ -17,7 +17,7 @@ use crate::integrator::PathSettings;
 use crate::integrator::bdpt::Bdpt;
 use crate::integrator::light::{LightEdits, LightTracer};
 use crate::integrator::path::{PathEdits, PathTracer};
-use crate::integrator::sppm::{PathRecords, Sppm, SppmSettings};
+use crate::integrator::sppm::{EyeCache, PathRecords, Sppm, SppmSettings};
 use crate::layers::{Layers, MAX_LAYERS};
 use crate::render::{LightJob, RenderJob, light_images, render_film, splat_light_paths};
 use crate::retarget::Retargets;
@@ -251,6 +251,8 @@ pub struct Session {
     cancel: Arc<AtomicBool>,
     /// Pixels the path tracer samples (`None`: all); other estimators render every pixel.
     bounds: Option<PixelBounds>,
+    /// SPPM eye passes kept across restarts (held by the SPPM state while it renders).
+    eye_cache: EyeCache,
 }
 
 impl Session {
@@ -275,6 +277,19 @@ impl Session {
             stats: SessionStats::default(),
             cancel: Arc::new(AtomicBool::new(false)),
             bounds: None,
+            eye_cache: EyeCache::default(),
+        }
+    }
+
+    /// Keep up to `bytes` of SPPM eye passes across restarts (0, the default: none). A
+    /// restart whose camera paths are the same — only light-side retargets or colour edits
+    /// changed — then replays them instead of tracing them again, with the same result bit
+    /// for bit; the editor sets this, a one-off render has no use for it.
+    pub fn set_eye_cache_budget(&mut self, bytes: usize) {
+        let cache = EyeCache::with_budget(bytes);
+        match &mut self.state {
+            State::Sppm(s) => s.set_eye_cache(cache),
+            _ => self.eye_cache = cache,
         }
     }
 
@@ -338,6 +353,9 @@ impl Session {
 
     /// Drop everything accumulated and start a new generation.
     pub fn restart(&mut self) {
+        if let State::Sppm(s) = &mut self.state {
+            self.eye_cache = s.take_eye_cache();
+        }
         self.state = Self::fresh_state(
             &self.scene,
             &self.camera,
@@ -345,6 +363,9 @@ impl Session {
             &self.edits,
             &self.settings,
         );
+        if let State::Sppm(s) = &mut self.state {
+            s.set_eye_cache(std::mem::take(&mut self.eye_cache));
+        }
         if let State::Path(film, _) = &mut self.state {
             film.bounds = self.bounds;
         }

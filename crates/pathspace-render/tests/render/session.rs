@@ -197,3 +197,67 @@ fn cancelling_stops_inside_an_iteration_and_keeps_a_valid_estimate() {
     fresh.iterate();
     assert!(sppm.image() == fresh.image());
 }
+
+/// A restart after which only light-side retargets or colour edits differ replays the SPPM
+/// eye passes an earlier render kept (the editor's drags), and its image is bit for bit a
+/// fresh render's; a moved eye-side retarget changes the camera paths, so they are traced
+/// again. With next-event estimation too (it asks only whether a light-side retarget applies).
+#[test]
+fn sppm_restarts_replay_eye_passes_only_where_the_camera_paths_are_the_same() {
+    let scene = scene("cornell-box.xml");
+    let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
+    let doc = |light: f32, gain: f32, eye: f32| {
+        let text = format!(
+            r#"{{"version": 1,
+                "regions": {{"Q": {{"type": "sphere", "center": [0.1, -1, 0.4], "radius": 0.35}}}},
+                "edits": [
+                  {{"type": "retarget", "name": "move", "region": "Q", "filter": "L D_floor@Q",
+                    "transform": {{"translate": [{light}, 0, 0.2]}}}},
+                  {{"type": "color", "name": "tint", "filter": "L D_floor E",
+                    "scale": [{gain}, 1, 1]}},
+                  {{"type": "retarget", "name": "look", "side": "eye", "mode": "all",
+                    "filter": "D_back_wall E", "anchor": [0, 0, -1],
+                    "transform": {{"translate": [{eye}, 0.2, 0]}}}}]}}"#
+        );
+        Some(crate::agree::edits(&scene, &text, 0.0))
+    };
+    const N: usize = 3;
+    for nee in [false, true] {
+        let settings = SessionSettings {
+            direct_nee: nee,
+            ..settings(Estimator::Sppm)
+        };
+        let fresh = |e| {
+            let mut s = Session::new(scene.clone(), camera.clone(), None, settings);
+            s.set_edits(e).unwrap();
+            (0..N).for_each(|_| assert!(s.iterate()));
+            s.image()
+        };
+        let mut s = Session::new(scene.clone(), camera.clone(), None, settings);
+        s.set_eye_cache_budget(64 << 20);
+        let mut run = |e| {
+            s.set_edits(e).unwrap();
+            (0..N).for_each(|_| assert!(s.iterate()));
+            (s.image(), s.sppm().unwrap().eye_passes_reused() as usize)
+        };
+        let (first, reused) = run(doc(-0.3, 1.0, 0.25));
+        assert_eq!(reused, 0, "nothing to replay at first (nee {nee})");
+        let (moved, reused) = run(doc(0.3, 2.0, 0.25));
+        assert_eq!(reused, N, "light side and colour changed only (nee {nee})");
+        assert!(
+            moved == fresh(doc(0.3, 2.0, 0.25)),
+            "replayed ≠ traced (nee {nee})"
+        );
+        assert!(moved != first, "the edits changed nothing (nee {nee})");
+        let (looked, reused) = run(doc(0.3, 2.0, -0.25));
+        assert_eq!(reused, 0, "the eye side changed (nee {nee})");
+        assert!(
+            looked == fresh(doc(0.3, 2.0, -0.25)),
+            "traced ≠ fresh (nee {nee})"
+        );
+        // The first render's passes are still kept (two renders are).
+        let (back, reused) = run(doc(-0.3, 1.0, 0.25));
+        assert_eq!(reused, N, "the first render's passes (nee {nee})");
+        assert!(back == first, "replayed ≠ the first render (nee {nee})");
+    }
+}

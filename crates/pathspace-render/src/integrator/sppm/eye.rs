@@ -2,6 +2,7 @@
 //! glossy vertex (the visible point), collecting emission on the way (light no photon can
 //! bring: `L S* E`) and, optionally, next-event direct light at the visible point.
 
+use super::eye_cache::{EyeKey, EyePass};
 use super::{MAX_SUFFIX, Sppm, VisiblePoint};
 use crate::bsdf::Bsdf;
 use crate::integrator::direct::sample_light_ray;
@@ -32,8 +33,64 @@ fn add_to_layers(l: &Layers, first: &[Token], tokens: &[Token], value: Rgb, out:
 }
 
 impl Sppm {
-    /// Trace this iteration's camera paths; false when cancelled (nothing is committed then).
+    /// Trace this iteration's camera paths, or replay them from the eye-pass cache; false when
+    /// cancelled (nothing is committed then).
     pub(super) fn eye_pass(&mut self, cancel: &AtomicBool) -> bool {
+        if self.replay_eye_pass() {
+            return true;
+        }
+        if !self.trace_eye_pass(cancel) {
+            return false;
+        }
+        let (vps, ld, layer_ld) = (&self.vps, &self.ld_iter, &self.layer_ld_iter);
+        let choices = (!self.scene.proxies.is_empty()).then_some(&self.vp_choices);
+        self.eye_cache.offer(self.iterations, || EyePass {
+            vps: vps.clone(),
+            ld: ld.clone(),
+            layer_ld: layer_ld.clone(),
+            choices: choices.cloned(),
+        });
+        true
+    }
+
+    /// Take this iteration's eye pass from an earlier render with the same camera paths, if
+    /// one kept it: the same values, bit for bit, as tracing it.
+    fn replay_eye_pass(&mut self) -> bool {
+        if !self.eye_keyed {
+            self.eye_keyed = true;
+            let s = &self.settings;
+            self.eye_cache.activate(EyeKey::new(
+                &self.scene,
+                &self.camera,
+                self.seed,
+                (s.path, s.direct_nee),
+                &self.layers,
+                self.edits.as_deref(),
+            ));
+        }
+        let Some(pass) = self.eye_cache.get(self.iterations) else {
+            return false;
+        };
+        self.vps.copy_from_slice(&pass.vps);
+        self.ld_iter.copy_from_slice(&pass.ld);
+        self.layer_ld_iter.copy_from_slice(&pass.layer_ld);
+        if let Some(c) = &pass.choices {
+            self.vp_choices.copy_from_slice(c);
+        }
+        // A pixel's first visible point sets its initial radius, as in the traced pass.
+        let (footprint, eye) = (2.0 * self.camera.pixel_angle(), self.camera.position());
+        for (px, vp) in self.pixels.iter_mut().zip(&self.vps) {
+            if let Some(v) = vp
+                && px.radius == 0.0
+            {
+                px.radius = footprint * (v.p - eye).length();
+            }
+        }
+        self.eye_reused += 1;
+        true
+    }
+
+    fn trace_eye_pass(&mut self, cancel: &AtomicBool) -> bool {
         let (scene, camera, settings) = (&*self.scene, &self.camera, self.settings);
         let layers = self.layers.as_deref();
         let frame = self.edits.as_deref();

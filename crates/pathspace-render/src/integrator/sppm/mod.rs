@@ -13,6 +13,7 @@
 //! sub-paths are kept as [`PathRecords`] for selection.
 
 mod eye;
+mod eye_cache;
 mod grid;
 mod photon;
 pub mod records;
@@ -25,6 +26,7 @@ use crate::image_io::RgbImage;
 use crate::layers::{Layers, MAX_LAYERS};
 use crate::proxy::Choices;
 use crate::scene::RenderScene;
+pub use eye_cache::EyeCache;
 use pathspace_edit::FrameEdits;
 use pathspace_math::{Frame, PI, Rgb, Vec3};
 use pathspace_paths::{Direction, MatchState, Token};
@@ -175,6 +177,12 @@ pub struct Sppm {
     timings: SppmTimings,
     /// Pixel estimates of an iteration dropped as NaN or infinite.
     invalid: u64,
+    /// Eye passes of earlier renders with the same camera paths, and this one's.
+    eye_cache: EyeCache,
+    /// Whether this render's slot in `eye_cache` is chosen (at the first eye pass).
+    eye_keyed: bool,
+    /// Eye passes replayed from `eye_cache`.
+    eye_reused: u32,
 }
 
 impl Sppm {
@@ -216,7 +224,28 @@ impl Sppm {
             iterations: 0,
             timings: SppmTimings::default(),
             invalid: 0,
+            eye_cache: EyeCache::default(),
+            eye_keyed: false,
+            eye_reused: 0,
         }
+    }
+
+    /// Replay the eye passes `cache` kept of an earlier render with the same camera paths,
+    /// and keep this render's there (before the first iteration).
+    pub fn set_eye_cache(&mut self, cache: EyeCache) {
+        self.eye_cache = cache;
+        self.eye_keyed = false;
+    }
+
+    /// The eye-pass cache, for the render that replaces this one.
+    pub fn take_eye_cache(&mut self) -> EyeCache {
+        self.eye_cache.deactivate();
+        std::mem::take(&mut self.eye_cache)
+    }
+
+    /// Eye passes replayed from an earlier render rather than traced.
+    pub fn eye_passes_reused(&self) -> u32 {
+        self.eye_reused
     }
 
     /// Render with an edit stack (before the first iteration).
