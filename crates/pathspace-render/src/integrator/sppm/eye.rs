@@ -2,7 +2,7 @@
 //! glossy vertex (the visible point), collecting emission on the way (light no photon can
 //! bring: `L S* E`) and, optionally, next-event direct light at the visible point.
 
-use super::eye_cache::{EyeKey, EyePass};
+use super::eye_cache::{EyeKey, PassSource};
 use super::{MAX_SUFFIX, Sppm, VisiblePoint};
 use crate::bsdf::Bsdf;
 use crate::integrator::direct::sample_light_ray;
@@ -42,14 +42,14 @@ impl Sppm {
         if !self.trace_eye_pass(cancel) {
             return false;
         }
-        let (vps, ld, layer_ld) = (&self.vps, &self.ld_iter, &self.layer_ld_iter);
-        let choices = (!self.scene.proxies.is_empty()).then_some(&self.vp_choices);
-        self.eye_cache.offer(self.iterations, || EyePass {
-            vps: vps.clone(),
-            ld: ld.clone(),
-            layer_ld: layer_ld.clone(),
-            choices: choices.cloned(),
-        });
+        let choices = (!self.scene.proxies.is_empty()).then_some(&self.vp_choices[..]);
+        let src = PassSource {
+            vps: &self.vps,
+            ld: &self.ld_iter,
+            layer_ld: &self.layer_ld_iter,
+            choices,
+        };
+        self.eye_cache.offer(self.iterations, src);
         true
     }
 
@@ -74,8 +74,8 @@ impl Sppm {
         self.vps.copy_from_slice(&pass.vps);
         self.ld_iter.copy_from_slice(&pass.ld);
         self.layer_ld_iter.copy_from_slice(&pass.layer_ld);
-        if let Some(c) = &pass.choices {
-            self.vp_choices.copy_from_slice(c);
+        if !pass.choices.is_empty() {
+            self.vp_choices.copy_from_slice(&pass.choices);
         }
         // A pixel's first visible point sets its initial radius, as in the traced pass.
         let (footprint, eye) = (2.0 * self.camera.pixel_angle(), self.camera.position());

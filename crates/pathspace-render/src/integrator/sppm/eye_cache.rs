@@ -118,24 +118,48 @@ impl EyeKey {
     }
 }
 
-/// One iteration's eye pass: visible points, direct emission, the paths' proxy choices.
-#[derive(Clone)]
+/// One iteration's eye pass: visible points, direct emission, the paths' proxy choices (empty
+/// where the scene has none).
+#[derive(Default)]
 pub(super) struct EyePass {
     pub vps: Vec<Option<VisiblePoint>>,
     pub ld: Vec<Rgb>,
     pub layer_ld: Vec<Rgb>,
-    /// Only where the scene has proxies.
-    pub choices: Option<Vec<Choices>>,
+    pub choices: Vec<Choices>,
+}
+
+/// What a pass is copied from: the render's own buffers.
+pub(super) struct PassSource<'a> {
+    pub vps: &'a [Option<VisiblePoint>],
+    pub ld: &'a [Rgb],
+    pub layer_ld: &'a [Rgb],
+    pub choices: Option<&'a [Choices]>,
 }
 
 impl EyePass {
+    /// Memory held (capacity: recycled buffers may be larger than their contents).
     fn bytes(&self) -> usize {
-        self.vps.len() * size_of::<Option<VisiblePoint>>()
-            + (self.ld.len() + self.layer_ld.len()) * size_of::<Rgb>()
-            + self
-                .choices
-                .as_ref()
-                .map_or(0, |c| c.len() * size_of::<Choices>())
+        self.vps.capacity() * size_of::<Option<VisiblePoint>>()
+            + (self.ld.capacity() + self.layer_ld.capacity()) * size_of::<Rgb>()
+            + self.choices.capacity() * size_of::<Choices>()
+    }
+
+    fn bytes_for(src: &PassSource) -> usize {
+        size_of_val(src.vps)
+            + size_of_val(src.ld)
+            + size_of_val(src.layer_ld)
+            + src.choices.map_or(0, size_of_val)
+    }
+
+    fn copy_from(&mut self, src: &PassSource) {
+        fn set<T: Copy>(v: &mut Vec<T>, from: &[T]) {
+            v.clear();
+            v.extend_from_slice(from);
+        }
+        set(&mut self.vps, src.vps);
+        set(&mut self.ld, src.ld);
+        set(&mut self.layer_ld, src.layer_ld);
+        set(&mut self.choices, src.choices.unwrap_or_default());
     }
 }
 
@@ -145,12 +169,20 @@ struct Slot {
     passes: Vec<EyePass>,
 }
 
+/// Passes kept per render: a change during a drag comes every frame or two, so only the first
+/// iterations are ever replayed, and keeping a pass costs a copy of it (tens of megabytes at
+/// the editor's resolution, as long as tracing it where the memory is new).
+const MAX_PASSES: usize = 4;
+
 /// Eye passes of earlier renders, within a memory budget (0: nothing is kept).
 #[derive(Default)]
 pub struct EyeCache {
     budget: usize,
     /// Most recently used first.
     slots: Vec<Slot>,
+    /// Storage of dropped passes, reused for new ones (written memory, so that keeping a pass
+    /// costs a copy and no page faults).
+    free: Vec<EyePass>,
     /// Whether `slots[0]` is the current render's.
     active: bool,
 }
@@ -183,8 +215,17 @@ impl EyeCache {
                         passes: vec![],
                     },
                 );
-                self.slots.truncate(SLOTS);
+                while self.slots.len() > SLOTS {
+                    self.evict();
+                }
             }
+        }
+    }
+
+    /// Drop the least recently used slot, keeping its storage for reuse.
+    fn evict(&mut self) {
+        if let Some(slot) = self.slots.pop() {
+            self.free.extend(slot.passes);
         }
     }
 
@@ -200,21 +241,36 @@ impl EyeCache {
             .flatten()
     }
 
-    /// Keep iteration `it`'s pass of the current render when it is the next one missing and
-    /// fits the budget (older slots give way).
-    pub(super) fn offer(&mut self, it: u32, pass: impl FnOnce() -> EyePass) {
-        if !self.active || self.slots[0].passes.len() != it as usize {
+    /// Keep a copy of iteration `it`'s pass of the current render when it is the next one
+    /// missing, among the first few, and fits the budget (free storage and older slots give
+    /// way).
+    pub(super) fn offer(&mut self, it: u32, src: PassSource) {
+        let n = it as usize;
+        if !self.active || n >= MAX_PASSES || self.slots[0].passes.len() != n {
             return;
         }
-        let pass = pass();
-        let need = pass.bytes();
-        let used =
-            |s: &[Slot]| -> usize { s.iter().flat_map(|s| &s.passes).map(EyePass::bytes).sum() };
-        while self.slots.len() > 1 && used(&self.slots) + need > self.budget {
-            self.slots.pop();
+        let need = EyePass::bytes_for(&src);
+        // Storage that already holds enough, else new storage.
+        let mut pass = match self.free.iter().position(|p| p.bytes() >= need) {
+            Some(i) => self.free.swap_remove(i),
+            None => EyePass::default(),
+        };
+        let used = |c: &Self| -> usize {
+            (c.slots.iter().flat_map(|s| &s.passes))
+                .chain(&c.free)
+                .map(EyePass::bytes)
+                .sum()
+        };
+        let extra = need.saturating_sub(pass.bytes());
+        while used(self) + pass.bytes() + extra > self.budget {
+            if self.free.pop().is_none() {
+                if self.slots.len() == 1 {
+                    return;
+                }
+                self.evict();
+            }
         }
-        if used(&self.slots) + need <= self.budget {
-            self.slots[0].passes.push(pass);
-        }
+        pass.copy_from(&src);
+        self.slots[0].passes.push(pass);
     }
 }
