@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
-use pathspace_editor::{Editor, EditorConfig, Preview, Tonemap};
+use pathspace_editor::{Editor, EditorConfig, Poser, Preview, Tonemap};
 use pathspace_render::{Estimator, RenderScene};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -26,15 +26,25 @@ pub struct EditArgs {
 
 /// Serve the editor until Ctrl-C.
 pub fn run(a: EditArgs) -> Result<()> {
-    let scene = a.view.load()?;
+    let loaded = a.view.load_animated()?;
+    let scene = loaded.scene.clone();
     let size = a.view.size(&scene);
     crate::view::check_memory(pathspace_render::Estimator::Sppm, size, 0)?;
     let edits = a
         .edits
         .clone()
         .unwrap_or_else(|| a.view.scene.with_extension("edits.json"));
-    let pool = a.view.pool()?;
+    let pool = Arc::new(a.view.pool()?);
     let scene = Arc::new(pool.install(|| RenderScene::new(scene)));
+    // An animated glTF scene moves with the editor's timeline.
+    let poser: Option<Poser> = loaded.rig.is_some().then(|| {
+        let pool = pool.clone();
+        let pose = move |t: f32| -> Result<Arc<RenderScene>, String> {
+            let scene = loaded.scene_at(t).map_err(|e| e.to_string())?;
+            Ok(Arc::new(pool.install(|| RenderScene::new(scene))))
+        };
+        Arc::new(pose) as Poser
+    });
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -43,6 +53,7 @@ pub fn run(a: EditArgs) -> Result<()> {
     runtime.block_on(async move {
         let editor = Editor::start(EditorConfig {
             scene,
+            poser,
             size,
             edits,
             addr: std::net::SocketAddr::from(([127, 0, 0, 1], a.port)),

@@ -32,6 +32,7 @@ export function createView3d(ctx) {
   let loading = null;
   let visible = false;
   let meshes = null; // the decoded `meshes` answer
+  let meshPose = 0; // the state's `scene.pose` the meshes were asked for at
   let meshRequested = false;
   let geometries = new Map(); // object id → its BufferGeometries
   let bounds = null;
@@ -743,6 +744,12 @@ export function createView3d(ctx) {
 
   function update(state) {
     if (!v) return;
+    // An animated scene posed at another time: its meshes moved.
+    const pose = state.scene?.pose ?? 0;
+    if (pose !== meshPose) {
+      meshPose = pose;
+      meshRequested = false;
+    }
     if (!meshRequested) requestMeshes();
     if (!placed && meshes && state.scene?.camera) {
       home();

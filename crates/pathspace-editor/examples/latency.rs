@@ -24,6 +24,7 @@ async fn main() {
     let _ = std::fs::remove_file(&edits);
     let e = Editor::start(EditorConfig {
         scene,
+        poser: None,
         size: (256, 192),
         edits: edits.clone(),
         addr: "127.0.0.1:0".parse().unwrap(),

@@ -11,5 +11,5 @@ pub mod server;
 pub mod tone;
 
 pub use render_loop::Preview;
-pub use server::{Editor, EditorConfig, EditorError, MAX_MESSAGE};
+pub use server::{Editor, EditorConfig, EditorError, MAX_MESSAGE, Poser};
 pub use tone::Tonemap;

@@ -104,6 +104,9 @@ pub enum Command {
     /// are (document and time) for the preview cache, and whether they come from a drag still
     /// going on (rendered at reduced resolution until it settles).
     Edits(Option<Arc<FrameEdits>>, u64, u64, bool),
+    /// The scene posed at another time (an animated scene); the edits compiled against it
+    /// follow as an `Edits` command.
+    Scene(Arc<RenderScene>),
     /// New preview settings, and the editor's revision.
     Preview(Preview, u64),
     /// Rank the path classes of a selection; the answer is a `ranking` message.
@@ -366,6 +369,15 @@ impl Worker {
                         }
                         self.revision = revision;
                         self.edit_key = key;
+                        restarted = true;
+                    }
+                    Command::Scene(scene) => {
+                        self.leave();
+                        self.view.sensor = scene.scene.camera.clone();
+                        self.session.set_camera(self.view.camera(self.scale()));
+                        if let Err(msg) = self.session.set_scene(scene) {
+                            tracing::warn!("scene not posed: {msg}");
+                        }
                         restarted = true;
                     }
                     Command::Preview(p, revision) => {

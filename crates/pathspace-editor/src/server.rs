@@ -26,10 +26,16 @@ use tokio::sync::{mpsc, oneshot};
 /// Largest message a client may send.
 pub const MAX_MESSAGE: usize = 1 << 20;
 
+/// The scene at a time in seconds, for an animated scene (an error is a message for the user).
+pub type Poser = Arc<dyn Fn(f32) -> Result<Arc<RenderScene>, String> + Send + Sync>;
+
 /// What an editor is started with.
 pub struct EditorConfig {
-    /// The scene, loaded and prepared.
+    /// The scene, loaded and prepared (at time 0).
     pub scene: Arc<RenderScene>,
+    /// For an animated scene, the scene at any time: the timeline then moves the scene as well
+    /// as the edits' keyframes.
+    pub poser: Option<Poser>,
     /// Full preview resolution.
     pub size: (u32, u32),
     /// The edit document's file (created when missing).
@@ -62,12 +68,16 @@ struct Inner {
     revision: u64,
     doc: DocState,
     time: f32,
+    /// The scene at `time`.
+    scene: Arc<RenderScene>,
+    /// Counts the times the scene was posed anew (the 3D view then asks for meshes again).
+    pose: u64,
     preview: Preview,
 }
 
 /// Everything the connections share.
 struct Shared {
-    scene: Arc<RenderScene>,
+    poser: Option<Poser>,
     size: (u32, u32),
     edits_path: PathBuf,
     inner: Mutex<Inner>,
@@ -110,13 +120,15 @@ impl Editor {
         let key = state_key(&state.json, 0.0);
         let render = RenderLoop::start(scene.clone(), config.size, config.preview, edits, key);
         let shared = Arc::new(Shared {
-            scene,
+            poser: config.poser,
             size: config.size,
             edits_path: config.edits,
             inner: Mutex::new(Inner {
                 revision: 0,
                 doc: state,
                 time: 0.0,
+                scene,
+                pose: 0,
                 preview: config.preview,
             }),
             render,
@@ -291,7 +303,7 @@ fn error(message: &str, request: Option<&str>) -> Message {
 
 /// The `state` message.
 fn state_message(shared: &Shared, inner: &Inner) -> Value {
-    let objects: Vec<Value> = shared
+    let objects: Vec<Value> = inner
         .scene
         .scene
         .objects
@@ -299,7 +311,7 @@ fn state_message(shared: &Shared, inner: &Inner) -> Value {
         .map(|o| json!({"id": o.id.0, "name": o.name, "kind": format!("{:?}", o.kind).split('(').next().unwrap_or("").to_lowercase()}))
         .collect();
     let (w, h) = shared.size;
-    let camera = crate::meshes::camera_json(&shared.scene.scene.camera, w, h, inner.time);
+    let camera = crate::meshes::camera_json(&inner.scene.scene.camera, w, h, inner.time);
     json!({
         "type": "state",
         "revision": inner.revision,
@@ -315,6 +327,7 @@ fn state_message(shared: &Shared, inner: &Inner) -> Value {
             "width": shared.size.0,
             "height": shared.size.1,
             "camera": camera,
+            "pose": inner.pose,
         },
     })
 }
@@ -325,11 +338,11 @@ fn state_message(shared: &Shared, inner: &Inner) -> Value {
 /// behind the camera); with the edit's `kind`, its world-space map as a column-major 4 × 4
 /// `matrix`, and a proxy's `object` id (the 3D view's gizmos and ghosts).
 fn handles(shared: &Shared, inner: &Inner) -> Vec<Value> {
-    let Ok(frame) = compile(&shared.scene, &inner.doc.doc, inner.time) else {
+    let Ok(frame) = compile(&inner.scene, &inner.doc.doc, inner.time) else {
         return vec![];
     };
     let (w, h) = shared.size;
-    let camera = PerspectiveCamera::new(&shared.scene.scene.camera, w, h, 0.0);
+    let camera = PerspectiveCamera::new(&inner.scene.scene.camera, w, h, 0.0);
     let point = |p: Vec3| {
         let image = camera
             .connect(p)
@@ -361,8 +374,8 @@ fn handles(shared: &Shared, inner: &Inner) -> Vec<Value> {
                 "control": bend.map(|(c, _)| point(c)),
             })),
             pathspace_edit::FrameEdit::Proxy { object, transform } => {
-                let id = shared.scene.scene.find_object(object)?;
-                let origin = shared.scene.scene.object_center(id)?;
+                let id = inner.scene.scene.find_object(object)?;
+                let origin = inner.scene.scene.object_center(id)?;
                 Some(json!({
                     "edit": i,
                     "kind": "proxy",
@@ -385,7 +398,7 @@ fn changed(
     inner: &mut Inner,
     interactive: bool,
 ) -> Result<Option<Answer>, String> {
-    let edits = compile(&shared.scene, &inner.doc.doc, inner.time)?;
+    let edits = compile(&inner.scene, &inner.doc.doc, inner.time)?;
     inner.revision += 1;
     shared.render.send(Command::Edits(
         Some(edits),
@@ -471,8 +484,9 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Answer>, String> 
             )))
         }
         "revert" => {
-            let names = pathspace_scene::scene_names(&shared.scene.scene, &[]);
-            let lights = pathspace_scene::light_objects(&shared.scene.scene);
+            let scene = shared.inner.lock().unwrap().scene.clone();
+            let names = pathspace_scene::scene_names(&scene.scene, &[]);
+            let lights = pathspace_scene::light_objects(&scene.scene);
             let doc = EditDocument::load(&shared.edits_path, &names, &lights)
                 .map_err(|e| e.to_string())?;
             let mut inner = shared.inner.lock().unwrap();
@@ -491,6 +505,14 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Answer>, String> 
                 _ => return Err("time: 'interactive' is a boolean".into()),
             };
             let mut inner = shared.inner.lock().unwrap();
+            if let Some(pose) = &shared.poser {
+                // The scene moves with the timeline: pose it (the render loop restarts on
+                // it), then the edits compiled against it follow as for any change.
+                let scene = pose(t as f32).map_err(|e| format!("time: {e}"))?;
+                inner.scene = scene.clone();
+                inner.pose += 1;
+                shared.render.send(Command::Scene(scene));
+            }
             inner.time = t as f32;
             changed(shared, &mut inner, interactive)
         }
@@ -549,15 +571,15 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Answer>, String> 
                 (Some(x), Some(y), Some(w), Some(h)) if w >= 1.0 && h >= 1.0 => (x, y, w, h),
                 _ => return Err("pick: 'x', 'y', 'w', 'h' must be numbers (w, h ≥ 1)".into()),
             };
-            let camera =
-                PerspectiveCamera::new(&shared.scene.scene.camera, w as u32, h as u32, 0.0);
+            let scene = shared.inner.lock().unwrap().scene.clone();
+            let camera = PerspectiveCamera::new(&scene.scene.camera, w as u32, h as u32, 0.0);
             let ray = camera.generate_ray(pathspace_math::Vec2::new(x as f32, y as f32));
-            Ok(Some(Answer::Json(match shared.scene.intersect(&ray) {
+            Ok(Some(Answer::Json(match scene.intersect(&ray) {
                 Some(si) => json!({
                     "type": "picked",
                     "point": si.p.to_array(),
                     "normal": si.frame.n.to_array(),
-                    "object": shared.scene.scene.objects[si.object.0 as usize].name,
+                    "object": scene.scene.objects[si.object.0 as usize].name,
                 }),
                 None => json!({"type": "picked", "point": null, "normal": null, "object": null}),
             })))
@@ -565,7 +587,10 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Answer>, String> 
         "select" => {
             let target = match (msg.get("region"), msg.get("objects")) {
                 (Some(r), None) => Target::Region(region(r)?),
-                (None, Some(o)) => Target::Objects(objects(&shared.scene, o)?),
+                (None, Some(o)) => {
+                    let scene = shared.inner.lock().unwrap().scene.clone();
+                    Target::Objects(objects(&scene, o)?)
+                }
                 _ => return Err("select: give a 'region' or 'objects' (not both)".into()),
             };
             let side = match msg.get("side").and_then(Value::as_str).unwrap_or("light") {
@@ -602,9 +627,12 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Answer>, String> 
                 .map(|v| Some(Answer::Json(v)))
         }
         "meshes" => {
-            let revision = shared.inner.lock().unwrap().revision;
+            let (revision, scene) = {
+                let inner = shared.inner.lock().unwrap();
+                (inner.revision, inner.scene.clone())
+            };
             Ok(Some(Answer::Binary(crate::meshes::encode(
-                &shared.scene.scene,
+                &scene.scene,
                 revision,
             ))))
         }

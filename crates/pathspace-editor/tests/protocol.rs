@@ -31,6 +31,7 @@ fn temp(name: &str) -> PathBuf {
 async fn editor(name: &str, estimator: Estimator) -> Editor {
     Editor::start(EditorConfig {
         scene: scene(),
+        poser: None,
         size: (48, 36),
         edits: temp(name),
         addr: "127.0.0.1:0".parse().unwrap(),
@@ -474,6 +475,7 @@ async fn a_retarget_changes_the_preview() {
     ));
     let e = Editor::start(EditorConfig {
         scene,
+        poser: None,
         size: (128, 96),
         edits: temp("pool"),
         addr: "127.0.0.1:0".parse().unwrap(),
@@ -780,6 +782,7 @@ async fn meshes_and_the_camera_for_the_3d_view() {
     ));
     let e = Editor::start(EditorConfig {
         scene: scene.clone(),
+        poser: None,
         size: (64, 48),
         edits: temp("meshes"),
         addr: "127.0.0.1:0".parse().unwrap(),
@@ -911,6 +914,7 @@ async fn buddha_mesh_upload_size_and_time() {
         .sum();
     let e = Editor::start(EditorConfig {
         scene,
+        poser: None,
         size: (64, 48),
         edits: xml.with_file_name("buddha.edits.json"),
         addr: "127.0.0.1:0".parse().unwrap(),
@@ -1009,4 +1013,93 @@ async fn a_drag_renders_at_half_resolution_until_it_settles() {
             .unwrap()
             .contains("interactive")
     );
+}
+
+/// An editor for the gallery's animated mug (fig. 9) with its edit document, from the scene
+/// posed at `start` seconds; with `animated`, the timeline poses the scene.
+async fn mug_editor(name: &str, start: f32, animated: bool) -> Editor {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/gallery/mug.gltf");
+    let loaded = Arc::new(
+        pathspace_scene::io::load_scene(&path, &[], &Default::default()).expect("the mug loads"),
+    );
+    let edits = temp(name);
+    std::fs::copy(path.with_file_name("mug.edits.json"), &edits).unwrap();
+    let poser: pathspace_editor::Poser = Arc::new(move |t| {
+        let scene = loaded.scene_at(t).map_err(|e| e.to_string())?;
+        Ok(Arc::new(RenderScene::new(scene)))
+    });
+    Editor::start(EditorConfig {
+        scene: poser(start).unwrap(),
+        poser: animated.then_some(poser),
+        size: (64, 48),
+        edits,
+        addr: "127.0.0.1:0".parse().unwrap(),
+        preview: Preview {
+            estimator: Estimator::Sppm,
+            exposure: 0.0,
+            tonemap: Tonemap::Srgb,
+            scale: 1,
+            seed: 3,
+            iterations: 2,
+        },
+    })
+    .await
+    .unwrap()
+}
+
+/// The frame of 2 iterations after a move of the timeline to `t`, and the state it sent.
+async fn frame_after_time(ws: &mut Ws, t: f32) -> (Value, Vec<u8>) {
+    send(ws, json!({"type": "time", "t": t})).await;
+    let state = loop {
+        let s = next_of(ws, "state").await;
+        if s["time"] == json!(t) {
+            break s;
+        }
+    };
+    let revision = state["revision"].as_u64().unwrap();
+    (state.clone(), frame_at(ws, revision, 2).await)
+}
+
+/// With an animated glTF scene the timeline moves the scene, not only the edits' keys: at
+/// 1.8 s (the mug shattered) the preview is, bit for bit, the preview of an editor started
+/// with the scene posed at 1.8 s, and the 3D view's meshes of the mug's flying pieces moved,
+/// nothing else; back at 0 it is the first preview again.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_timeline_poses_an_animated_scene() {
+    let e = mug_editor("anim", 0.0, true).await;
+    let mut ws = connect(&e).await;
+    send(&mut ws, json!({"type": "hello"})).await;
+    assert_eq!(next_of(&mut ws, "state").await["scene"]["pose"], 0);
+    let (_, first) = frame_after_time(&mut ws, 0.0).await;
+    send(&mut ws, json!({"type": "meshes"})).await;
+    let before = decode_meshes(&next_meshes(&mut ws).await.1);
+    let (state, shattered) = frame_after_time(&mut ws, 1.8).await;
+    assert_eq!(
+        state["scene"]["pose"], 2,
+        "each time message poses the scene"
+    );
+    send(&mut ws, json!({"type": "meshes"})).await;
+    let after = decode_meshes(&next_meshes(&mut ws).await.1);
+    let objects = &state["scene"]["objects"];
+    let name = |id: u32| objects[id as usize]["name"].as_str().unwrap().to_string();
+    assert_eq!(before.len(), after.len());
+    let moved: Vec<String> = before
+        .iter()
+        .zip(&after)
+        .filter(|(b, a)| b.positions != a.positions)
+        .map(|(b, _)| name(b.object))
+        .collect();
+    assert!(
+        moved.len() == 5 && moved.iter().all(|n| n.starts_with("mug_")),
+        "the mug's four shards and handle fly (its bottom stays), nothing else: {moved:?}"
+    );
+    let fixed = mug_editor("anim-fixed", 1.8, false).await;
+    let mut ws2 = connect(&fixed).await;
+    let (_, posed) = frame_after_time(&mut ws2, 1.8).await;
+    assert!(shattered == posed, "scrubbed to 1.8 s ≠ posed at 1.8 s");
+    assert!(shattered != first, "the shatter changed nothing");
+    let (_, back) = frame_after_time(&mut ws, 0.0).await;
+    assert!(back == first, "back at 0 s ≠ the first preview");
+    fixed.stop().await;
+    e.stop().await;
 }
