@@ -504,11 +504,20 @@ async fn handle(shared: &Shared, msg: &Value) -> Result<Option<Answer>, String> 
                 Some(Value::Bool(b)) => *b,
                 _ => return Err("time: 'interactive' is a boolean".into()),
             };
+            // The scene moves with the timeline: pose it (off the server's threads and the
+            // state lock: a big scene's acceleration structure takes a while), then the render
+            // loop restarts on it and the edits compiled against it follow as for any change.
+            let posed = match shared.poser.clone() {
+                Some(pose) => Some(
+                    tokio::task::spawn_blocking(move || pose(t as f32))
+                        .await
+                        .map_err(|e| format!("time: {e}"))?
+                        .map_err(|e| format!("time: {e}"))?,
+                ),
+                None => None,
+            };
             let mut inner = shared.inner.lock().unwrap();
-            if let Some(pose) = &shared.poser {
-                // The scene moves with the timeline: pose it (the render loop restarts on
-                // it), then the edits compiled against it follow as for any change.
-                let scene = pose(t as f32).map_err(|e| format!("time: {e}"))?;
+            if let Some(scene) = posed {
                 inner.scene = scene.clone();
                 inner.pose += 1;
                 shared.render.send(Command::Scene(scene));
