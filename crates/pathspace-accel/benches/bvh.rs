@@ -1,12 +1,13 @@
 //! BVH build time and ray throughput (rays/s) on real meshes: coherent primary rays and
-//! incoherent diffuse bounce rays.
+//! incoherent diffuse bounce rays, with the widest tree this CPU traverses (8 with AVX2) and
+//! with the 4-wide one.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use pathspace_accel::Accel;
+use pathspace_accel::{Accel, Width};
 use pathspace_math::sampling::square_to_cosine_hemisphere;
 use pathspace_math::{Frame, Pcg32, Ray, Vec2, Vec3};
 use pathspace_scene::io::obj::load_obj;
-use pathspace_scene::{MaterialId, ObjectKind, Scene, Shape, ShapeInstance};
+use pathspace_scene::{MaterialId, ObjectKind, Scene, Shape, ShapeInstance, TriangleMesh};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -53,14 +54,18 @@ fn primary_rays(accel: &Accel) -> Vec<Ray> {
         .collect()
 }
 
-fn diffuse_rays(accel: &Accel, primary: &[Ray]) -> Vec<Ray> {
+/// Cosine-distributed bounce rays from the primary hits, about the hit triangle's geometric
+/// normal turned towards the incoming ray.
+fn diffuse_rays(accel: &Accel, mesh: &TriangleMesh, primary: &[Ray]) -> Vec<Ray> {
     let mut rng = Pcg32::new(1, 1);
     primary
         .iter()
         .filter_map(|r| {
             let h = accel.intersect(r)?;
             let p = r.at(h.t);
-            let n = -r.d;
+            let [a, b, c] = mesh.triangle(h.prim as usize);
+            let ng = (b - a).cross(c - a).normalize();
+            let n = if ng.dot(r.d) < 0.0 { ng } else { -ng };
             let d = Frame::from_normal(n).to_world(square_to_cosine_hemisphere(Vec2::new(
                 rng.next_f32(),
                 rng.next_f32(),
@@ -75,12 +80,30 @@ fn bench_mesh(c: &mut Criterion, file: &str) {
         eprintln!("skipping {file}: mesh not found");
         return;
     };
-    let mut g = c.benchmark_group(format!("bvh/{file}"));
+    let Shape::Mesh(mesh) = &scene.shapes[0].shape else {
+        unreachable!("mesh_scene makes one mesh")
+    };
+    let reference = Accel::build(&scene);
+    let primary = primary_rays(&reference);
+    let diffuse = diffuse_rays(&reference, mesh, &primary);
+    for (name, width) in [("best", Width::Best), ("4-wide", Width::Four)] {
+        bench_width(c, &scene, file, name, width, &primary, &diffuse);
+    }
+}
+
+fn bench_width(
+    c: &mut Criterion,
+    scene: &Scene,
+    file: &str,
+    name: &str,
+    width: Width,
+    primary: &[Ray],
+    diffuse: &[Ray],
+) {
+    let mut g = c.benchmark_group(format!("bvh/{file}/{name}"));
     g.sample_size(10);
-    g.bench_function("build", |b| b.iter(|| Accel::build(&scene)));
-    let accel = Accel::build(&scene);
-    let primary = primary_rays(&accel);
-    let diffuse = diffuse_rays(&accel, &primary);
+    g.bench_function("build", |b| b.iter(|| Accel::build_with(scene, width)));
+    let accel = Accel::build_with(scene, width);
     g.throughput(Throughput::Elements(primary.len() as u64));
     g.bench_function("primary_rays", |b| {
         b.iter(|| {

@@ -50,6 +50,11 @@ pub type LocalHit = (f32, u32, f32, f32);
 impl Blas {
     /// Build for a shape.
     pub fn build(shape: &Shape) -> Self {
+        Self::build_with(shape, Width::Best)
+    }
+
+    /// Build for a shape with a chosen tree width.
+    pub fn build_with(shape: &Shape, width: Width) -> Self {
         match shape {
             Shape::Mesh(m) => {
                 let tris: Vec<TriAccel> = (0..m.triangle_count())
@@ -59,7 +64,7 @@ impl Blas {
                 if tris.len() <= LINEAR_LIMIT {
                     return Blas::List { tris, bounds };
                 }
-                let (bvh, tris) = build_triangle_bvh(tris);
+                let (bvh, tris) = build_triangle_bvh_with(tris, width);
                 Blas::Bvh { bvh, tris, bounds }
             }
             Shape::Sphere { center, radius, .. } => Blas::Sphere {
@@ -143,31 +148,97 @@ impl Blas {
 /// Largest number of triangles in a BVH leaf.
 const MAX_LEAF_TRIANGLES: usize = 4;
 
-/// A 4-wide BVH whose leaves are SIMD packets of up to four triangles.
+/// A wide BVH whose leaves are SIMD packets of up to four triangles: 8-wide where the CPU has
+/// AVX2 (checked when it is built), else 4-wide.
 #[derive(Clone, Debug)]
 pub struct TriangleBvh {
-    bvh: Bvh4,
+    tree: Wide,
     packets: Vec<TriPacket>,
 }
 
-/// Build a BVH over triangles; returns it with the triangles in leaf order, so that a packet's
-/// lanes are consecutive entries of the triangle array.
-pub fn build_triangle_bvh(tris: Vec<TriAccel>) -> (TriangleBvh, Vec<TriAccel>) {
+#[derive(Clone, Debug)]
+enum Wide {
+    Four(Bvh4),
+    #[cfg(target_arch = "x86_64")]
+    Eight(crate::bvh8::Bvh8),
+}
+
+impl TriangleBvh {
+    /// Children per node: 8 or 4.
+    pub fn width(&self) -> usize {
+        match self.tree {
+            Wide::Four(_) => 4,
+            #[cfg(target_arch = "x86_64")]
+            Wide::Eight(_) => 8,
+        }
+    }
+}
+
+impl Wide {
+    fn indices(&self) -> &[u32] {
+        match self {
+            Wide::Four(b) => &b.indices,
+            #[cfg(target_arch = "x86_64")]
+            Wide::Eight(b) => &b.indices,
+        }
+    }
+
+    fn remap_leaves(&mut self, f: impl FnMut(u32, u32) -> u32) {
+        match self {
+            Wide::Four(b) => b.remap_leaves(f),
+            #[cfg(target_arch = "x86_64")]
+            Wide::Eight(b) => b.remap_leaves(f),
+        }
+    }
+
+    #[inline(always)]
+    fn traverse_leaves(&self, ray: &Ray, leaf: &mut impl LeafVisitor) {
+        match self {
+            Wide::Four(b) => b.traverse_leaves(ray, |r, c, t| leaf.visit(r, c, t)),
+            #[cfg(target_arch = "x86_64")]
+            Wide::Eight(b) => b.traverse_leaves(ray, leaf),
+        }
+    }
+}
+
+/// Tree widths a triangle BVH can be built with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Width {
+    /// The widest this CPU traverses with SIMD (8 with AVX2, else 4).
+    Best,
+    /// Four children per node (SSE), on every CPU.
+    Four,
+}
+
+/// Build a BVH of the given width over triangles; returns it with the triangles in leaf order,
+/// so that a packet's lanes are consecutive entries of the triangle array.
+pub fn build_triangle_bvh_with(tris: Vec<TriAccel>, width: Width) -> (TriangleBvh, Vec<TriAccel>) {
     let bounds: Vec<Bounds3> = tris
         .iter()
         .map(|t| Bounds3::from_points([t.v0, t.v0 + t.e1, t.v0 + t.e2]))
         .collect();
-    let mut bvh = Bvh4::from_bvh2(&Bvh2::build(&bounds, MAX_LEAF_TRIANGLES));
-    let ordered: Vec<TriAccel> = bvh.indices.iter().map(|&i| tris[i as usize]).collect();
+    let binary = Bvh2::build(&bounds, MAX_LEAF_TRIANGLES);
+    let wide = |b: &Bvh2| -> Wide {
+        #[cfg(target_arch = "x86_64")]
+        if width == Width::Best
+            && let Some(t) = crate::bvh8::Bvh8::from_bvh2(b)
+        {
+            return Wide::Eight(t);
+        }
+        let _ = width;
+        Wide::Four(Bvh4::from_bvh2(b))
+    };
+    let mut tree = wide(&binary);
+    let ordered: Vec<TriAccel> = tree.indices().iter().map(|&i| tris[i as usize]).collect();
     let mut packets = vec![];
-    bvh.remap_leaves(|first, count| {
+    tree.remap_leaves(|first, count| {
         packets.push(TriPacket::new(
             &ordered[first as usize..(first + count) as usize],
             first,
         ));
         (packets.len() - 1) as u32
     });
-    (TriangleBvh { bvh, packets }, ordered)
+    (TriangleBvh { tree, packets }, ordered)
 }
 
 /// Closest triangle hit: (t, triangle, b1, b2).
@@ -177,33 +248,75 @@ pub fn intersect_triangle_bvh<'a>(
     tris: &'a [TriAccel],
     ray: &Ray,
 ) -> Option<(f32, &'a TriAccel, f32, f32)> {
-    let mut best = None;
-    bvh.bvh.traverse_leaves(ray, |packet, _, t_max| {
-        let p = &bvh.packets[packet as usize];
-        if let Some((lane, t, u, v)) = p.intersect(ray.o, ray.d, t_max) {
-            best = Some((t, &tris[p.first as usize + lane], u, v));
-            return Some(t);
-        }
-        Some(t_max)
-    });
-    best
+    let mut visit = Closest {
+        packets: &bvh.packets,
+        ray,
+        best: None,
+    };
+    bvh.tree.traverse_leaves(ray, &mut visit);
+    visit
+        .best
+        .map(|(t, first, lane, u, v)| (t, &tris[first as usize + lane], u, v))
 }
 
 /// Whether any triangle lies in (0, ray.t_max).
 #[inline]
 pub fn occluded_triangle_bvh(bvh: &TriangleBvh, ray: &Ray) -> bool {
-    let mut hit = false;
-    bvh.bvh.traverse_leaves(ray, |packet, _, t_max| {
-        if bvh.packets[packet as usize]
-            .intersect(ray.o, ray.d, t_max)
-            .is_some()
-        {
-            hit = true;
+    let mut visit = Any {
+        packets: &bvh.packets,
+        ray,
+        hit: false,
+    };
+    bvh.tree.traverse_leaves(ray, &mut visit);
+    visit.hit
+}
+
+/// What a traversal does at a leaf: gets the leaf's reference, primitive count and the current
+/// t_max, returns the new t_max or `None` to stop. A trait rather than a closure so that its
+/// body is forced inline into the SIMD traversal loop (a closure cannot be marked
+/// `#[inline(always)]`; called out of line, every leaf cost a call and the reload of the
+/// traversal's vector registers).
+pub trait LeafVisitor {
+    /// Test one leaf.
+    fn visit(&mut self, reference: u32, count: u32, t_max: f32) -> Option<f32>;
+}
+
+/// Closest hit among packets: (t, first triangle of the packet, lane, b1, b2).
+struct Closest<'a> {
+    packets: &'a [TriPacket],
+    ray: &'a Ray,
+    best: Option<(f32, u32, usize, f32, f32)>,
+}
+
+impl LeafVisitor for Closest<'_> {
+    #[inline(always)]
+    fn visit(&mut self, packet: u32, _: u32, t_max: f32) -> Option<f32> {
+        let p = &self.packets[packet as usize];
+        if let Some((lane, t, u, v)) = p.intersect(self.ray.o, self.ray.d, t_max) {
+            self.best = Some((t, p.first, lane, u, v));
+            return Some(t);
+        }
+        Some(t_max)
+    }
+}
+
+/// Any hit among packets.
+struct Any<'a> {
+    packets: &'a [TriPacket],
+    ray: &'a Ray,
+    hit: bool,
+}
+
+impl LeafVisitor for Any<'_> {
+    #[inline(always)]
+    fn visit(&mut self, packet: u32, _: u32, t_max: f32) -> Option<f32> {
+        let p = &self.packets[packet as usize];
+        if p.intersect(self.ray.o, self.ray.d, t_max).is_some() {
+            self.hit = true;
             return None;
         }
         Some(t_max)
-    });
-    hit
+    }
 }
 
 /// Ray–sphere distance, with the discriminant computed from the closest-approach vector for

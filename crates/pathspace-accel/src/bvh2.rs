@@ -23,6 +23,12 @@ impl BoxA {
         }
     }
 
+    /// Half the surface area.
+    pub fn half_area(&self) -> f32 {
+        let d = self.max - self.min;
+        d.x * d.y + d.y * d.z + d.z * d.x
+    }
+
     /// Entry distance of a ray (origin `o`, reciprocal direction `inv_d`) within (0, t_max).
     /// SSE min/max return the second operand on NaN (0 · ∞ for axis-parallel rays through a
     /// slab face), which never widens the interval (Williams et al. 2005).
@@ -181,6 +187,29 @@ impl Bvh2 {
         self.nodes[index].offset = right as u32;
         self.nodes[index].count = 0;
         index
+    }
+
+    /// The nodes that become the children of interior node `n` in a `width`-wide tree
+    /// collapsed from this one (Wald et al. 2008): its children, with the interior one of
+    /// largest surface area opened into its own two until there are `width` (or only leaves).
+    pub(crate) fn wide_children(&self, n: usize, width: usize) -> ArrayVec<usize, 8> {
+        let area = |k: usize| self.nodes[k].bounds.half_area();
+        let mut kids = ArrayVec::new();
+        kids.push(n + 1);
+        kids.push(self.nodes[n].offset as usize);
+        while kids.len() < width.min(8) {
+            let open = kids
+                .iter()
+                .enumerate()
+                .filter(|(_, k)| self.nodes[**k].count == 0)
+                .max_by(|a, c| area(*a.1).total_cmp(&area(*c.1)))
+                .map(|(i, _)| i);
+            let Some(i) = open else { break };
+            let k = kids.swap_remove(i);
+            kids.push(k + 1);
+            kids.push(self.nodes[k].offset as usize);
+        }
+        kids
     }
 
     /// Visit leaves front to back. `leaf(primitive, t_max)` returns the new t_max (a closer hit

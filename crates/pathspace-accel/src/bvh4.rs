@@ -58,21 +58,7 @@ impl Bvh4 {
     }
 
     fn collapse(&mut self, b: &Bvh2, n: usize) -> u32 {
-        let node = &b.nodes[n];
-        let mut kids: Vec<usize> = vec![n + 1, node.offset as usize];
-        // Open the interior child with the largest box until there are four.
-        while kids.len() < 4 {
-            let open = kids
-                .iter()
-                .enumerate()
-                .filter(|(_, k)| b.nodes[**k].count == 0)
-                .max_by(|a, c| area(b, *a.1).total_cmp(&area(b, *c.1)))
-                .map(|(i, _)| i);
-            let Some(i) = open else { break };
-            let k = kids.swap_remove(i);
-            kids.push(k + 1);
-            kids.push(b.nodes[k].offset as usize);
-        }
+        let kids = b.wide_children(n, 4);
         let index = self.nodes.len();
         let inf = Vec4::splat(f32::INFINITY);
         self.nodes.push(Node4 {
@@ -200,10 +186,4 @@ impl Bvh4 {
             }
         }
     }
-}
-
-fn area(b: &Bvh2, k: usize) -> f32 {
-    let bx = &b.nodes[k].bounds;
-    let d = bx.max - bx.min;
-    d.x * d.y + d.y * d.z + d.z * d.x
 }

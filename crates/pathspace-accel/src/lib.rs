@@ -10,11 +10,13 @@
 mod blas;
 pub mod bvh2;
 pub mod bvh4;
+#[cfg(target_arch = "x86_64")]
+pub mod bvh8;
 mod static_level;
 mod tlas;
 mod triangle;
 
-pub use blas::Blas;
+pub use blas::{Blas, Width};
 pub use tlas::{GroupId, Representation, TopLevel};
 
 use pathspace_math::{Bounds3, Ray, Transform};
@@ -52,8 +54,16 @@ pub struct Accel {
 impl Accel {
     /// Build the bottom levels of every shape and a top level with one group per shape.
     pub fn build(scene: &Scene) -> Self {
-        let blas: std::sync::Arc<[Blas]> =
-            scene.shapes.iter().map(|s| Blas::build(&s.shape)).collect();
+        Self::build_with(scene, Width::Best)
+    }
+
+    /// [`Self::build`] with a chosen width for the triangle hierarchies (benchmarks, tests).
+    pub fn build_with(scene: &Scene, width: Width) -> Self {
+        let blas: std::sync::Arc<[Blas]> = scene
+            .shapes
+            .iter()
+            .map(|s| Blas::build_with(&s.shape, width))
+            .collect();
         let reps = scene
             .shapes
             .iter()
@@ -80,7 +90,7 @@ impl Accel {
                     .map(move |i| TriAccel::new(m.triangle(i), i as u32, g as u32))
             })
             .collect();
-        let merged = StaticLevel::new(source, scene.shapes.len());
+        let merged = StaticLevel::new(source, scene.shapes.len(), width);
         let top = TopLevel::build(&blas, reps, &|g| merged.contains(g));
         Self { blas, merged, top }
     }

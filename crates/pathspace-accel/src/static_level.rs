@@ -4,7 +4,7 @@
 //! group that receives proxies leaves this level and is traced through the top level instead.
 
 use crate::blas::TriangleBvh;
-use crate::blas::{build_triangle_bvh, intersect_triangle_bvh, occluded_triangle_bvh};
+use crate::blas::{Width, build_triangle_bvh_with, intersect_triangle_bvh, occluded_triangle_bvh};
 use crate::triangle::TriAccel;
 use crate::{GroupId, Hit};
 use pathspace_math::Ray;
@@ -16,12 +16,13 @@ pub struct StaticLevel {
     source: Vec<TriAccel>,
     /// Which groups are currently merged.
     members: Vec<bool>,
+    width: Width,
     bvh: Option<(TriangleBvh, Vec<TriAccel>)>,
 }
 
 impl StaticLevel {
     /// Build over `source` triangles (each tagged with its group) for `groups` groups.
-    pub fn new(source: Vec<TriAccel>, groups: usize) -> Self {
+    pub fn new(source: Vec<TriAccel>, groups: usize, width: Width) -> Self {
         let mut members = vec![false; groups];
         for t in &source {
             members[t.group as usize] = true;
@@ -29,6 +30,7 @@ impl StaticLevel {
         let mut s = Self {
             source,
             members,
+            width,
             bvh: None,
         };
         s.rebuild();
@@ -42,7 +44,7 @@ impl StaticLevel {
             .filter(|t| self.members[t.group as usize])
             .copied()
             .collect();
-        self.bvh = (!tris.is_empty()).then(|| build_triangle_bvh(tris));
+        self.bvh = (!tris.is_empty()).then(|| build_triangle_bvh_with(tris, self.width));
     }
 
     /// Whether a group is traced here.

@@ -56,6 +56,18 @@ fn brute(scene: &Scene, ray: &Ray) -> Option<f32> {
     best
 }
 
+fn check_against_brute(scene: &Scene, accel: &Accel, ray: &Ray) -> Option<f32> {
+    let a = accel.intersect(ray).map(|h| h.t);
+    let b = brute(scene, ray);
+    match (a, b) {
+        (Some(x), Some(y)) => assert!((x - y).abs() < 1e-4, "{x} vs {y} for {ray:?}"),
+        (None, None) => {}
+        other => panic!("mismatch {other:?} for {ray:?}"),
+    }
+    assert_eq!(accel.occluded(ray), b.is_some(), "{ray:?}");
+    b
+}
+
 #[test]
 fn bvh_agrees_with_brute_force() {
     let scene = scene_of(vec![
@@ -63,24 +75,76 @@ fn bvh_agrees_with_brute_force() {
         Shape::Mesh(Arc::new(sphere_mesh(Vec3::new(1.5, 0.2, 0.0), 0.7, 16))),
         Shape::Mesh(Arc::new(TriangleMesh::rectangle())),
     ]);
-    let accel = Accel::build(&scene);
-    let mut rng = Pcg32::new(11, 3);
-    let mut hits = 0;
-    for _ in 0..4000 {
-        let o = square_to_uniform_sphere(rng.next_2d()) * 4.0;
-        let target = square_to_uniform_sphere(rng.next_2d()) * 1.2;
-        let ray = Ray::new(o, (target - o).normalize());
-        let a = accel.intersect(&ray).map(|h| h.t);
-        let b = brute(&scene, &ray);
-        match (a, b) {
-            (Some(x), Some(y)) => assert!((x - y).abs() < 1e-4, "{x} vs {y}"),
-            (None, None) => {}
-            other => panic!("mismatch {other:?} for {ray:?}"),
+    for width in [Width::Best, Width::Four] {
+        let accel = Accel::build_with(&scene, width);
+        let mut rng = Pcg32::new(11, 3);
+        let mut hits = 0;
+        for _ in 0..4000 {
+            let o = square_to_uniform_sphere(rng.next_2d()) * 4.0;
+            let target = square_to_uniform_sphere(rng.next_2d()) * 1.2;
+            let ray = Ray::new(o, (target - o).normalize());
+            hits += check_against_brute(&scene, &accel, &ray).is_some() as usize;
         }
-        assert_eq!(accel.occluded(&ray), b.is_some());
-        hits += b.is_some() as usize;
+        assert!(hits > 1000, "test rays should mostly hit ({hits})");
+        // Directions with zero components: the slab tests must not turn 0 · ∞ into a miss
+        // or a hit (the sphere meshes' boxes are hit or missed along each axis alone).
+        let mut axis_hits = 0;
+        for _ in 0..2000 {
+            let mut d = square_to_uniform_sphere(rng.next_2d());
+            let zero = rng.next_u32() % 7;
+            for a in 0..3 {
+                if zero & (1 << a) != 0 {
+                    d[a] = 0.0;
+                }
+            }
+            if d.length() < 1e-3 {
+                continue;
+            }
+            let d = d.normalize();
+            let o =
+                (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5) * 3.0 - d * 4.0;
+            let ray = Ray::new(o, d);
+            axis_hits += check_against_brute(&scene, &accel, &ray).is_some() as usize;
+        }
+        assert!(
+            axis_hits > 300,
+            "axis-parallel rays should often hit ({axis_hits})"
+        );
     }
-    assert!(hits > 1000, "test rays should mostly hit ({hits})");
+}
+
+#[test]
+fn the_widest_tree_is_used_where_the_cpu_has_it() {
+    let shape = Shape::Mesh(Arc::new(sphere_mesh(Vec3::ZERO, 1.0, 8)));
+    let width = |w| match Blas::build_with(&shape, w) {
+        Blas::Bvh { bvh, .. } => bvh.width(),
+        _ => unreachable!("a 256-triangle mesh gets a hierarchy"),
+    };
+    assert_eq!(width(Width::Four), 4);
+    #[cfg(target_arch = "x86_64")]
+    let best = if crate::bvh8::supported() { 8 } else { 4 };
+    #[cfg(not(target_arch = "x86_64"))]
+    let best = 4;
+    assert_eq!(width(Width::Best), best);
+}
+
+#[test]
+fn both_widths_find_the_same_hits() {
+    let scene = scene_of(vec![
+        Shape::Mesh(Arc::new(sphere_mesh(Vec3::ZERO, 1.0, 40))),
+        Shape::Mesh(Arc::new(sphere_mesh(Vec3::new(0.9, 0.2, 0.0), 0.7, 30))),
+    ]);
+    let (a, b) = (
+        Accel::build_with(&scene, Width::Best),
+        Accel::build_with(&scene, Width::Four),
+    );
+    let mut rng = Pcg32::new(5, 9);
+    for _ in 0..20_000 {
+        let o = square_to_uniform_sphere(rng.next_2d()) * 3.0;
+        let target = square_to_uniform_sphere(rng.next_2d()) * 1.1;
+        let ray = Ray::new(o, (target - o).normalize());
+        assert_eq!(a.intersect(&ray), b.intersect(&ray), "{ray:?}");
+    }
 }
 
 #[test]

@@ -4,11 +4,12 @@
 
 use super::grid::HashGrid;
 use super::records::RecordBlock;
-use super::{Sppm, SppmSettings};
+use super::{Sppm, SppmSettings, VisiblePoint};
 use crate::bsdf::Mode;
 use crate::edit_state::EditState;
 use crate::integrator::walk::{Next, SubPath, Vertex};
 use crate::layers::{Layers, light_token, scatter_token};
+use crate::proxy::Choices;
 use crate::scene::RenderScene;
 use pathspace_edit::FrameEdits;
 use pathspace_math::ray::spawn_ray;
@@ -210,6 +211,94 @@ struct ClassMemo<'a> {
     mask: u16,
 }
 
+/// What a deposit needs besides the photon: the iteration's visible points and settings.
+struct DepositContext<'s> {
+    vps: &'s [Option<VisiblePoint>],
+    vp_choices: &'s [Choices],
+    settings: &'s SppmSettings,
+    layers: Option<&'s Layers>,
+}
+
+/// Offer photon `ph` to the visible point of `pixel`, whose search sphere holds it.
+#[inline]
+fn deposit_at<'s>(
+    cx: &DepositContext<'s>,
+    ph: &Photon,
+    pixel: u32,
+    memo: &mut Option<ClassMemo<'s>>,
+    out: &mut DepositChunk,
+) {
+    let (settings, layers, vp_choices) = (cx.settings, cx.layers, cx.vp_choices);
+    let Some(vp) = &cx.vps[pixel as usize] else {
+        return;
+    };
+    // The camera sees originals only: a photon on a proxy lights a
+    // visible point only where the proxy lies on its original (an
+    // identity proxy), never the other surfaces near a moved copy.
+    if ph.on_proxy.is_some_and(|o| o != vp.object) {
+        return;
+    }
+    // The joined path: photon segments plus the eye's, as max_depth counts them.
+    if settings
+        .path
+        .max_depth
+        .is_some_and(|m| ph.segments + vp.eye_segments > m)
+    {
+        return;
+    }
+    let wl = vp.frame.to_local(ph.wi);
+    // Photons land per unit of geometric area (|cos_g θi| at their own
+    // landing point), so radiance is Σ Φ f |cos_s θi| / |cos_g θi| /
+    // (π r²): eval's |cos θi| is the shading one, divided by the
+    // photon's geometric one. (Dividing by the shading cosine, as
+    // pbrt-v4 does, drops |cos_s|/|cos_g|, which the light tracer's
+    // adjoint correction keeps.)
+    let inv_cos = 1.0 / ph.wi.dot(ph.ng).abs().max(1e-8);
+    let lobes = vp.bsdf.eval_lobes(vp.wo, wl, Mode::Radiance);
+    let mut f = lobes.total() * inv_cos;
+    // Proxies: each lobe's joined path is valid or not.
+    let mut wlobe = [1.0f32; 2];
+    if let Some(l) = ph.linked {
+        f = Rgb::ZERO;
+        for (w, (lobe, fl)) in wlobe.iter_mut().zip(lobes.values) {
+            *w = lobe.map_or(0.0, |lobe| {
+                let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
+                vp.proxy_weight(&vp_choices[pixel as usize], l, t)
+            });
+            f += fl * inv_cos * *w;
+        }
+    }
+    if f == Rgb::ZERO {
+        return;
+    }
+    out.pixel.push(pixel);
+    out.phi.push(ph.power * f);
+    let (Some(l), Some(s)) = (layers, ph.state) else {
+        return;
+    };
+    let mut per_lobe = [(0u16, Rgb::ZERO); 2];
+    for ((slot, (lobe, fl)), w) in per_lobe.iter_mut().zip(lobes.values).zip(wlobe) {
+        let Some(lobe) = lobe else { continue };
+        let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
+        let suffix = vp.suffix();
+        let mask = match &*memo {
+            Some(m) if m.token == t && m.suffix == suffix => m.mask,
+            _ => {
+                let end = vp.close(l, s, t);
+                let mask = l.slots(l.set.matched(Direction::FromLight, end)) as u16;
+                *memo = Some(ClassMemo {
+                    token: t,
+                    suffix,
+                    mask,
+                });
+                mask
+            }
+        };
+        *slot = (mask, ph.power * fl * (inv_cos * w));
+    }
+    out.lobes.push(per_lobe);
+}
+
 /// Fixed number of photon chunks (deterministic merge order).
 const CHUNKS: u64 = 16;
 /// Photons between cancellation checks.
@@ -243,7 +332,12 @@ impl Sppm {
             .collect();
         let grid = HashGrid::build(&points);
         let grid_s = t0.elapsed().as_secs_f64();
-        let (vps, vp_choices) = (&self.vps, &self.vp_choices);
+        let cx = DepositContext {
+            vps: &self.vps,
+            vp_choices: &self.vp_choices,
+            settings,
+            layers,
+        };
         let record = self.records.is_some();
         let n = settings.photons;
         let (mut spare, mut pool) = (spare, pool);
@@ -274,86 +368,9 @@ impl Sppm {
                     let mut deposit = |ph: &Photon| {
                         let mut memo: Option<ClassMemo> = None;
                         for gp in grid.candidates(ph.p) {
-                            if (gp.p - ph.p).length_squared() > gp.r2 {
-                                continue;
+                            if (gp.p - ph.p).length_squared() <= gp.r2 {
+                                deposit_at(&cx, ph, gp.index, &mut memo, &mut out);
                             }
-                            let Some(vp) = &vps[gp.index as usize] else {
-                                continue;
-                            };
-                            // The camera sees originals only: a photon on a proxy lights a
-                            // visible point only where the proxy lies on its original (an
-                            // identity proxy), never the other surfaces near a moved copy.
-                            if ph.on_proxy.is_some_and(|o| o != vp.object) {
-                                continue;
-                            }
-                            // The joined path: photon segments plus the eye's, as max_depth counts them.
-                            if settings
-                                .path
-                                .max_depth
-                                .is_some_and(|m| ph.segments + vp.eye_segments > m)
-                            {
-                                continue;
-                            }
-                            let wl = vp.frame.to_local(ph.wi);
-                            // Photons land per unit of geometric area (|cos_g θi| at their own
-                            // landing point), so radiance is Σ Φ f |cos_s θi| / |cos_g θi| /
-                            // (π r²): eval's |cos θi| is the shading one, divided by the
-                            // photon's geometric one. (Dividing by the shading cosine, as
-                            // pbrt-v4 does, drops |cos_s|/|cos_g|, which the light tracer's
-                            // adjoint correction keeps.)
-                            let inv_cos = 1.0 / ph.wi.dot(ph.ng).abs().max(1e-8);
-                            let lobes = vp.bsdf.eval_lobes(vp.wo, wl, Mode::Radiance);
-                            let mut f = lobes.total() * inv_cos;
-                            // Proxies: each lobe's joined path is valid or not.
-                            let mut wlobe = [1.0f32; 2];
-                            if let Some(l) = ph.linked {
-                                f = Rgb::ZERO;
-                                for (w, (lobe, fl)) in wlobe.iter_mut().zip(lobes.values) {
-                                    *w = lobe.map_or(0.0, |lobe| {
-                                        let t = scatter_token(
-                                            lobe,
-                                            ph.wi,
-                                            vp.wo_world,
-                                            vp.ng,
-                                            vp.object,
-                                        );
-                                        vp.proxy_weight(&vp_choices[gp.index as usize], l, t)
-                                    });
-                                    f += fl * inv_cos * *w;
-                                }
-                            }
-                            if f == Rgb::ZERO {
-                                continue;
-                            }
-                            out.pixel.push(gp.index);
-                            out.phi.push(ph.power * f);
-                            let (Some(l), Some(s)) = (layers, ph.state) else {
-                                continue;
-                            };
-                            let mut per_lobe = [(0u16, Rgb::ZERO); 2];
-                            for ((slot, (lobe, fl)), w) in
-                                per_lobe.iter_mut().zip(lobes.values).zip(wlobe)
-                            {
-                                let Some(lobe) = lobe else { continue };
-                                let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
-                                let suffix = vp.suffix();
-                                let mask = match &memo {
-                                    Some(m) if m.token == t && m.suffix == suffix => m.mask,
-                                    _ => {
-                                        let end = vp.close(l, s, t);
-                                        let mask = l.slots(l.set.matched(Direction::FromLight, end))
-                                            as u16;
-                                        memo = Some(ClassMemo {
-                                            token: t,
-                                            suffix,
-                                            mask,
-                                        });
-                                        mask
-                                    }
-                                };
-                                *slot = (mask, ph.power * fl * (inv_cos * w));
-                            }
-                            out.lobes.push(per_lobe);
                         }
                     };
                     trace_photon(

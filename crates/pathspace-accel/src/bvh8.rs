@@ -1,0 +1,219 @@
+//! An 8-wide BVH collapsed from a [`Bvh2`], traversed with AVX2: each node tests its eight
+//! child boxes in one set of 256-bit operations (Wald et al. 2008; Embree's BVH8, Wald et al.
+//! 2014). It exists only on x86-64 CPUs with AVX2 and FMA, checked at run time when it is
+//! built; elsewhere the 4-wide [`crate::bvh4::Bvh4`] is used.
+
+use crate::blas::LeafVisitor;
+use crate::bvh2::Bvh2;
+use arrayvec::ArrayVec;
+use pathspace_math::{Bounds3, Ray};
+use std::arch::x86_64::*;
+
+/// Eight child boxes in structure-of-arrays layout plus their references.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+struct Node8 {
+    min: [__m256; 3],
+    max: [__m256; 3],
+    /// Interior child: node index; leaf child: its reference (first primitive, or what
+    /// [`Bvh8::remap_leaves`] made of it).
+    child: [u32; 8],
+    /// 0 for an interior child or an empty lane, else the leaf's primitive count.
+    count: [u8; 8],
+}
+
+/// An 8-wide BVH; primitive indices refer to the build input, like [`Bvh2::indices`].
+#[derive(Clone, Debug)]
+pub struct Bvh8 {
+    nodes: Vec<Node8>,
+    /// Primitive indices in leaf order.
+    pub indices: Vec<u32>,
+    /// The root is a single leaf (tiny inputs): (first, count).
+    root_leaf: Option<(u32, u32)>,
+    bounds: Option<Bounds3>,
+}
+
+/// Traversal stack capacity: a node pushes at most 8 entries and pops one, so the stack holds
+/// at most 7·depth + 1 entries; an 8-wide tree is at most a third as deep as the binary one
+/// (≤ 85 levels, see [`crate::bvh4`]), and each level opens ≥ 3 binary levels unless it is
+/// made of leaves only.
+const STACK: usize = 256;
+
+/// Whether this CPU can run the 8-wide traversal.
+pub fn supported() -> bool {
+    is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
+}
+
+fn lanes(v: [f32; 8]) -> __m256 {
+    // SAFETY: `[f32; 8]` and `__m256` have the same size (32 bytes) and every bit pattern is
+    // valid for both; `__m256` is a plain value type whose use needs no CPU feature.
+    unsafe { std::mem::transmute::<[f32; 8], __m256>(v) }
+}
+
+impl Bvh8 {
+    /// Collapse a binary BVH; `None` when the CPU lacks AVX2 or FMA.
+    pub fn from_bvh2(b: &Bvh2) -> Option<Self> {
+        if !supported() {
+            return None;
+        }
+        let mut out = Bvh8 {
+            nodes: vec![],
+            indices: b.indices.clone(),
+            root_leaf: None,
+            bounds: None,
+        };
+        let Some(root) = b.nodes.first() else {
+            return Some(out);
+        };
+        out.bounds = Some(b.bounds());
+        if root.count > 0 {
+            out.root_leaf = Some((root.offset, root.count));
+            return Some(out);
+        }
+        out.collapse(b, 0);
+        Some(out)
+    }
+
+    fn collapse(&mut self, b: &Bvh2, n: usize) -> u32 {
+        let kids = b.wide_children(n, 8);
+        let index = self.nodes.len();
+        // Empty lanes get an inverted box, which no ray enters.
+        let mut min = [[f32::INFINITY; 8]; 3];
+        let mut max = [[f32::NEG_INFINITY; 8]; 3];
+        let mut child = [0u32; 8];
+        let mut count = [0u8; 8];
+        let zero = lanes([0.0; 8]);
+        self.nodes.push(Node8 {
+            min: [zero; 3],
+            max: [zero; 3],
+            child,
+            count,
+        });
+        for (lane, &k) in kids.iter().enumerate() {
+            let c = &b.nodes[k];
+            for axis in 0..3 {
+                min[axis][lane] = c.bounds.min[axis];
+                max[axis][lane] = c.bounds.max[axis];
+            }
+            // Leaves hold at most a handful of primitives (the builders cap them far below 256).
+            count[lane] = u8::try_from(c.count).expect("leaf of at most 255 primitives");
+            child[lane] = if c.count > 0 {
+                c.offset
+            } else {
+                self.collapse(b, k)
+            };
+        }
+        self.nodes[index] = Node8 {
+            min: min.map(lanes),
+            max: max.map(lanes),
+            child,
+            count,
+        };
+        index as u32
+    }
+
+    /// World box of everything.
+    pub fn bounds(&self) -> Bounds3 {
+        self.bounds.unwrap_or(Bounds3::EMPTY)
+    }
+
+    /// Replace every leaf reference (first, count) by `f(first, count)`, as
+    /// [`crate::bvh4::Bvh4::remap_leaves`] does.
+    pub fn remap_leaves(&mut self, mut f: impl FnMut(u32, u32) -> u32) {
+        if let Some((first, count)) = self.root_leaf {
+            self.root_leaf = Some((f(first, count), count));
+        }
+        for n in &mut self.nodes {
+            for lane in 0..8 {
+                if n.count[lane] > 0 {
+                    n.child[lane] = f(n.child[lane], n.count[lane] as u32);
+                }
+            }
+        }
+    }
+
+    /// Visit leaves front to back: `leaf.visit(reference, count, t_max)` returns the new
+    /// t_max, or `None` to stop.
+    #[inline]
+    pub fn traverse_leaves(&self, ray: &Ray, leaf: &mut impl LeafVisitor) {
+        if let Some((first, count)) = self.root_leaf {
+            leaf.visit(first, count, ray.t_max);
+            return;
+        }
+        if self.nodes.is_empty() {
+            return;
+        }
+        // SAFETY: a `Bvh8` is only made by `from_bvh2`, which returns `None` unless this CPU
+        // has AVX2 and FMA, the features `traverse_avx2` is compiled for.
+        unsafe { self.traverse_avx2(ray, leaf) }
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    fn traverse_avx2(&self, ray: &Ray, leaf: &mut impl LeafVisitor) {
+        let mut t_max = ray.t_max;
+        // Slabs as t = min·(1/d) − o·(1/d), one FMA per plane. A zero direction component
+        // becomes ±2⁻⁶⁴ first: its slab is then a huge interval containing the origin's side, the
+        // limit of the exact one, and no 0·∞ NaN enters the min/max (Embree's rcp_safe).
+        let safe = |d: f32| {
+            let tiny = 5.421e-20f32; // 2⁻⁶⁴
+            let d = if d.abs() < tiny { tiny.copysign(d) } else { d };
+            1.0 / d
+        };
+        let inv = [safe(ray.d.x), safe(ray.d.y), safe(ray.d.z)];
+        let o = [ray.o.x, ray.o.y, ray.o.z];
+        let inv8 = inv.map(|v| _mm256_set1_ps(v));
+        let oinv8 = [0, 1, 2].map(|a| _mm256_set1_ps(o[a] * inv[a]));
+        // Rays with a negative direction component meet the max plane first: choosing near
+        // and far planes per axis up front saves a min and a max per axis and node.
+        let neg = [ray.d.x < 0.0, ray.d.y < 0.0, ray.d.z < 0.0];
+        // Stack entries: (child, count, entry distance); count 0 = interior node.
+        let mut stack: ArrayVec<(u32, u32, f32), STACK> = ArrayVec::new();
+        stack.push((0, 0, 0.0));
+        while let Some((child, count, t_enter)) = stack.pop() {
+            if t_enter > t_max {
+                continue;
+            }
+            if count > 0 {
+                match leaf.visit(child, count, t_max) {
+                    Some(t) => t_max = t,
+                    None => return,
+                }
+                continue;
+            }
+            let node = &self.nodes[child as usize];
+            let mut tnear = _mm256_setzero_ps();
+            let mut tfar = _mm256_set1_ps(t_max);
+            for a in 0..3 {
+                let (near, far) = if neg[a] {
+                    (node.max[a], node.min[a])
+                } else {
+                    (node.min[a], node.max[a])
+                };
+                tnear = _mm256_max_ps(tnear, _mm256_fmsub_ps(near, inv8[a], oinv8[a]));
+                tfar = _mm256_min_ps(tfar, _mm256_fmsub_ps(far, inv8[a], oinv8[a]));
+            }
+            let hit = _mm256_cmp_ps::<_CMP_LE_OQ>(tnear, tfar);
+            let mut mask = _mm256_movemask_ps(hit) as u32;
+            if mask == 0 {
+                continue;
+            }
+            let mut dist = [0.0f32; 8];
+            // SAFETY: `dist` is 8 f32s, the 32 bytes an unaligned 256-bit store writes.
+            unsafe { _mm256_storeu_ps(dist.as_mut_ptr(), tnear) };
+            // Push hit children far to near so the nearest is popped first.
+            let base = stack.len();
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let entry = (node.child[lane], node.count[lane] as u32, dist[lane]);
+                let mut j = stack.len();
+                stack.push(entry);
+                while j > base && stack[j - 1].2 < entry.2 {
+                    stack[j] = stack[j - 1];
+                    j -= 1;
+                }
+                stack[j] = entry;
+            }
+        }
+    }
+}
