@@ -3,7 +3,7 @@
 
 use crate::bvh2::Bvh2;
 use crate::bvh4::Bvh4;
-use crate::triangle::{TriAccel, TriPacket};
+use crate::triangle::{ShearedRay, TriAccel, TriPacket};
 use pathspace_math::{Bounds3, Ray, Transform, Vec3};
 use pathspace_scene::Shape;
 
@@ -109,8 +109,9 @@ impl Blas {
             Blas::List { tris, .. } => {
                 let mut best: Option<LocalHit> = None;
                 let mut t_max = ray.t_max;
+                let sheared = ShearedRay::of(ray);
                 for tri in tris {
-                    if let Some((t, u, v)) = tri.intersect(ray.o, ray.d, t_max) {
+                    if let Some((t, u, v)) = tri.intersect(&sheared, t_max) {
                         t_max = t;
                         best = Some((t, tri.prim, u, v));
                     }
@@ -139,7 +140,11 @@ impl Blas {
     pub fn occluded(&self, ray: &Ray) -> bool {
         match self {
             Blas::Bvh { bvh, .. } => occluded_triangle_bvh(bvh, ray),
-            Blas::List { tris, .. } => tris.iter().any(|t| t.intersect_ray(ray).is_some()),
+            Blas::List { tris, .. } => {
+                let sheared = ShearedRay::of(ray);
+                tris.iter()
+                    .any(|t| t.intersect(&sheared, ray.t_max).is_some())
+            }
             _ => self.intersect(ray).is_some(),
         }
     }
@@ -215,7 +220,7 @@ pub enum Width {
 pub fn build_triangle_bvh_with(tris: Vec<TriAccel>, width: Width) -> (TriangleBvh, Vec<TriAccel>) {
     let bounds: Vec<Bounds3> = tris
         .iter()
-        .map(|t| Bounds3::from_points([t.v0, t.v0 + t.e1, t.v0 + t.e2]))
+        .map(|t| Bounds3::from_points(t.corners()))
         .collect();
     let binary = Bvh2::build(&bounds, MAX_LEAF_TRIANGLES);
     let wide = |b: &Bvh2| -> Wide {
@@ -250,7 +255,7 @@ pub fn intersect_triangle_bvh<'a>(
 ) -> Option<(f32, &'a TriAccel, f32, f32)> {
     let mut visit = Closest {
         packets: &bvh.packets,
-        ray,
+        ray: ShearedRay::of(ray),
         best: None,
     };
     bvh.tree.traverse_leaves(ray, &mut visit);
@@ -264,7 +269,7 @@ pub fn intersect_triangle_bvh<'a>(
 pub fn occluded_triangle_bvh(bvh: &TriangleBvh, ray: &Ray) -> bool {
     let mut visit = Any {
         packets: &bvh.packets,
-        ray,
+        ray: ShearedRay::of(ray),
         hit: false,
     };
     bvh.tree.traverse_leaves(ray, &mut visit);
@@ -284,7 +289,7 @@ pub trait LeafVisitor {
 /// Closest hit among packets: (t, first triangle of the packet, lane, b1, b2).
 struct Closest<'a> {
     packets: &'a [TriPacket],
-    ray: &'a Ray,
+    ray: ShearedRay,
     best: Option<(f32, u32, usize, f32, f32)>,
 }
 
@@ -292,7 +297,7 @@ impl LeafVisitor for Closest<'_> {
     #[inline(always)]
     fn visit(&mut self, packet: u32, _: u32, t_max: f32) -> Option<f32> {
         let p = &self.packets[packet as usize];
-        if let Some((lane, t, u, v)) = p.intersect(self.ray.o, self.ray.d, t_max) {
+        if let Some((lane, t, u, v)) = p.intersect(&self.ray, t_max) {
             self.best = Some((t, p.first, lane, u, v));
             return Some(t);
         }
@@ -303,7 +308,7 @@ impl LeafVisitor for Closest<'_> {
 /// Any hit among packets.
 struct Any<'a> {
     packets: &'a [TriPacket],
-    ray: &'a Ray,
+    ray: ShearedRay,
     hit: bool,
 }
 
@@ -311,7 +316,7 @@ impl LeafVisitor for Any<'_> {
     #[inline(always)]
     fn visit(&mut self, packet: u32, _: u32, t_max: f32) -> Option<f32> {
         let p = &self.packets[packet as usize];
-        if p.intersect(self.ray.o, self.ray.d, t_max).is_some() {
+        if p.intersect(&self.ray, t_max).is_some() {
             self.hit = true;
             return None;
         }

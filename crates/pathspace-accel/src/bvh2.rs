@@ -37,7 +37,7 @@ impl BoxA {
         let t0 = (self.min - o) * inv_d;
         let t1 = (self.max - o) * inv_d;
         let tmin = t0.min(t1).max_element().max(0.0);
-        let tmax = t0.max(t1).min_element().min(t_max);
+        let tmax = t0.max(t1).min_element().min(t_max) * ROBUST_EXIT;
         (tmin <= tmax).then_some(tmin)
     }
 }
@@ -58,6 +58,12 @@ pub struct Bvh2 {
     /// Primitive indices in leaf order.
     pub indices: Vec<u32>,
 }
+
+/// Factor on a slab test's exit distance that covers its rounding errors, 1 + 2γ₃ (Ize 2013;
+/// pbrt-v4 §6.8.2): without it a ray through the shared edge of two walls could miss both
+/// walls' zero-thickness boxes.
+pub(crate) const ROBUST_EXIT: f32 =
+    1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 const BINS: usize = 16;
 /// SAH cost of a box test relative to a primitive test.

@@ -2,7 +2,7 @@
 //! Wald et al. 2008): each node tests its four child boxes with one set of SIMD operations,
 //! and hit children are visited nearest first.
 
-use crate::bvh2::Bvh2;
+use crate::bvh2::{Bvh2, ROBUST_EXIT};
 use arrayvec::ArrayVec;
 use pathspace_math::glam::{BVec4A, Vec4};
 use pathspace_math::{Bounds3, Ray};
@@ -167,7 +167,7 @@ impl Bvh4 {
                 tmin = tmin.max(t0.min(t1));
                 tmax = tmax.min(t0.max(t1));
             }
-            let hit: BVec4A = tmin.cmple(tmax);
+            let hit: BVec4A = tmin.cmple(tmax * ROBUST_EXIT);
             let mut mask = hit.bitmask() & node.valid;
             // Push hit children far to near so the nearest is popped first.
             let base = stack.len();

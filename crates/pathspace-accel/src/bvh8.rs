@@ -1,10 +1,10 @@
 //! An 8-wide BVH collapsed from a [`Bvh2`], traversed with AVX2: each node tests its eight
 //! child boxes in one set of 256-bit operations (Wald et al. 2008; Embree's BVH8, Wald et al.
-//! 2014). It exists only on x86-64 CPUs with AVX2 and FMA, checked at run time when it is
+//! 2014). It exists only on x86-64 CPUs with AVX2, checked at run time when it is
 //! built; elsewhere the 4-wide [`crate::bvh4::Bvh4`] is used.
 
 use crate::blas::LeafVisitor;
-use crate::bvh2::Bvh2;
+use crate::bvh2::{Bvh2, ROBUST_EXIT};
 use arrayvec::ArrayVec;
 use pathspace_math::{Bounds3, Ray};
 use std::arch::x86_64::*;
@@ -41,7 +41,7 @@ const STACK: usize = 256;
 
 /// Whether this CPU can run the 8-wide traversal.
 pub fn supported() -> bool {
-    is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
+    is_x86_feature_detected!("avx2")
 }
 
 fn lanes(v: [f32; 8]) -> __m256 {
@@ -51,7 +51,7 @@ fn lanes(v: [f32; 8]) -> __m256 {
 }
 
 impl Bvh8 {
-    /// Collapse a binary BVH; `None` when the CPU lacks AVX2 or FMA.
+    /// Collapse a binary BVH; `None` when the CPU lacks AVX2.
     pub fn from_bvh2(b: &Bvh2) -> Option<Self> {
         if !supported() {
             return None;
@@ -144,16 +144,19 @@ impl Bvh8 {
             return;
         }
         // SAFETY: a `Bvh8` is only made by `from_bvh2`, which returns `None` unless this CPU
-        // has AVX2 and FMA, the features `traverse_avx2` is compiled for.
+        // has AVX2, the feature `traverse_avx2` is compiled for.
         unsafe { self.traverse_avx2(ray, leaf) }
     }
 
-    #[target_feature(enable = "avx2,fma")]
+    #[target_feature(enable = "avx2")]
     fn traverse_avx2(&self, ray: &Ray, leaf: &mut impl LeafVisitor) {
         let mut t_max = ray.t_max;
-        // Slabs as t = min·(1/d) − o·(1/d), one FMA per plane. A zero direction component
-        // becomes ±2⁻⁶⁴ first: its slab is then a huge interval containing the origin's side, the
-        // limit of the exact one, and no 0·∞ NaN enters the min/max (Embree's rcp_safe).
+        // Slabs as t = (plane − o)·(1/d). A zero direction component becomes ±2⁻⁶⁴ first: its
+        // slab is then a huge interval around the origin's side, the limit of the exact one,
+        // and no 0·∞ NaN enters the min/max (Embree's rcp_safe). (The one-FMA form
+        // plane·(1/d) − o·(1/d) cancels catastrophically for grazing rays far from the origin:
+        // it disagreed with the 4-wide tree on 0.4% of the shadow rays along the ceiling of
+        // Mitsuba's Cornell box.)
         let safe = |d: f32| {
             let tiny = 5.421e-20f32; // 2⁻⁶⁴
             let d = if d.abs() < tiny { tiny.copysign(d) } else { d };
@@ -162,7 +165,7 @@ impl Bvh8 {
         let inv = [safe(ray.d.x), safe(ray.d.y), safe(ray.d.z)];
         let o = [ray.o.x, ray.o.y, ray.o.z];
         let inv8 = inv.map(|v| _mm256_set1_ps(v));
-        let oinv8 = [0, 1, 2].map(|a| _mm256_set1_ps(o[a] * inv[a]));
+        let o8 = o.map(|v| _mm256_set1_ps(v));
         // Rays with a negative direction component meet the max plane first: choosing near
         // and far planes per axis up front saves a min and a max per axis and node.
         let neg = [ray.d.x < 0.0, ray.d.y < 0.0, ray.d.z < 0.0];
@@ -189,9 +192,12 @@ impl Bvh8 {
                 } else {
                     (node.min[a], node.max[a])
                 };
-                tnear = _mm256_max_ps(tnear, _mm256_fmsub_ps(near, inv8[a], oinv8[a]));
-                tfar = _mm256_min_ps(tfar, _mm256_fmsub_ps(far, inv8[a], oinv8[a]));
+                let t0 = _mm256_mul_ps(_mm256_sub_ps(near, o8[a]), inv8[a]);
+                let t1 = _mm256_mul_ps(_mm256_sub_ps(far, o8[a]), inv8[a]);
+                tnear = _mm256_max_ps(tnear, t0);
+                tfar = _mm256_min_ps(tfar, t1);
             }
+            let tfar = _mm256_mul_ps(tfar, _mm256_set1_ps(ROBUST_EXIT));
             let hit = _mm256_cmp_ps::<_CMP_LE_OQ>(tnear, tfar);
             let mut mask = _mm256_movemask_ps(hit) as u32;
             if mask == 0 {

@@ -48,7 +48,10 @@ fn brute(scene: &Scene, ray: &Ray) -> Option<f32> {
         let Shape::Mesh(m) = &s.shape else { continue };
         for i in 0..m.triangle_count() {
             let t = crate::triangle::TriAccel::new(m.triangle(i), 0, 0);
-            if let Some((th, ..)) = t.intersect(ray.o, ray.d, best.unwrap_or(ray.t_max)) {
+            if let Some((th, ..)) = t.intersect(
+                &crate::triangle::ShearedRay::of(ray),
+                best.unwrap_or(ray.t_max),
+            ) {
                 best = Some(th);
             }
         }
@@ -199,4 +202,64 @@ fn representations_are_chosen_by_the_caller() {
     assert!((h.t - 1.0).abs() < 1e-6);
     assert!(accel.occluded_with(&ray, &mut |_, _| Some(1)));
     assert!(!accel.occluded_with(&ray, &mut |_, _| None));
+}
+
+#[test]
+fn rays_through_a_shared_edge_hit_one_of_its_triangles() {
+    // The rectangle is split along x = y; rays in the plane x = y meet it on that diagonal,
+    // as the pixel centres on the diagonal of a symmetric view of the Cornell box's walls do.
+    // Möller–Trumbore on per-triangle edges let hundreds of these through both triangles.
+    let rect = Shape::Mesh(Arc::new(TriangleMesh::rectangle()));
+    let scene = scene_of(vec![rect.clone()]);
+    let list = Blas::build(&rect);
+    assert!(matches!(list, Blas::List { .. }));
+    let mut rng = Pcg32::new(3, 4);
+    for width in [Width::Best, Width::Four] {
+        let accel = Accel::build_with(&scene, width);
+        let mut missed = 0;
+        for _ in 0..100_000 {
+            let a = 0.1 * (rng.next_f32() - 0.5);
+            let b = 1.6 * (rng.next_f32() - 0.5);
+            let h = 1.0 + 4.0 * rng.next_f32();
+            let o = Vec3::new(a, a, h);
+            let ray = Ray::new(o, (Vec3::new(b, b, 0.0) - o).normalize());
+            let hit = accel.intersect(&ray).is_some();
+            missed += (!hit || !accel.occluded(&ray) || list.intersect(&ray).is_none()) as u32;
+        }
+        assert_eq!(
+            missed, 0,
+            "rays through the diagonal passed between its triangles"
+        );
+    }
+}
+
+#[test]
+fn rays_into_the_corners_of_the_cornell_box_stay_inside() {
+    // The walls are rectangles rotated into place; their shared edges must leave no gap
+    // (exact quarter-turn rotations) that the triangle test could not close (watertight test).
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell-box.xml");
+    let scene = pathspace_scene::io::load_mitsuba(&path, &[]).expect("the Cornell box loads");
+    let accel = Accel::build(&scene);
+    let mut rng = Pcg32::new(8, 1);
+    let (mut escaped, mut tried) = (0, 0);
+    for i in 0..60_000 {
+        // A point on one of the twelve edges of the room [-1, 1]³, seen from inside.
+        let (fixed, free) = ((i % 3), rng.next_f32() * 2.0 - 1.0);
+        let signs = [(i / 3) % 2, (i / 6) % 2].map(|b| if b == 0 { -1.0 } else { 1.0 });
+        let mut target = Vec3::ZERO;
+        target[fixed] = free;
+        target[(fixed + 1) % 3] = signs[0];
+        target[(fixed + 2) % 3] = signs[1];
+        // The room is open towards the camera (+z).
+        if target.z == 1.0 {
+            continue;
+        }
+        let o = (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5) * 1.6;
+        let ray = Ray::new(o, (target - o).normalize());
+        escaped += accel.intersect(&ray).is_none() as u32;
+        tried += 1;
+    }
+    assert!(tried > 30_000);
+    assert_eq!(escaped, 0, "rays left the closed room through its edges");
 }

@@ -1,14 +1,62 @@
-//! Ray–triangle intersection (Möller & Trumbore 1997) on precomputed edges.
+//! Watertight ray–triangle intersection (Woop, Benthin & Wald 2013): the ray is sheared so
+//! that it runs along +z through the origin, and the triangle's edge functions are evaluated in
+//! that 2-D projection. Two triangles sharing an edge compute its edge function from the same
+//! operands with opposite signs, so no ray passes between them. (Möller–Trumbore on per-triangle
+//! edges, used before, let pixel centres on the diagonal of the Cornell box's walls through both
+//! triangles: 323 of 1M primary rays, found against Embree in `tools/embree-bench`.)
 
 use pathspace_math::glam::Vec4;
 use pathspace_math::{Ray, Vec3};
 
-/// A triangle stored as a corner and two edges, ready for intersection.
+/// A ray prepared for the watertight test: its dominant axis becomes z and a shear maps its
+/// direction to +z.
+#[derive(Clone, Copy, Debug)]
+pub struct ShearedRay {
+    o: Vec3,
+    /// Axis permutation: the dominant axis last, the other two in winding order.
+    k: [usize; 3],
+    /// Shear (d_kx / d_kz, d_ky / d_kz) and 1 / d_kz.
+    s: Vec3,
+}
+
+impl ShearedRay {
+    /// Prepare a ray with origin `o` and direction `d`.
+    #[inline(always)]
+    pub fn new(o: Vec3, d: Vec3) -> Self {
+        let a = d.abs();
+        let kz = if a.x > a.y {
+            if a.x > a.z { 0 } else { 2 }
+        } else if a.y > a.z {
+            1
+        } else {
+            2
+        };
+        let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        // A zero (or NaN) direction makes sz infinite or NaN, and every test below fails.
+        let sz = 1.0 / d[kz];
+        Self {
+            o,
+            k: [kx, ky, kz],
+            s: Vec3::new(d[kx] * sz, d[ky] * sz, sz),
+        }
+    }
+
+    /// From a [`Ray`].
+    #[inline(always)]
+    pub fn of(ray: &Ray) -> Self {
+        Self::new(ray.o, ray.d)
+    }
+}
+
+/// A triangle by its corners, ready for intersection.
 #[derive(Clone, Copy, Debug)]
 pub struct TriAccel {
-    pub v0: Vec3,
-    pub e1: Vec3,
-    pub e2: Vec3,
+    /// Corners (shared corners of neighbouring triangles are bit-identical, which the
+    /// watertight test needs: they are not rebuilt from edges).
+    pub p: [Vec3; 3],
     /// Index of the triangle in its mesh.
     pub prim: u32,
     /// Group (shape) the triangle belongs to, for the merged static level.
@@ -18,52 +66,52 @@ pub struct TriAccel {
 impl TriAccel {
     /// Corners → accelerated triangle.
     pub fn new(p: [Vec3; 3], prim: u32, group: u32) -> Self {
-        Self {
-            v0: p[0],
-            e1: p[1] - p[0],
-            e2: p[2] - p[0],
-            prim,
-            group,
-        }
+        Self { p, prim, group }
     }
 
-    /// Hit distance and barycentrics (b1, b2) when the ray meets the triangle in (0, t_max).
+    /// Hit distance and barycentrics (b1, b2) of corners 1 and 2 when the ray meets the
+    /// triangle in (0, t_max).
     #[inline(always)]
-    pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(f32, f32, f32)> {
-        let pvec = d.cross(self.e2);
-        let det = self.e1.dot(pvec);
-        if det == 0.0 || !det.is_finite() {
+    pub fn intersect(&self, r: &ShearedRay, t_max: f32) -> Option<(f32, f32, f32)> {
+        let [kx, ky, kz] = r.k;
+        let [a, b, c] = self.p.map(|p| p - r.o);
+        let project = |p: Vec3| (p[kx] - r.s.x * p[kz], p[ky] - r.s.y * p[kz]);
+        let ((ax, ay), (bx, by), (cx, cy)) = (project(a), project(b), project(c));
+        // Edge functions: twice the signed areas opposite corners 0, 1 and 2.
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let w = bx * ay - by * ax;
+        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
             return None;
         }
-        let inv_det = 1.0 / det;
-        let tvec = o - self.v0;
-        let u = tvec.dot(pvec) * inv_det;
-        if !(0.0..=1.0).contains(&u) {
+        let det = u + v + w;
+        if det == 0.0 {
             return None;
         }
-        let qvec = tvec.cross(self.e1);
-        let v = d.dot(qvec) * inv_det;
-        if v < 0.0 || u + v > 1.0 {
-            return None;
-        }
-        let t = self.e2.dot(qvec) * inv_det;
-        (t > 0.0 && t < t_max).then_some((t, u, v))
+        let t_scaled = r.s.z * (u * a[kz] + v * b[kz] + w * c[kz]);
+        let inv = 1.0 / det;
+        let t = t_scaled * inv;
+        (t > 0.0 && t < t_max).then_some((t, v * inv, w * inv))
     }
 
     /// Intersection against a ray.
     #[inline(always)]
     pub fn intersect_ray(&self, ray: &Ray) -> Option<(f32, f32, f32)> {
-        self.intersect(ray.o, ray.d, ray.t_max)
+        self.intersect(&ShearedRay::of(ray), ray.t_max)
+    }
+
+    /// Corners.
+    pub fn corners(&self) -> [Vec3; 3] {
+        self.p
     }
 }
 
 /// Up to four triangles in structure-of-arrays layout, intersected with one set of SIMD
-/// operations (Möller–Trumbore on four lanes; Wald et al. 2008).
+/// operations (the same watertight test on four lanes).
 #[derive(Clone, Copy, Debug)]
 pub struct TriPacket {
-    v0: [Vec4; 3],
-    e1: [Vec4; 3],
-    e2: [Vec4; 3],
+    /// Corner, then axis.
+    p: [[Vec4; 3]; 3],
     /// Index of lane 0's triangle in the triangle array.
     pub first: u32,
     /// Lanes in use.
@@ -74,17 +122,15 @@ impl TriPacket {
     /// Pack `tris` (1 to 4 of them), the first of which has index `first`.
     pub fn new(tris: &[TriAccel], first: u32) -> Self {
         let mut p = TriPacket {
-            v0: [Vec4::ZERO; 3],
-            e1: [Vec4::ZERO; 3],
-            e2: [Vec4::ZERO; 3],
+            p: [[Vec4::ZERO; 3]; 3],
             first,
             valid: 0,
         };
         for (lane, t) in tris.iter().take(4).enumerate() {
-            for axis in 0..3 {
-                p.v0[axis][lane] = t.v0[axis];
-                p.e1[axis][lane] = t.e1[axis];
-                p.e2[axis][lane] = t.e2[axis];
+            for corner in 0..3 {
+                for axis in 0..3 {
+                    p.p[corner][axis][lane] = t.p[corner][axis];
+                }
             }
             p.valid |= 1 << lane;
         }
@@ -93,37 +139,36 @@ impl TriPacket {
 
     /// Nearest hit in (0, t_max): (lane, t, b1, b2).
     #[inline(always)]
-    pub fn intersect(&self, o: Vec3, d: Vec3, t_max: f32) -> Option<(usize, f32, f32, f32)> {
-        let (dx, dy, dz) = (Vec4::splat(d.x), Vec4::splat(d.y), Vec4::splat(d.z));
-        let [e1x, e1y, e1z] = self.e1;
-        let [e2x, e2y, e2z] = self.e2;
-        let px = dy * e2z - dz * e2y;
-        let py = dz * e2x - dx * e2z;
-        let pz = dx * e2y - dy * e2x;
-        let det = e1x * px + e1y * py + e1z * pz;
+    pub fn intersect(&self, r: &ShearedRay, t_max: f32) -> Option<(usize, f32, f32, f32)> {
+        let [kx, ky, kz] = r.k;
+        let o = [kx, ky, kz].map(|k| Vec4::splat(r.o[k]));
+        let (sx, sy, sz) = (Vec4::splat(r.s.x), Vec4::splat(r.s.y), Vec4::splat(r.s.z));
+        // Each corner relative to the origin: projected (x, y) and the z it keeps.
+        let corner = |c: &[Vec4; 3]| {
+            let z = c[kz] - o[2];
+            (c[kx] - o[0] - sx * z, c[ky] - o[1] - sy * z, z)
+        };
+        let (ax, ay, az) = corner(&self.p[0]);
+        let (bx, by, bz) = corner(&self.p[1]);
+        let (cx, cy, cz) = corner(&self.p[2]);
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let w = bx * ay - by * ax;
+        let zero = Vec4::ZERO;
+        let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
+        let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+        let det = u + v + w;
         let inv = det.recip();
-        let tx = Vec4::splat(o.x) - self.v0[0];
-        let ty = Vec4::splat(o.y) - self.v0[1];
-        let tz = Vec4::splat(o.z) - self.v0[2];
-        let u = (tx * px + ty * py + tz * pz) * inv;
-        let qx = ty * e1z - tz * e1y;
-        let qy = tz * e1x - tx * e1z;
-        let qz = tx * e1y - ty * e1x;
-        let v = (dx * qx + dy * qy + dz * qz) * inv;
-        let t = (e2x * qx + e2y * qy + e2z * qz) * inv;
-        // Degenerate lanes have det = 0, so u, v are ±∞ or NaN and every test below fails.
-        let ok = u.cmpge(Vec4::ZERO)
-            & v.cmpge(Vec4::ZERO)
-            & (u + v).cmple(Vec4::ONE)
-            & t.cmpgt(Vec4::ZERO)
-            & t.cmplt(Vec4::splat(t_max));
+        let t = sz * (u * az + v * bz + w * cz) * inv;
+        // A zero determinant gives t = ±∞ or NaN, which the range test rejects.
+        let ok = !(negative & positive) & t.cmpgt(zero) & t.cmplt(Vec4::splat(t_max));
         let mut mask = ok.bitmask() & self.valid;
         let mut best: Option<(usize, f32, f32, f32)> = None;
         while mask != 0 {
             let lane = mask.trailing_zeros() as usize;
             mask &= mask - 1;
             if best.is_none_or(|b| t[lane] < b.1) {
-                best = Some((lane, t[lane], u[lane], v[lane]));
+                best = Some((lane, t[lane], v[lane] * inv[lane], w[lane] * inv[lane]));
             }
         }
         best

@@ -1,6 +1,6 @@
 //! Affine transforms with cached inverses, and Mitsuba's `to_world` building blocks.
 
-use glam::{Mat3, Mat4, Vec3};
+use glam::{Mat3, Mat4, Vec3, Vec4};
 
 /// An affine transform and its inverse.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -52,7 +52,39 @@ impl Transform {
     /// Rotation by `angle_deg` degrees about `axis`.
     pub fn rotate(axis: Vec3, angle_deg: f32) -> Option<Self> {
         let a = axis.try_normalize()?;
-        let m = Mat4::from_axis_angle(a, angle_deg.to_radians());
+        // Quarter turns get exact sines and cosines: cos(90°) rounded to -4.4e-8 left gaps
+        // between walls rotated into place (rays through the Cornell box's corners escaped).
+        let quarters = angle_deg / 90.0;
+        let (sin, cos) = if quarters == quarters.round() && quarters.abs() < 1e6 {
+            [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0)]
+                [(quarters as i64).rem_euclid(4) as usize]
+        } else {
+            angle_deg.to_radians().sin_cos()
+        };
+        // Rodrigues' formula: R = cos I + sin [a]x + (1 − cos) a aᵀ.
+        let omc = 1.0 - cos;
+        let (x, y, z) = (a.x, a.y, a.z);
+        let m = Mat4::from_cols(
+            Vec4::new(
+                x * x * omc + cos,
+                x * y * omc + z * sin,
+                x * z * omc - y * sin,
+                0.0,
+            ),
+            Vec4::new(
+                x * y * omc - z * sin,
+                y * y * omc + cos,
+                y * z * omc + x * sin,
+                0.0,
+            ),
+            Vec4::new(
+                x * z * omc + y * sin,
+                y * z * omc - x * sin,
+                z * z * omc + cos,
+                0.0,
+            ),
+            Vec4::W,
+        );
         Some(Self {
             m,
             inv: m.transpose(),
@@ -144,5 +176,18 @@ mod tests {
         let n = Vec3::new(0.0, 0.0, 1.0);
         let tangent = Vec3::new(1.0, 0.0, 0.0);
         assert!(c.normal(n).dot(c.vector(tangent)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn rotations_agree_with_glam_and_quarter_turns_are_exact() {
+        for (axis, angle) in [(Vec3::new(1.0, 2.0, -0.5), 37.0), (Vec3::Y, -123.0)] {
+            let ours = Transform::rotate(axis, angle).unwrap().m;
+            let glam = Mat4::from_axis_angle(axis.normalize(), angle.to_radians());
+            assert!(ours.abs_diff_eq(glam, 1e-6), "{ours} vs {glam}");
+        }
+        let r = Transform::rotate(Vec3::X, 90.0).unwrap();
+        assert_eq!(r.point(Vec3::new(1.0, 1.0, 0.0)), Vec3::new(1.0, 0.0, 1.0));
+        let r = Transform::rotate(Vec3::Y, -270.0).unwrap();
+        assert_eq!(r.vector(Vec3::Z), Vec3::X);
     }
 }

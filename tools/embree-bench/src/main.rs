@@ -2,7 +2,7 @@
 //!
 //! For each scene (Stanford bunny, Happy Buddha, the project's Cornell box, and Mitsuba's
 //! Cornell box when the shared references are present) it builds our BVH twice (8-wide where
-//! the CPU has AVX2+FMA, `Width::Best`, and 4-wide, `Width::Four`) and Embree's over the same
+//! the CPU has AVX2, `Width::Best`, and 4-wide, `Width::Four`) and Embree's over the same
 //! world-space triangles, generates three ray sets once with fixed seeds, checks ray by ray that
 //! Embree and our 4-wide tree agree with our 8-wide one, and prints build times and throughput
 //! (best of N) as markdown.
@@ -100,6 +100,9 @@ struct Case {
     scene: Scene,
     camera: CameraKind,
     skipped_analytic: usize,
+    /// A name per shape of `scene` for reports (the object's name, the OBJ file where the scene
+    /// file names one, and the material).
+    labels: Vec<String>,
 }
 
 fn mesh_file(file: &str) -> Option<PathBuf> {
@@ -125,6 +128,7 @@ fn obj_case(name: &str, file: &str) -> Result<Case, String> {
     });
     Ok(Case {
         name: name.into(),
+        labels: vec![file.into()],
         scene: s,
         camera: CameraKind::BoundingSphere,
         skipped_analytic: 0,
@@ -137,14 +141,75 @@ fn xml_case(name: &str, path: &Path) -> Result<Case, String> {
     }
     let mut scene = load_mitsuba(path, &[]).map_err(|e| e.to_string())?;
     let before = scene.shapes.len();
+    let files = shape_filenames(path);
+    let mut labels: Vec<String> = scene
+        .shapes
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let mut l = scene.objects[s.object.0 as usize].name.clone();
+            // The loader numbers shapes in document order; only trust the file's list when it
+            // has as many <shape> elements as the scene has shapes.
+            if files.len() == before
+                && let Some(f) = &files[i]
+            {
+                l = format!("{l} {f}");
+            }
+            if let Some(m) = scene.material_names.get(s.material.0 as usize) {
+                l = format!("{l} [{m}]");
+            }
+            if s.emission.is_some() {
+                l.push_str(" (emitter)");
+            }
+            l
+        })
+        .collect();
     // Analytic shapes (spheres, disks) are left out of BOTH backends.
+    let keep: Vec<bool> = scene
+        .shapes
+        .iter()
+        .map(|s| matches!(s.shape, Shape::Mesh(_)))
+        .collect();
+    let mut k = keep.iter();
+    labels.retain(|_| *k.next().unwrap());
     scene.shapes.retain(|s| matches!(s.shape, Shape::Mesh(_)));
     Ok(Case {
         name: name.into(),
+        labels,
         skipped_analytic: before - scene.shapes.len(),
         scene,
         camera: CameraKind::SceneCamera,
     })
+}
+
+/// The `filename` string of each `<shape>` element of a Mitsuba file, in document order (a
+/// plain text scan, for labels in the report only).
+fn shape_filenames(path: &Path) -> Vec<Option<String>> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Vec::new();
+    };
+    // Drop comments first.
+    let mut src = String::new();
+    let mut rest = text.as_str();
+    while let Some(a) = rest.find("<!--") {
+        src.push_str(&rest[..a]);
+        rest = rest[a..].find("-->").map_or("", |b| &rest[a + b + 3..]);
+    }
+    src.push_str(rest);
+    let starts: Vec<usize> = src.match_indices("<shape").map(|(i, _)| i).collect();
+    starts
+        .iter()
+        .enumerate()
+        .map(|(k, &a)| {
+            let end = starts.get(k + 1).copied().unwrap_or(src.len());
+            let body = &src[a..end];
+            let body = &body[..body.find("</shape>").unwrap_or(body.len())];
+            let i = body.find("name=\"filename\"")?;
+            let v = body[i..].find("value=\"")? + i + 7;
+            let e = body[v..].find('"')? + v;
+            Some(body[v..e].rsplit('/').next().unwrap_or("").to_string())
+        })
+        .collect()
 }
 
 fn meshes(scene: &Scene) -> Vec<&TriangleMesh> {
@@ -203,25 +268,29 @@ fn primary_rays(case: &Case, side: usize) -> Vec<Ray> {
 
 /// Something to aim shadow rays at.
 enum Light {
-    /// Emissive triangles (world space) with their cumulative areas.
-    Triangles(Vec<[Vec3; 3]>, Vec<f32>),
+    /// Emissive triangles (world space) with their cumulative areas and their (shape,
+    /// triangle) ids.
+    Triangles(Vec<[Vec3; 3]>, Vec<f32>, Vec<(u32, u32)>),
     /// A square in the xz plane: centre, side.
     Square(Vec3, f32),
 }
 
 impl Light {
     fn for_scene(scene: &Scene) -> Self {
-        let tris: Vec<[Vec3; 3]> = scene
+        let (tris, ids): (Vec<[Vec3; 3]>, Vec<(u32, u32)>) = scene
             .shapes
             .iter()
-            .filter(|s| s.emission.is_some())
-            .filter_map(|s| match &s.shape {
-                Shape::Mesh(m) => Some(m),
+            .enumerate()
+            .filter(|(_, s)| s.emission.is_some())
+            .filter_map(|(g, s)| match &s.shape {
+                Shape::Mesh(m) => Some((g, m)),
                 _ => None,
             })
-            .flat_map(|m| (0..m.triangle_count()).map(|i| m.triangle(i)))
-            .filter(|t| (t[1] - t[0]).cross(t[2] - t[0]).length() > 0.0)
-            .collect();
+            .flat_map(|(g, m)| {
+                (0..m.triangle_count()).map(move |i| (m.triangle(i), (g as u32, i as u32)))
+            })
+            .filter(|(t, _)| (t[1] - t[0]).cross(t[2] - t[0]).length() > 0.0)
+            .unzip();
         if tris.is_empty() {
             let (c, r) = scene.bounds().bounding_sphere();
             return Light::Square(c + r * Vec3::new(0.8, 2.0, 1.2), r);
@@ -234,37 +303,53 @@ impl Light {
                 acc
             })
             .collect();
-        Light::Triangles(tris, cdf)
+        Light::Triangles(tris, cdf, ids)
     }
 
     fn describe(&self) -> String {
         match self {
-            Light::Triangles(t, _) => format!("{} emissive triangles", t.len()),
+            Light::Triangles(t, ..) => format!("{} emissive triangles", t.len()),
             Light::Square(..) => "notional square (side r)".into(),
         }
     }
 
-    fn sample(&self, rng: &mut Pcg32) -> Vec3 {
+    /// A point on the light, with the (shape, triangle) it lies on where the light is geometry.
+    fn sample(&self, rng: &mut Pcg32) -> ShadowTarget {
         match self {
             Light::Square(c, side) => {
                 let u = rng.next_2d();
-                *c + Vec3::new((u.x - 0.5) * side, 0.0, (u.y - 0.5) * side)
+                ShadowTarget {
+                    p: *c + Vec3::new((u.x - 0.5) * side, 0.0, (u.y - 0.5) * side),
+                    tri: None,
+                }
             }
-            Light::Triangles(tris, cdf) => {
+            Light::Triangles(tris, cdf, ids) => {
                 let x = rng.next_f32() * cdf[cdf.len() - 1];
                 let i = cdf.partition_point(|&a| a <= x).min(tris.len() - 1);
                 let b = square_to_uniform_triangle(rng.next_2d());
                 let [p0, p1, p2] = tris[i];
-                p0 * (1.0 - b.x - b.y) + p1 * b.x + p2 * b.y
+                ShadowTarget {
+                    p: p0 * (1.0 - b.x - b.y) + p1 * b.x + p2 * b.y,
+                    tri: Some(ids[i]),
+                }
             }
         }
     }
+}
+
+/// The point a shadow ray was aimed at, and the light triangle (shape, triangle) it lies on.
+#[derive(Clone, Copy)]
+struct ShadowTarget {
+    p: Vec3,
+    tri: Option<(u32, u32)>,
 }
 
 struct RaySets {
     primary: Vec<Ray>,
     diffuse: Vec<Ray>,
     shadow: Vec<Ray>,
+    /// Parallel to `shadow`.
+    targets: Vec<ShadowTarget>,
 }
 
 /// Hit point (from barycentrics) and geometric normal facing the incoming ray.
@@ -288,6 +373,7 @@ fn ray_sets(case: &Case, accel: &Accel, side: usize) -> RaySets {
     let mut rng_s = Pcg32::new(SEED, 2);
     let mut diffuse = Vec::new();
     let mut shadow = Vec::new();
+    let mut targets = Vec::new();
     for r in &primary {
         let Some(h) = accel.intersect(r) else {
             continue;
@@ -302,14 +388,16 @@ fn ray_sets(case: &Case, accel: &Accel, side: usize) -> RaySets {
         )));
         diffuse.push(spawn_ray(p, ng, d));
         let target = light.sample(&mut rng_s);
-        if (target - p).dot(ng) > 0.0 {
-            shadow.push(spawn_ray_to(p, ng, target));
+        if (target.p - p).dot(ng) > 0.0 {
+            shadow.push(spawn_ray_to(p, ng, target.p));
+            targets.push(target);
         }
     }
     RaySets {
         primary,
         diffuse,
         shadow,
+        targets,
     }
 }
 
@@ -402,22 +490,169 @@ fn exact_hit(ray: &Ray, [p0, p1, p2]: [Vec3; 3]) -> (f64, [f64; 3]) {
     (dot(e2, qv) * inv, [1.0 - b1 - b2, b1, b2])
 }
 
+/// A triangle the ray's line meets inside (or on the edge of) the triangle, in f64.
+#[derive(Clone, Copy)]
+struct F64Hit {
+    t: f64,
+    geom: usize,
+    prim: usize,
+    /// Smallest barycentric (≥ 0; 0 = on an edge).
+    bmin: f64,
+}
+
+/// Every triangle of the scene that the ray's line meets at t > 0, in f64 (Möller–Trumbore on
+/// the f32 inputs, no epsilon: a hit needs all barycentrics ≥ 0), nearest first, ignoring
+/// `t_max`; a brute-force reference over the same world-space triangles both backends got.
+fn f64_hits(ray: &Ray, meshes: &[&TriangleMesh]) -> Vec<F64Hit> {
+    let mut v = Vec::new();
+    for (g, m) in meshes.iter().enumerate() {
+        for p in 0..m.triangle_count() {
+            let (t, b) = exact_hit(ray, m.triangle(p));
+            let bmin = b.iter().cloned().fold(f64::INFINITY, f64::min);
+            if t.is_finite() && t > 0.0 && bmin >= 0.0 {
+                v.push(F64Hit {
+                    t,
+                    geom: g,
+                    prim: p,
+                    bmin,
+                });
+            }
+        }
+    }
+    v.sort_by(|a, b| a.t.total_cmp(&b.t));
+    v
+}
+
+/// Unit normal of a triangle, in f64.
+fn f64_normal([p0, p1, p2]: [Vec3; 3]) -> [f64; 3] {
+    let v = |a: Vec3| [a.x as f64, a.y as f64, a.z as f64];
+    let (p0, p1, p2) = (v(p0), v(p1), v(p2));
+    let (e1, e2) = (
+        [p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]],
+        [p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]],
+    );
+    let n = [
+        e1[1] * e2[2] - e1[2] * e2[1],
+        e1[2] * e2[0] - e1[0] * e2[2],
+        e1[0] * e2[1] - e1[1] * e2[0],
+    ];
+    let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    [n[0] / l, n[1] / l, n[2] / l]
+}
+
+/// Distance between adjacent f32 values at `x`.
+fn f32_ulp(x: f32) -> f32 {
+    let x = x.abs();
+    f32::from_bits(x.to_bits() + 1) - x
+}
+
+/// What the report knows besides the rays, to explain disagreements.
+struct Context<'a> {
+    meshes: &'a [&'a TriangleMesh],
+    /// A name per mesh.
+    labels: &'a [String],
+    /// The shadow rays' targets, parallel to the rays (empty for other sets).
+    targets: &'a [ShadowTarget],
+    /// Closest-hit queries run on disagreeing occlusion rays (name, query): which triangle each
+    /// side finds before t_max.
+    probes: &'a [Probe<'a>],
+}
+
+/// A named closest-hit query.
+type Probe<'a> = (&'a str, &'a dyn Fn(&Ray) -> Answer);
+
+impl Context<'_> {
+    fn label(&self, g: usize) -> &str {
+        self.labels.get(g).map_or("?", |s| s.as_str())
+    }
+
+    fn is_target(&self, i: usize, g: usize, p: usize) -> bool {
+        self.targets
+            .get(i)
+            .and_then(|t| t.tri)
+            .is_some_and(|(tg, tp)| (tg as usize, tp as usize) == (g, p))
+    }
+
+    /// "t=…, geom g tri p (label), min barycentric …", with t relative to t_max.
+    fn describe(&self, i: usize, ray: &Ray, h: &F64Hit) -> String {
+        let tm = ray.t_max as f64;
+        format!(
+            "t={:.9e} (t_max{}{:.3e}·t_max), geom {} tri {} \"{}\"{}, min barycentric {:.1e}",
+            h.t,
+            if h.t < tm { "-" } else { "+" },
+            (h.t - tm).abs() / tm,
+            h.geom,
+            h.prim,
+            self.label(h.geom),
+            if self.is_target(i, h.geom, h.prim) {
+                " = the TARGET triangle"
+            } else {
+                ""
+            },
+            h.bmin
+        )
+    }
+}
+
+/// Tallies of the f64 check over all occlusion disagreements of one comparison.
+#[derive(Default)]
+struct OcclusionTally {
+    /// f64 says occluded / clear.
+    f64_occluded: usize,
+    f64_clear: usize,
+    /// Of the f64-occluded: which side said occluded (ours, theirs).
+    right: [usize; 2],
+    /// Of the f64-clear: which side said clear (ours, theirs).
+    right_clear: [usize; 2],
+    /// Nearest f64 occluder by mesh label (with "(target)" when it is the aimed-at triangle).
+    by_occluder: Vec<(String, usize)>,
+    /// Smallest and largest (t_max - t) / t_max of the nearest f64 occluder.
+    gap_occ: (f64, f64),
+    /// Of the f64-clear: the first triangle beyond t_max on the line, by label, and the
+    /// smallest and largest (t - t_max) / t_max.
+    by_beyond: Vec<(String, usize)>,
+    gap_beyond: (f64, f64),
+    /// Over rays aimed at a triangle: range of |cos| between the ray and that triangle's normal.
+    cos_target: (f64, f64),
+}
+
+fn bump(v: &mut Vec<(String, usize)>, key: String) {
+    match v.iter_mut().find(|(k, _)| *k == key) {
+        Some((_, n)) => *n += 1,
+        None => v.push((key, 1)),
+    }
+}
+
+fn widen(r: &mut (f64, f64), x: f64) {
+    *r = (r.0.min(x), r.1.max(x));
+}
+
 /// Count rays where `theirs` differs from `ours` (hit/miss, or t beyond the tolerance), and rays
 /// with the same t but another triangle; record the first `max_print` differences, naming the
-/// two sides `ours_name` and `theirs_name`.
+/// two sides `ours_name` and `theirs_name`. For occlusion rays each disagreement is checked
+/// against an f64 brute force over all triangles (printed for the recorded ones; a summary
+/// over all of them closes the record).
 #[allow(clippy::too_many_arguments)]
 fn compare(
     (ours_name, theirs_name): (&str, &str),
     ours: &[Answer],
     theirs: &[Answer],
     rays: &[Ray],
-    meshes: &[&TriangleMesh],
+    ctx: &Context,
     occlusion: bool,
     tol_abs: f32,
     record: &mut Option<&mut Vec<String>>,
     max_print: usize,
 ) -> (usize, usize) {
+    let meshes = ctx.meshes;
     let (mut bad, mut other) = (0, 0);
+    let mut tally = OcclusionTally {
+        gap_occ: (f64::INFINITY, f64::NEG_INFINITY),
+        gap_beyond: (f64::INFINITY, f64::NEG_INFINITY),
+        cos_target: (f64::INFINITY, f64::NEG_INFINITY),
+        ..Default::default()
+    };
+    let mut printed = 0;
     for (i, (a, b)) in ours.iter().zip(theirs).enumerate() {
         let ok = match (a, b) {
             (None, None) => true,
@@ -430,38 +665,201 @@ fn compare(
             }
             _ => false,
         };
-        if !ok {
-            bad += 1;
-            if let Some(rec) = record.as_deref_mut()
-                && rec.len() < max_print
-            {
-                let r = &rays[i];
-                let f = |x: &Answer| match x {
-                    None if occlusion => "clear".to_string(),
-                    Some(_) if occlusion => "occluded".to_string(),
-                    None => "miss".to_string(),
+        if ok {
+            continue;
+        }
+        bad += 1;
+        let r = &rays[i];
+        // The f64 reference for occlusion disagreements (all of them, for the tally).
+        let f64_lines = if occlusion && record.is_some() {
+            let hits = f64_hits(r, meshes);
+            let tm = r.t_max as f64;
+            let occ = hits.iter().find(|h| h.t < tm).copied();
+            let beyond = hits.iter().find(|h| h.t >= tm).copied();
+            let key = |h: &F64Hit| {
+                format!(
+                    "{}{}",
+                    ctx.label(h.geom),
+                    if ctx.is_target(i, h.geom, h.prim) {
+                        " (target triangle)"
+                    } else {
+                        ""
+                    }
+                )
+            };
+            match occ {
+                Some(h) => {
+                    tally.f64_occluded += 1;
+                    tally.right[if a.is_some() { 0 } else { 1 }] += 1;
+                    bump(&mut tally.by_occluder, key(&h));
+                    widen(&mut tally.gap_occ, (tm - h.t) / tm);
+                }
+                None => {
+                    tally.f64_clear += 1;
+                    tally.right_clear[if a.is_none() { 0 } else { 1 }] += 1;
+                    if let Some(h) = &beyond {
+                        bump(&mut tally.by_beyond, key(h));
+                        widen(&mut tally.gap_beyond, (h.t - tm) / tm);
+                    } else {
+                        bump(&mut tally.by_beyond, "nothing".into());
+                    }
+                }
+            }
+            if let Some((g, p)) = ctx.targets.get(i).and_then(|t| t.tri) {
+                let n = f64_normal(meshes[g as usize].triangle(p as usize));
+                let cos = n[0] * r.d.x as f64 + n[1] * r.d.y as f64 + n[2] * r.d.z as f64;
+                widen(&mut tally.cos_target, cos.abs());
+            }
+            let mut l = Vec::new();
+            match &occ {
+                Some(h) => {
+                    let n = hits.iter().filter(|h| h.t < tm).count();
+                    l.push(format!(
+                        "f64: OCCLUDED ({n} triangle(s) in (0, t_max)); nearest {}",
+                        ctx.describe(i, r, h)
+                    ));
+                }
+                None => l.push("f64: clear".into()),
+            }
+            if let Some(h) = &beyond {
+                l.push(format!("f64 first beyond t_max: {}", ctx.describe(i, r, h)));
+            }
+            // Where the ray was aimed: t_max against the distance to the target, and how far the
+            // ray's end lies from the target triangle's plane (against f32 spacing there).
+            if let Some(tg) = ctx.targets.get(i) {
+                let v = |a: Vec3| [a.x as f64, a.y as f64, a.z as f64];
+                let (o, d, p) = (v(r.o), v(r.d), v(tg.p));
+                let dist =
+                    ((p[0] - o[0]).powi(2) + (p[1] - o[1]).powi(2) + (p[2] - o[2]).powi(2)).sqrt();
+                let mut s = format!(
+                    "target ({:.5}, {:.5}, {:.5}): distance {dist:.9e}, t_max {:.9e} = distance·(1-{:.3e}), short by {:.3e}",
+                    tg.p.x,
+                    tg.p.y,
+                    tg.p.z,
+                    r.t_max,
+                    1.0 - tm / dist,
+                    dist - tm
+                );
+                if let Some((g, pr)) = tg.tri {
+                    let tri = meshes[g as usize].triangle(pr as usize);
+                    let n = f64_normal(tri);
+                    let e = [o[0] + d[0] * tm, o[1] + d[1] * tm, o[2] + d[2] * tm];
+                    let q = v(tri[0]);
+                    let gap =
+                        ((e[0] - q[0]) * n[0] + (e[1] - q[1]) * n[1] + (e[2] - q[2]) * n[2]).abs();
+                    let cos = (d[0] * n[0] + d[1] * n[1] + d[2] * n[2]).abs();
+                    let big = (e[0].abs()).max(e[1].abs()).max(e[2].abs()) as f32;
+                    s.push_str(&format!(
+                        "; aimed at geom {g} tri {pr} \"{}\"; |cos| to its normal {cos:.2e}, ray end {gap:.2e} from its plane (f32 spacing there {:.2e})",
+                        ctx.label(g as usize),
+                        f32_ulp(big)
+                    ));
+                }
+                if printed > 0 {
+                    // Short form after the first.
+                    s = format!(
+                        "target: t_max = distance·(1-{:.3e}), short by {:.3e}",
+                        1.0 - tm / dist,
+                        dist - tm
+                    );
+                }
+                l.push(s);
+            }
+            for (name, probe) in ctx.probes {
+                l.push(match probe(r) {
+                    None => format!("{name} closest hit within t_max: none"),
                     Some((t, g, p)) => {
-                        let tri = meshes[*g as usize].triangle(*p as usize);
-                        let (te, b) = exact_hit(r, tri);
-                        let bmin = b.iter().cloned().fold(f64::INFINITY, f64::min);
+                        let (te, bb) = exact_hit(r, meshes[g as usize].triangle(p as usize));
+                        let bmin = bb.iter().cloned().fold(f64::INFINITY, f64::min);
                         format!(
-                            "t={t:.6e} (geom {g}, tri {p}; f64: t={te:.6e}, min barycentric {bmin:.1e})"
+                            "{name} closest hit within t_max: t={t:.9e} (t_max-{:.3e}·t_max), geom {g} tri {p} \"{}\"{} (f64: t={te:.9e}, min barycentric {bmin:.1e})",
+                            (r.t_max - t) / r.t_max,
+                            ctx.label(g as usize),
+                            if ctx.is_target(i, g as usize, p as usize) {
+                                " = the TARGET triangle"
+                            } else {
+                                ""
+                            }
                         )
                     }
-                };
-                rec.push(format!(
-                    "ray {i}: {ours_name} {} vs {theirs_name} {}; o=({:.5}, {:.5}, {:.5}) d=({:.5}, {:.5}, {:.5}) t_max={:.4e}",
-                    f(a),
-                    f(b),
-                    r.o.x,
-                    r.o.y,
-                    r.o.z,
-                    r.d.x,
-                    r.d.y,
-                    r.d.z,
-                    r.t_max
-                ));
+                });
             }
+            l
+        } else {
+            Vec::new()
+        };
+        if let Some(rec) = record.as_deref_mut()
+            && printed < max_print
+        {
+            printed += 1;
+            let f = |x: &Answer| match x {
+                None if occlusion => "clear".to_string(),
+                Some(_) if occlusion => "occluded".to_string(),
+                None => "miss".to_string(),
+                Some((t, g, p)) => {
+                    let tri = meshes[*g as usize].triangle(*p as usize);
+                    let (te, b) = exact_hit(r, tri);
+                    let bmin = b.iter().cloned().fold(f64::INFINITY, f64::min);
+                    format!(
+                        "t={t:.6e} (geom {g}, tri {p}; f64: t={te:.6e}, min barycentric {bmin:.1e})"
+                    )
+                }
+            };
+            rec.push(format!(
+                "ray {i}: {ours_name} {} vs {theirs_name} {}; o=({:.5}, {:.5}, {:.5}) d=({:.5}, {:.5}, {:.5}) t_max={:.4e}",
+                f(a),
+                f(b),
+                r.o.x,
+                r.o.y,
+                r.o.z,
+                r.d.x,
+                r.d.y,
+                r.d.z,
+                r.t_max
+            ));
+            rec.extend(f64_lines.into_iter().map(|l| format!("    {l}")));
+        }
+    }
+    if let Some(rec) = record.as_deref_mut()
+        && occlusion
+        && bad > 0
+    {
+        let list = |v: &[(String, usize)]| {
+            v.iter()
+                .map(|(k, n)| format!("{n}× {k}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        rec.push(format!(
+            "f64 over all {bad} disagreements: {} occluded ({} as {ours_name} said, {} as {theirs_name} said), {} clear ({} as {theirs_name} said, {} as {ours_name} said)",
+            tally.f64_occluded,
+            tally.right[0],
+            tally.right[1],
+            tally.f64_clear,
+            tally.right_clear[1],
+            tally.right_clear[0],
+        ));
+        if tally.cos_target.0 <= tally.cos_target.1 {
+            rec.push(format!(
+                "  |cos| between ray and the aimed-at triangle's normal in [{:.2e}, {:.2e}]",
+                tally.cos_target.0, tally.cos_target.1
+            ));
+        }
+        if tally.f64_occluded > 0 {
+            rec.push(format!(
+                "  nearest f64 occluder: {}; (t_max - t)/t_max in [{:.3e}, {:.3e}]",
+                list(&tally.by_occluder),
+                tally.gap_occ.0,
+                tally.gap_occ.1
+            ));
+        }
+        if tally.f64_clear > 0 {
+            rec.push(format!(
+                "  f64-clear rays, first triangle beyond t_max: {}; (t - t_max)/t_max in [{:.3e}, {:.3e}]",
+                list(&tally.by_beyond),
+                tally.gap_beyond.0,
+                tally.gap_beyond.1
+            ));
         }
     }
     (bad, other)
@@ -573,13 +971,34 @@ fn run_case(case: &Case, opts: &Options, device: &Device, out: &mut Report) -> R
             }
         };
         let ours = answers(&accel);
+        let closest = |a: &'_ Accel, r: &Ray| -> Answer {
+            a.intersect(r)
+                .map(|h| (h.t, a.representation(&h).shape, h.prim))
+        };
+        let probe8 = |r: &Ray| closest(&accel, r);
+        let probe4 = |r: &Ray| closest(&accel4, r);
+        let probe_e = |r: &Ray| {
+            escene(Quality::Default)
+                .intersect(r)
+                .map(|h| (h.t, h.geom, h.prim))
+        };
+        let targets: &[ShadowTarget] = if occlusion { &sets.targets } else { &[] };
+        let ctx = |probes| Context {
+            meshes: &meshes,
+            labels: &case.labels,
+            targets,
+            probes,
+        };
+        let probes4: [Probe; 2] = [("ours 8-wide", &probe8), ("ours 4-wide", &probe4)];
+        let probes_e: [Probe; 2] = [("ours 8-wide", &probe8), ("Embree E-def", &probe_e)];
+        let (ctx4, ctx_e) = (ctx(&probes4[..]), ctx(&probes_e[..]));
         let mut details4 = Vec::new();
         let (disagree4, other_prim4) = compare(
             ("ours 8-wide", "ours 4-wide"),
             &ours,
             &answers(&accel4),
             rays,
-            &meshes,
+            &ctx4,
             occlusion,
             tol_abs,
             &mut Some(&mut details4),
@@ -622,7 +1041,7 @@ fn run_case(case: &Case, opts: &Options, device: &Device, out: &mut Report) -> R
                 &ours,
                 &theirs,
                 rays,
-                &meshes,
+                &ctx_e,
                 occlusion,
                 tol_abs,
                 &mut rec,
@@ -766,9 +1185,9 @@ fn main() {
          ({}) and **ours4** = `Accel::build_with(.., Width::Four)` (4-wide SSE tree), from \
          commit {}. Agreement is checked against ours8.\n",
         if avx2_fma() {
-            "8-wide AVX2 tree: this CPU has AVX2+FMA"
+            "8-wide AVX2 tree: this CPU has AVX2"
         } else {
-            "this CPU lacks AVX2 or FMA, so this is the 4-wide tree too"
+            "this CPU lacks AVX2, so this is the 4-wide tree too"
         },
         env!("ACCEL_SOURCE")
     );

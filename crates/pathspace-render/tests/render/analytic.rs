@@ -105,7 +105,9 @@ fn floor_scene(light: &str) -> RenderScene {
            <shape type="rectangle"><transform name="to_world"><scale value="1000"/></transform>
                <bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf></shape>
            {light}</scene>"#,
-        camera_xml("0,-3,6", "0,0,0", "0,0,1", 0.5)
+        // From (0, -3, 6) the centre pixel's ray grazed the edge of the disk light at
+        // z = 2, and whether it hit was decided by the rounding of cos 180°.
+        camera_xml("0,-4,6", "0,0,0", "0,0,1", 0.5)
     ))
 }
 
