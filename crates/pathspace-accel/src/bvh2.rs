@@ -195,6 +195,16 @@ impl Bvh2 {
         index
     }
 
+    /// How a wide tree collapsed from this one starts: its bounds and, for a tree that is a
+    /// single leaf, that leaf (first, count); `None` when there is nothing to trace.
+    pub(crate) fn wide_root(&self) -> Option<(Bounds3, Option<(u32, u32)>)> {
+        let root = self.nodes.first()?;
+        Some((
+            self.bounds(),
+            (root.count > 0).then_some((root.offset, root.count)),
+        ))
+    }
+
     /// The nodes that become the children of interior node `n` in a `width`-wide tree
     /// collapsed from this one (Wald et al. 2008): its children, with the interior one of
     /// largest surface area opened into its own two until there are `width` (or only leaves).

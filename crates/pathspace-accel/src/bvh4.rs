@@ -45,15 +45,12 @@ impl Bvh4 {
             root_leaf: None,
             bounds: None,
         };
-        let Some(root) = b.nodes.first() else {
-            return out;
-        };
-        out.bounds = Some(b.bounds());
-        if root.count > 0 {
-            out.root_leaf = Some((root.offset, root.count));
-            return out;
+        if let Some((bounds, root_leaf)) = b.wide_root() {
+            (out.bounds, out.root_leaf) = (Some(bounds), root_leaf);
+            if root_leaf.is_none() {
+                out.collapse(b, 0);
+            }
         }
-        out.collapse(b, 0);
         out
     }
 

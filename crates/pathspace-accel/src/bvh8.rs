@@ -34,10 +34,10 @@ pub struct Bvh8 {
 }
 
 /// Traversal stack capacity: a node pushes at most 8 entries and pops one, so the stack holds
-/// at most 7·depth + 1 entries; an 8-wide tree is at most a third as deep as the binary one
-/// (≤ 85 levels, see [`crate::bvh4`]), and each level opens ≥ 3 binary levels unless it is
-/// made of leaves only.
-const STACK: usize = 256;
+/// at most 7·depth + 1 entries, and collapsing never deepens the tree, whose binary depth the
+/// SAH build caps at 64 + log2(n) ≤ 85 (see [`crate::bvh4`]). The storage is left
+/// uninitialised, so the bound costs nothing.
+const STACK: usize = 7 * 85 + 1;
 
 /// Whether this CPU can run the 8-wide traversal.
 pub fn supported() -> bool {
@@ -62,15 +62,12 @@ impl Bvh8 {
             root_leaf: None,
             bounds: None,
         };
-        let Some(root) = b.nodes.first() else {
-            return Some(out);
-        };
-        out.bounds = Some(b.bounds());
-        if root.count > 0 {
-            out.root_leaf = Some((root.offset, root.count));
-            return Some(out);
+        if let Some((bounds, root_leaf)) = b.wide_root() {
+            (out.bounds, out.root_leaf) = (Some(bounds), root_leaf);
+            if root_leaf.is_none() {
+                out.collapse(b, 0);
+            }
         }
-        out.collapse(b, 0);
         Some(out)
     }
 
@@ -151,14 +148,16 @@ impl Bvh8 {
     #[target_feature(enable = "avx2")]
     fn traverse_avx2(&self, ray: &Ray, leaf: &mut impl LeafVisitor) {
         let mut t_max = ray.t_max;
-        // Slabs as t = (plane − o)·(1/d). A zero direction component becomes ±2⁻⁶⁴ first: its
-        // slab is then a huge interval around the origin's side, the limit of the exact one,
-        // and no 0·∞ NaN enters the min/max (Embree's rcp_safe). (The one-FMA form
+        // Slabs as t = (plane − o)·(1/d). A direction component below the smallest normal float
+        // becomes ± that first: its reciprocal stays finite (8.5e37), so the slab is a huge (or
+        // infinite) interval around the origin's side, the limit of the exact one, and no 0·∞
+        // NaN enters the min/max (Embree's rcp_safe, whose 1e-18 bound made slabs ~1e18 long:
+        // too short for hits that far away). (The one-FMA form
         // plane·(1/d) − o·(1/d) cancels catastrophically for grazing rays far from the origin:
         // it disagreed with the 4-wide tree on 0.4% of the shadow rays along the ceiling of
         // Mitsuba's Cornell box.)
         let safe = |d: f32| {
-            let tiny = 5.421e-20f32; // 2⁻⁶⁴
+            let tiny = f32::MIN_POSITIVE;
             let d = if d.abs() < tiny { tiny.copysign(d) } else { d };
             1.0 / d
         };
@@ -168,7 +167,8 @@ impl Bvh8 {
         let o8 = o.map(|v| _mm256_set1_ps(v));
         // Rays with a negative direction component meet the max plane first: choosing near
         // and far planes per axis up front saves a min and a max per axis and node.
-        let neg = [ray.d.x < 0.0, ray.d.y < 0.0, ray.d.z < 0.0];
+        // The sign is the reciprocal's: a direction component of −0 has a negative one.
+        let neg = inv.map(|v| v < 0.0);
         // Stack entries: (child, count, entry distance); count 0 = interior node.
         let mut stack: ArrayVec<(u32, u32, f32), STACK> = ArrayVec::new();
         stack.push((0, 0, 0.0));

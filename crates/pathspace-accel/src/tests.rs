@@ -97,7 +97,8 @@ fn bvh_agrees_with_brute_force() {
             let zero = rng.next_u32() % 7;
             for a in 0..3 {
                 if zero & (1 << a) != 0 {
-                    d[a] = 0.0;
+                    // Both zeros: −0 (as in -Vec3::X) has a negative reciprocal.
+                    d[a] = if rng.next_u32() & 1 == 0 { 0.0 } else { -0.0 };
                 }
             }
             if d.length() < 1e-3 {
@@ -262,4 +263,33 @@ fn rays_into_the_corners_of_the_cornell_box_stay_inside() {
     }
     assert!(tried > 30_000);
     assert_eq!(escaped, 0, "rays left the closed room through its edges");
+}
+
+#[test]
+fn a_deep_unbalanced_tree_reaching_far_is_traced_exactly() {
+    // Squares at exponentially growing distances (up to 5e23): the SAH peels one off per
+    // split, so the binary tree reaches its depth cap and the wide trees keep most of that
+    // depth (the traversal stack must hold it). The rays run along −x, whose −0 components
+    // and hits far beyond 1e19 the slab tests must get right.
+    let mut m = TriangleMesh::default();
+    for k in 0..300u32 {
+        let x = 1.2f32.powi(k as i32);
+        let base = m.positions.len() as u32;
+        for (y, z) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            m.positions.push(Vec3::new(x, y, z));
+        }
+        m.indices.push([base, base + 1, base + 2]);
+        m.indices.push([base + 2, base + 3, base]);
+    }
+    let scene = scene_of(vec![Shape::Mesh(Arc::new(m))]);
+    for width in [Width::Best, Width::Four] {
+        let accel = Accel::build_with(&scene, width);
+        let mut rng = Pcg32::new(2, 2);
+        for _ in 0..200 {
+            // From far out, back towards the origin: every square is in the way, nearest last.
+            let o = Vec3::new(1e24, rng.next_f32() - 0.5, rng.next_f32() - 0.5);
+            let ray = Ray::new(o, -Vec3::X);
+            check_against_brute(&scene, &accel, &ray);
+        }
+    }
 }
