@@ -218,10 +218,7 @@ pub enum Width {
 /// Build a BVH of the given width over triangles; returns it with the triangles in leaf order,
 /// so that a packet's lanes are consecutive entries of the triangle array.
 pub fn build_triangle_bvh_with(tris: Vec<TriAccel>, width: Width) -> (TriangleBvh, Vec<TriAccel>) {
-    let bounds: Vec<Bounds3> = tris
-        .iter()
-        .map(|t| Bounds3::from_points(t.corners()))
-        .collect();
+    let bounds: Vec<Bounds3> = tris.iter().map(|t| Bounds3::from_points(t.p)).collect();
     let binary = Bvh2::build(&bounds, MAX_LEAF_TRIANGLES);
     let wide = |b: &Bvh2| -> Wide {
         #[cfg(target_arch = "x86_64")]

@@ -93,17 +93,6 @@ impl TriAccel {
         let t = t_scaled * inv;
         (t > 0.0 && t < t_max).then_some((t, v * inv, w * inv))
     }
-
-    /// Intersection against a ray.
-    #[inline(always)]
-    pub fn intersect_ray(&self, ray: &Ray) -> Option<(f32, f32, f32)> {
-        self.intersect(&ShearedRay::of(ray), ray.t_max)
-    }
-
-    /// Corners.
-    pub fn corners(&self) -> [Vec3; 3] {
-        self.p
-    }
 }
 
 /// Up to four triangles in structure-of-arrays layout, intersected with one set of SIMD
