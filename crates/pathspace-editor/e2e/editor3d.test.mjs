@@ -221,6 +221,9 @@ test('3D view: the shadow proxy gizmo moves the Cornell box shadow', async () =>
       const tr = window.pathspace.state.document.edits[0].transform.translate;
       return tr[0] < -0.3 && Math.abs(tr[1]) < 1e-3 && Math.abs(tr[2]) < 1e-3;
     }, null, { timeout: 30000 });
+    // The drag's last operation may still be on its way: the document can hold an earlier
+    // value of the drag than the ghost until the preview has settled.
+    await settled(page);
     const tr = await page.evaluate(() => window.pathspace.state.document.edits[0].transform.translate);
     const ghost = await page.evaluate(() => window.pathspace.view3d.ghosts[0].matrix);
     assert.ok(Math.abs(ghost[12] - tr[0]) < 1e-3 && Math.abs(ghost[13]) < 1e-3, `the ghost is at the proxy: ${ghost} vs ${tr}`);
