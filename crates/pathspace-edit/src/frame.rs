@@ -104,6 +104,8 @@ pub struct FrameEdits {
     pub edits: Vec<(String, FrameEdit)>,
     /// Their filters' patterns, parallel to `edits`.
     pub patterns: Vec<Pattern>,
+    /// Bit i: edit i is a retarget of the light side (`[0]`) or of the eye side (`[1]`).
+    retarget_masks: [u64; 2],
 }
 
 /// The affine map of tracks at `t` about `anchor`: x ↦ anchor + translate + R S (x − anchor).
@@ -221,13 +223,26 @@ impl FrameEdits {
             location: Location::Path("edits".into()),
             message: format!("the filters do not compile together: {e}"),
         })?;
+        let mut retarget_masks = [0u64; 2];
+        for (i, (_, e)) in edits.iter().enumerate() {
+            if let FrameEdit::Retarget { side, .. } = e {
+                retarget_masks[(*side == Side::Eye) as usize] |= 1 << i;
+            }
+        }
         Ok(Self {
             time,
             regions,
             filters,
             edits,
             patterns,
+            retarget_masks,
         })
+    }
+
+    /// Bit i set: edit i is a retarget of `side` (the filters hold at most 64 edits).
+    #[inline]
+    pub fn retargets_on(&self, side: Side) -> u64 {
+        self.retarget_masks[(side == Side::Eye) as usize]
     }
 
     /// Region test for the filters: whether `p` lies in region `id`.

@@ -30,6 +30,32 @@ fn has(b: &Bits, i: u32) -> bool {
     b[i as usize / 64] & (1 << (i % 64)) != 0
 }
 
+/// Per state, the union of `once` over the states reachable from it (itself included): a
+/// worklist over the reversed transitions, each state revisited only when its set grows (at
+/// most 64 times).
+fn ever(next: &[u32], n_classes: usize, once: &[u64]) -> Vec<u64> {
+    let n = once.len();
+    let mut preds: Vec<Vec<u32>> = vec![vec![]; n];
+    for (i, &t) in next.iter().enumerate() {
+        let s = (i / n_classes) as u32;
+        if preds[t as usize].last() != Some(&s) {
+            preds[t as usize].push(s);
+        }
+    }
+    let mut ever = once.to_vec();
+    let mut work: Vec<u32> = (0..n as u32).collect();
+    while let Some(t) = work.pop() {
+        for &p in &preds[t as usize] {
+            let m = ever[p as usize] | ever[t as usize];
+            if m != ever[p as usize] {
+                ever[p as usize] = m;
+                work.push(p);
+            }
+        }
+    }
+    ever
+}
+
 /// A deterministic automaton for one reading direction of a pattern set.
 #[derive(Clone, Debug)]
 pub struct Dfa {
@@ -39,10 +65,16 @@ pub struct Dfa {
     objects: Vec<u32>,
     /// Object id → slot (0 = not referenced), dense while the referenced ids are small.
     slot_of: Vec<u16>,
+    /// Whether `slot_of` covers every referenced id.
+    dense: bool,
     regions: Vec<u32>,
     alive: Vec<u64>,
     accept: Vec<u64>,
     completed: Vec<u64>,
+    /// Per state: the patterns some next token completes.
+    may_complete: Vec<u64>,
+    /// Per state: the patterns some later token completes.
+    may_ever_complete: Vec<u64>,
     start: u32,
 }
 
@@ -190,6 +222,14 @@ impl Dfa {
         });
         let accept = mask_of(&|s, f| has(s, nfa.accepts[f]));
         let completed = mask_of(&|s, f| nfa.markers[f].iter().any(|&m| has(s, m)));
+        let may_complete = (0..sets.len())
+            .map(|s| {
+                next[s * n_classes..(s + 1) * n_classes]
+                    .iter()
+                    .fold(0u64, |m, &t| m | completed[t as usize])
+            })
+            .collect::<Vec<u64>>();
+        let may_ever_complete = ever(&next, n_classes, &may_complete);
         let mut slot_of = vec![];
         if let Some(&max) = objects.last().filter(|&&m| m < DENSE_OBJECTS) {
             slot_of = vec![0u16; max as usize + 1];
@@ -197,16 +237,20 @@ impl Dfa {
                 slot_of[o as usize] = (i + 1) as u16;
             }
         }
+        let dense = slot_of.len() == objects.last().map_or(0, |&m| m as usize + 1);
         Ok(Self {
             next,
             n_classes,
             class_table,
             objects,
             slot_of,
+            dense,
             regions,
             alive,
             accept,
             completed,
+            may_complete,
+            may_ever_complete,
             start,
         })
     }
@@ -235,18 +279,30 @@ impl Dfa {
     /// Consume one token; `in_region(id)` says whether the vertex lies in region `id`.
     #[inline]
     pub fn step(&self, state: u32, t: Token, in_region: &mut impl FnMut(u32) -> bool) -> u32 {
-        let o = t.object() as usize;
-        let slot = if self.slot_of.len() == self.objects.last().map_or(0, |&m| m as usize + 1) {
-            self.slot_of.get(o).copied().unwrap_or(0) as usize
+        self.step_bits(state, t, self.region_bits(in_region))
+    }
+
+    /// The regions that contain a vertex, one bit each in [`Dfa::regions`] order
+    /// (`in_region(id)` answers for region `id`): computed once, a vertex's bits serve every
+    /// token stepped there.
+    #[inline]
+    pub fn region_bits(&self, in_region: &mut impl FnMut(u32) -> bool) -> u32 {
+        self.regions
+            .iter()
+            .enumerate()
+            .fold(0, |b, (r, &id)| if in_region(id) { b | 1 << r } else { b })
+    }
+
+    /// Consume one token at a vertex whose regions are `bits` (from [`Dfa::region_bits`]).
+    #[inline]
+    pub fn step_bits(&self, state: u32, t: Token, bits: u32) -> u32 {
+        let slot = if self.dense {
+            self.slot_of.get(t.object() as usize).copied().unwrap_or(0) as usize
         } else {
             self.objects.binary_search(&t.object()).map_or(0, |i| i + 1)
         };
-        let mut idx = (t.kind_event() * (self.objects.len() + 1) + slot) << self.regions.len();
-        for (r, &id) in self.regions.iter().enumerate() {
-            if in_region(id) {
-                idx |= 1 << r;
-            }
-        }
+        let idx = ((t.kind_event() * (self.objects.len() + 1) + slot) << self.regions.len())
+            | bits as usize;
         let c = self.class_table[idx] as usize;
         self.next[state as usize * self.n_classes + c]
     }
@@ -267,5 +323,18 @@ impl Dfa {
     #[inline]
     pub fn completed(&self, state: u32) -> u64 {
         self.completed[state as usize]
+    }
+
+    /// Patterns that some tokens read from here on would complete ([`Dfa::completed`] after
+    /// one or more steps).
+    #[inline]
+    pub fn may_ever_complete(&self, state: u32) -> u64 {
+        self.may_ever_complete[state as usize]
+    }
+
+    /// Patterns that some token read next would complete ([`Dfa::completed`] after one step).
+    #[inline]
+    pub fn may_complete(&self, state: u32) -> u64 {
+        self.may_complete[state as usize]
     }
 }

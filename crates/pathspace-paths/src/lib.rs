@@ -24,5 +24,5 @@ pub mod print;
 
 pub use describe::describe;
 pub use lpe::parse_lpe;
-pub use matcher::{Direction, FilterSet, MatchState, Status};
+pub use matcher::{Direction, FilterSet, MatchState, RegionBits, Status};
 pub use print::print;

@@ -24,6 +24,11 @@ pub enum Status {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct MatchState(u32);
 
+/// The named regions that contain one vertex, as one direction's automaton numbers them:
+/// found once per vertex, they serve every token stepped there.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RegionBits(u32);
+
 /// Several patterns compiled to step together, in both directions.
 #[derive(Clone, Debug)]
 pub struct FilterSet {
@@ -102,6 +107,30 @@ impl FilterSet {
         self.step_with(dir, s, t, |r| region_test(r, position))
     }
 
+    /// The regions that contain a vertex at `position` for direction `dir`'s automaton.
+    #[inline]
+    pub fn regions_at(
+        &self,
+        dir: Direction,
+        position: [f32; 3],
+        region_test: &impl Fn(u32, [f32; 3]) -> bool,
+    ) -> RegionBits {
+        RegionBits(self.dfa(dir).region_bits(&mut |r| region_test(r, position)))
+    }
+
+    /// Consume a vertex that lies in the regions `regions` (from [`FilterSet::regions_at`] with
+    /// the same direction).
+    #[inline]
+    pub fn step_in(
+        &self,
+        dir: Direction,
+        s: MatchState,
+        t: Token,
+        regions: RegionBits,
+    ) -> MatchState {
+        MatchState(self.dfa(dir).step_bits(s.0, t, regions.0))
+    }
+
     /// Status of pattern `i`.
     #[inline]
     pub fn status(&self, dir: Direction, s: MatchState, i: usize) -> Status {
@@ -131,6 +160,20 @@ impl FilterSet {
     #[inline]
     pub fn completed(&self, dir: Direction, s: MatchState) -> u64 {
         self.dfa(dir).completed(s.0)
+    }
+
+    /// Bit `i` set: some vertex read next would complete pattern `i`'s last vertex (a cheap
+    /// test before building the vertex's tokens).
+    #[inline]
+    pub fn may_complete(&self, dir: Direction, s: MatchState) -> u64 {
+        self.dfa(dir).may_complete(s.0)
+    }
+
+    /// Bit `i` set: some vertices read from here on would complete pattern `i`'s last vertex
+    /// (clear for every pattern: the state no longer matters to edits that move vertices).
+    #[inline]
+    pub fn may_ever_complete(&self, dir: Direction, s: MatchState) -> u64 {
+        self.dfa(dir).may_ever_complete(s.0)
     }
 
     /// Whether the whole path (light first) matches pattern `i`.

@@ -260,6 +260,14 @@ proptest! {
                 if set.status(Direction::FromLight, *s, 0) == Status::CannotMatch {
                     prop_assert!(!expected, "dead after {} tokens but the path matches", k);
                 }
+                // The retargets skip vertices by this bound: it must never miss a completion.
+                if let Some(next) = fwd.get(k + 1) {
+                    let (may, done) = (set.may_complete(Direction::FromLight, *s), set.completed(Direction::FromLight, *next));
+                    prop_assert_eq!(done & !may, 0, "completion after {} tokens of {:?} not foreseen", k + 1, path);
+                }
+            }
+            for w in bwd.windows(2) {
+                prop_assert_eq!(set.completed(Direction::FromEye, w[1]) & !set.may_complete(Direction::FromEye, w[0]), 0);
             }
         }
     }
@@ -429,8 +437,11 @@ fn last_user_vertex_is_reported_from_both_ends() {
         Token::new(Kind::E, Event::None, pathspace_paths::NO_OBJECT),
     ];
     let mut s = set.start(Direction::FromLight);
-    let mut completed_at = vec![];
+    let (mut completed_at, mut foreseen_at) = (vec![], vec![]);
     for (i, &t) in path.iter().enumerate() {
+        if set.may_complete(Direction::FromLight, s) & 1 == 1 {
+            foreseen_at.push(i);
+        }
         s = set.step(Direction::FromLight, s, t);
         if set.completed(Direction::FromLight, s) & 1 == 1 {
             completed_at.push(i);
@@ -443,6 +454,8 @@ fn last_user_vertex_is_reported_from_both_ends() {
         assert_eq!(set.status(Direction::FromLight, s, 0), expected);
     }
     assert_eq!(completed_at, vec![3]);
+    // Only the state before the receiver can complete the filter with its next vertex.
+    assert_eq!(foreseen_at, vec![3]);
     // An eye-side reflection filter: the vertex seen in the mirror completes it from the eye.
     let p = parse("X@P S^R_mirror E", &n).unwrap();
     let set = FilterSet::compile(&[p]).unwrap();

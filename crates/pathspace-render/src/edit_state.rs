@@ -11,7 +11,7 @@ use crate::scene::{RenderScene, skip_or};
 use pathspace_accel::GroupId;
 use pathspace_edit::{FrameEdits, Side};
 use pathspace_math::{Pcg32, Ray, Vec3};
-use pathspace_paths::{Direction, MatchState, Token};
+use pathspace_paths::{Direction, MatchState, RegionBits, Token};
 
 /// The edit state of one sub-path (small and `Copy`).
 #[derive(Clone, Copy)]
@@ -24,6 +24,9 @@ pub struct EditState<'a> {
     retargets: Option<Retargets<'a>>,
     /// The representation choices so far.
     pub choices: Choices,
+    /// The filters' regions at the last vertex retargeting looked at (its position), which
+    /// the step from that vertex reuses.
+    at: Option<(Vec3, RegionBits)>,
 }
 
 impl<'a> EditState<'a> {
@@ -46,14 +49,26 @@ impl<'a> EditState<'a> {
             return None;
         }
         let f = &frame.filters;
-        Some(Self {
+        let e = Self {
             table: &scene.proxies,
             frame,
             dir,
             state: f.step(dir, f.start(dir), first),
             retargets,
             choices: Choices::new(),
-        })
+            at: None,
+        };
+        (!e.inert()).then_some(e)
+    }
+
+    /// True when nothing reads this state any more: no proxies, and no retarget of this side
+    /// can move a later vertex (the rest of the path is built as without edits).
+    #[inline]
+    pub fn inert(&self) -> bool {
+        self.table.is_empty()
+            && self
+                .retargets
+                .is_none_or(|r| !r.may_apply_later(self.state))
     }
 
     /// True when the scene has proxies (the path picks representations).
@@ -71,27 +86,40 @@ impl<'a> EditState<'a> {
     #[inline]
     fn advance(&self, s: MatchState, t: Token, p: Option<Vec3>) -> MatchState {
         let f = self.frame;
+        // The dead state stays dead whatever comes next.
+        if f.filters.alive(self.dir, s) == 0 {
+            return s;
+        }
         match p {
-            Some(p) => f
-                .filters
-                .step_at(self.dir, s, t, p.to_array(), &|r, q| f.in_region(r, q)),
+            Some(p) => {
+                let rb = match self.at {
+                    Some((q, rb)) if q == p => rb,
+                    _ => f
+                        .filters
+                        .regions_at(self.dir, p.to_array(), &|r, q| f.in_region(r, q)),
+                };
+                f.filters.step_in(self.dir, s, t, rb)
+            }
             None => f.filters.step(self.dir, s, t),
         }
     }
 
-    /// Apply this side's retargets to vertex `si` (BSDF `bsdf`), reached from `from`.
+    /// Apply this side's retargets to vertex `si` (BSDF `bsdf`), reached from `from`; a moved
+    /// vertex replaces both.
     #[inline]
     pub fn retarget(
-        &self,
+        &mut self,
         scene: &RenderScene,
-        si: &SurfaceInteraction,
-        bsdf: &Bsdf,
+        si: &mut SurfaceInteraction,
+        bsdf: &mut Bsdf,
         from: (Vec3, Vec3),
     ) -> Retargeted {
-        match &self.retargets {
-            Some(r) => r.apply(scene, self.state, si, bsdf, from, &|h| scene.bsdf(h)),
-            None => Retargeted::Untouched,
-        }
+        let Some(r) = &self.retargets else {
+            return Retargeted::Untouched;
+        };
+        let (result, rb) = r.apply(scene, self.state, si, bsdf, from, &|h| scene.bsdf(h));
+        self.at = rb.map(|rb| (si.p, rb));
+        result
     }
 
     /// Closest surface along a ray of this path, picking representations as it meets groups

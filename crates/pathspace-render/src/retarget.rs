@@ -17,7 +17,7 @@ use crate::scene::RenderScene;
 use pathspace_edit::{FrameEdit, FrameEdits, RetargetMode, Side};
 use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Mat4, Ray, Vec3};
-use pathspace_paths::{Direction, MatchState, Token};
+use pathspace_paths::{Direction, MatchState, RegionBits, Token};
 use pathspace_scene::ObjectId;
 
 /// A vertex as a retarget filter sees it before it scatters: its object and the lobes it could
@@ -48,11 +48,14 @@ pub type Bend = Option<(Vec3, u32)>;
 pub enum Retargeted {
     /// No edit applies there.
     Untouched,
-    /// Some edit applied: the first hit of the re-traced segment, or `None` where every map
-    /// that applied was the identity (the vertex stays, but the path still counts as
-    /// retargeted, so that the estimators that exclude and the ones that add retargeted paths
-    /// agree on the set, whatever the transform).
-    Touched(Option<SurfaceInteraction>),
+    /// Some edit applied; `moved`: the vertex is now the first hit of the re-traced segment.
+    /// Where every map that applied was the identity the vertex stays, but the path still
+    /// counts as retargeted, so that the estimators that exclude and the ones that add
+    /// retargeted paths agree on the set, whatever the transform.
+    Touched {
+        /// Whether the vertex moved.
+        moved: bool,
+    },
     /// The re-traced segment left the scene.
     Lost,
 }
@@ -70,12 +73,7 @@ pub struct Retargets<'a> {
 impl<'a> Retargets<'a> {
     /// The retargets of `edits` on `side`; `None` when there are none.
     pub fn new(edits: &'a FrameEdits, side: Side) -> Option<Self> {
-        let mask = edits
-            .edits
-            .iter()
-            .enumerate()
-            .filter(|(_, (_, e))| matches!(e, FrameEdit::Retarget { side: s, .. } if *s == side))
-            .fold(0u64, |m, (i, _)| m | 1 << i);
+        let mask = edits.retargets_on(side);
         let dir = match side {
             Side::Light => Direction::FromLight,
             Side::Eye => Direction::FromEye,
@@ -90,27 +88,49 @@ impl<'a> Retargets<'a> {
         f.step(self.dir, f.start(self.dir), first)
     }
 
+    /// Whether some edit could still move a later vertex of a sub-path in state `s`.
+    #[inline]
+    pub fn may_apply_later(&self, s: MatchState) -> bool {
+        self.edits.filters.may_ever_complete(self.dir, s) & self.mask != 0
+    }
+
+    /// The filters' regions that contain `p`.
+    #[inline]
+    pub fn regions(&self, p: Vec3) -> RegionBits {
+        let f = self.edits;
+        f.filters
+            .regions_at(self.dir, p.to_array(), &|r, q| f.in_region(r, q))
+    }
+
+    /// Consume a vertex with token `t` in the regions `rb`.
+    #[inline]
+    pub fn step_in(&self, s: MatchState, t: Token, rb: RegionBits) -> MatchState {
+        self.edits.filters.step_in(self.dir, s, t, rb)
+    }
+
     /// Consume a vertex with token `t` at `p`.
     #[inline]
     pub fn step(&self, s: MatchState, t: Token, p: Vec3) -> MatchState {
-        let f = self.edits;
-        f.filters
-            .step_at(self.dir, s, t, p.to_array(), &|r, q| f.in_region(r, q))
+        self.step_in(s, t, self.regions(p))
     }
 
     /// The first retarget edit from index `from` on (stack order) that applies at a vertex with
-    /// probe token `probe` at `p` after state `s`: its index, map and bend.
+    /// probe token `probe` at `p` (in the filters' regions `rb`) after state `s`: its index, map
+    /// and bend.
     fn applicable(
         &self,
         s: MatchState,
         probe: Probe,
-        p: Vec3,
+        (p, rb): (Vec3, RegionBits),
         from: usize,
     ) -> Option<(usize, &'a Mat4, Bend)> {
         let f = &self.edits.filters;
+        if f.may_complete(self.dir, s) & self.mask & (u64::MAX << from.min(63)) == 0 {
+            return None;
+        }
         let done = probe.lobes.iter().fold(0u64, |m, &lobe| {
             let t = lobe_token(lobe, probe.object);
-            m | f.completed(self.dir, self.step(s, t, p))
+            m | f.completed(self.dir, self.step_in(s, t, rb))
         });
         let mut m = done & self.mask & (u64::MAX << from.min(63));
         while m != 0 {
@@ -142,7 +162,7 @@ impl<'a> Retargets<'a> {
     /// Whether some edit would move a vertex (`probe` at `p`, after state `s`).
     #[inline]
     pub fn touches(&self, s: MatchState, probe: Probe, p: Vec3) -> bool {
-        self.applicable(s, probe, p, 0).is_some()
+        self.applicable(s, probe, (p, self.regions(p)), 0).is_some()
     }
 
     /// Whether some edit would move a vertex of the sub-path that starts with `first` and goes
@@ -155,54 +175,62 @@ impl<'a> Retargets<'a> {
     ) -> bool {
         let mut s = self.start(first);
         for (probe, token, p) in vertices {
-            if self.touches(s, probe, p) {
+            let rb = self.regions(p);
+            if self.applicable(s, probe, (p, rb), 0).is_some() {
                 return true;
             }
-            s = self.step(s, token, p);
+            s = self.step_in(s, token, rb);
         }
         false
     }
 
-    /// Apply the edits to vertex `si`, reached from `prev` (position, normal; a zero normal for
-    /// points in free space such as point lights and the pinhole): each applicable edit, in stack
-    /// order, maps the current vertex x to y = T(x), re-aims the segment from `prev` at y and
-    /// lands at the first hit, where the later edits are tested in turn. `bsdf` is the hit's
-    /// BSDF; `bsdf_at` gives a re-traced hit's.
+    /// Apply the edits to vertex `si` with BSDF `bsdf`, reached from `prev` (position, normal;
+    /// a zero normal for points in free space such as point lights and the pinhole): each
+    /// applicable edit, in stack order, maps the current vertex x to y = T(x), re-aims the
+    /// segment from `prev` at y and lands at the first hit, where the later edits are tested in
+    /// turn. A moved vertex replaces `si` and `bsdf` (`bsdf_at` gives a re-traced hit's). Also
+    /// returns the filters' regions at the vertex the path goes on from where they were
+    /// needed, for its next step.
     pub fn apply(
         &self,
         scene: &RenderScene,
         s: MatchState,
-        si: &SurfaceInteraction,
-        bsdf: &Bsdf,
+        si: &mut SurfaceInteraction,
+        bsdf: &mut Bsdf,
         prev: (Vec3, Vec3),
         bsdf_at: &dyn Fn(&SurfaceInteraction) -> Bsdf,
-    ) -> Retargeted {
-        let mut current: Option<SurfaceInteraction> = None;
-        let (mut from, mut probe, mut touched) = (0, Probe::new(si.object, bsdf), false);
+    ) -> (Retargeted, Option<RegionBits>) {
+        // No vertex here can complete a filter: nothing to test (the common case).
+        if self.edits.filters.may_complete(self.dir, s) & self.mask == 0 {
+            return (Retargeted::Untouched, None);
+        }
+        let (mut from, mut touched, mut moved) = (0, false, false);
         loop {
-            let x = current.as_ref().unwrap_or(si);
-            let Some((i, t, bend)) = self.applicable(s, probe, x.p, from) else {
-                break;
+            let rb = self.regions(si.p);
+            let probe = Probe::new(si.object, bsdf);
+            let Some((i, t, bend)) = self.applicable(s, probe, (si.p, rb), from) else {
+                let r = if touched {
+                    Retargeted::Touched { moved }
+                } else {
+                    Retargeted::Untouched
+                };
+                return (r, Some(rb));
             };
             from = i + 1;
             touched = true;
-            let target = t.transform_point3(x.p);
+            let target = t.transform_point3(si.p);
             // An identity map leaves the vertex (and the image) exactly as it was.
-            if target == x.p {
+            if target == si.p {
                 continue;
             }
             match retrace(scene, prev, target, bend) {
                 Some(hit) => {
-                    probe = Probe::new(hit.object, &bsdf_at(&hit));
-                    current = Some(hit);
+                    *bsdf = bsdf_at(&hit);
+                    *si = hit;
+                    moved = true;
                 }
-                None => return Retargeted::Lost,
+                None => return (Retargeted::Lost, None),
             }
-        }
-        if touched {
-            Retargeted::Touched(current)
-        } else {
-            Retargeted::Untouched
         }
     }
 }

@@ -217,17 +217,13 @@ impl<'a> SubPath<'a> {
         }
         let mut bsdf = scene.bsdf(&si);
         let (mut moved, mut touched) = (false, false);
-        if let Some(e) = &self.edits {
-            match e.retarget(scene, &si, &bsdf, self.from) {
+        if let Some(e) = &mut self.edits {
+            match e.retarget(scene, &mut si, &mut bsdf, self.from) {
                 Retargeted::Untouched => {}
-                Retargeted::Touched(hit) => {
+                Retargeted::Touched { moved: m } => {
                     self.touched = true;
                     touched = true;
-                    if let Some(hit) = hit {
-                        bsdf = scene.bsdf(&hit);
-                        si = hit;
-                        moved = true;
-                    }
+                    moved = m;
                 }
                 Retargeted::Lost => return Next::Lost,
             }
@@ -317,6 +313,10 @@ impl<'a> SubPath<'a> {
             // A proxy was picked whose filter this path can no longer match.
             if e.doomed() {
                 return None;
+            }
+            // No edit reads the rest of this path: build it as without edits.
+            if e.inert() {
+                self.edits = None;
             }
         }
         let correction = match self.mode {
