@@ -265,6 +265,9 @@ proptest! {
                     let (may, done) = (set.may_complete(Direction::FromLight, *s), set.completed(Direction::FromLight, *next));
                     prop_assert_eq!(done & !may, 0, "completion after {} tokens of {:?} not foreseen", k + 1, path);
                 }
+                // A sub-path drops its edit state by this one: no later completion may be missed.
+                let later = fwd[k + 1..].iter().fold(0, |m, t| m | set.completed(Direction::FromLight, *t));
+                prop_assert_eq!(later & !set.may_ever_complete(Direction::FromLight, *s), 0, "a completion after {} tokens of {:?} not foreseen", k, path);
             }
             for w in bwd.windows(2) {
                 prop_assert_eq!(set.completed(Direction::FromEye, w[1]) & !set.may_complete(Direction::FromEye, w[0]), 0);
@@ -437,10 +440,13 @@ fn last_user_vertex_is_reported_from_both_ends() {
         Token::new(Kind::E, Event::None, pathspace_paths::NO_OBJECT),
     ];
     let mut s = set.start(Direction::FromLight);
-    let (mut completed_at, mut foreseen_at) = (vec![], vec![]);
+    let (mut completed_at, mut foreseen_at, mut possible_at) = (vec![], vec![], vec![]);
     for (i, &t) in path.iter().enumerate() {
         if set.may_complete(Direction::FromLight, s) & 1 == 1 {
             foreseen_at.push(i);
+        }
+        if set.may_ever_complete(Direction::FromLight, s) & 1 == 1 {
+            possible_at.push(i);
         }
         s = set.step(Direction::FromLight, s, t);
         if set.completed(Direction::FromLight, s) & 1 == 1 {
@@ -456,6 +462,8 @@ fn last_user_vertex_is_reported_from_both_ends() {
     assert_eq!(completed_at, vec![3]);
     // Only the state before the receiver can complete the filter with its next vertex.
     assert_eq!(foreseen_at, vec![3]);
+    // Once the receiver has been read, no later vertex can complete it.
+    assert_eq!(possible_at, vec![0, 1, 2, 3]);
     // An eye-side reflection filter: the vertex seen in the mirror completes it from the eye.
     let p = parse("X@P S^R_mirror E", &n).unwrap();
     let set = FilterSet::compile(&[p]).unwrap();
