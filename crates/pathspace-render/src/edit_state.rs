@@ -263,6 +263,48 @@ impl<'a> EditState<'a> {
         }
     }
 
+    /// The filters' regions that contain `p` (for [`EditState::matched_after`]).
+    #[inline]
+    pub fn regions(&self, p: Vec3) -> RegionBits {
+        let f = self.frame;
+        f.filters
+            .regions_at(self.dir, p.to_array(), &|r, q| f.in_region(r, q))
+    }
+
+    /// The filters matched by the full path that ends with a vertex `t` in the regions `rb`
+    /// and then the tokens `rest` (no regions apply to them): what [`EditState::weight`]
+    /// reads, for callers that reuse it across paths with the same ending.
+    #[inline]
+    pub fn matched_after(
+        &self,
+        t: Token,
+        rb: RegionBits,
+        rest: impl Iterator<Item = Token>,
+    ) -> u64 {
+        let f = &self.frame.filters;
+        let mut s = self.state;
+        if f.alive(self.dir, s) != 0 {
+            s = f.step_in(self.dir, s, t, rb);
+            for e in rest {
+                s = f.step(self.dir, s, e);
+            }
+        }
+        f.matched(self.dir, s)
+    }
+
+    /// The proxy weight of a full path that picked `choices` and matches the filters
+    /// `matched`: their weight when valid, else 0.
+    #[inline]
+    pub fn weight_matched(&self, choices: &Choices, matched: u64) -> f32 {
+        if self.table.is_empty() {
+            1.0
+        } else if choices.valid(self.table, matched) {
+            choices.weight
+        } else {
+            0.0
+        }
+    }
+
     /// [`EditState::weight`] with the path's own choices.
     #[inline]
     pub fn own_weight(&self, tail: &[(Token, Option<Vec3>)]) -> f32 {

@@ -29,7 +29,7 @@ use crate::scene::RenderScene;
 pub use eye_cache::EyeCache;
 use pathspace_edit::FrameEdits;
 use pathspace_math::{Frame, PI, Rgb, Vec3};
-use pathspace_paths::{Direction, MatchState, Token};
+use pathspace_paths::{Direction, MatchState, RegionBits, Token};
 use pathspace_scene::ObjectId;
 use rayon::prelude::*;
 pub use records::{PathRecords, Record, RecordBlock};
@@ -108,17 +108,34 @@ struct VisiblePoint {
 
 impl VisiblePoint {
     /// The weight of a photon's light sub-path `light` joined here through vertex token `t`:
-    /// 0 where the two sub-paths picked differently or the joined path is invalid.
+    /// 0 where the two sub-paths picked differently or the joined path is invalid. `memo`
+    /// keeps the last joined path's filter matches for the same photon.
     #[inline]
-    fn proxy_weight(&self, eye: &Choices, light: &EditState, t: Token) -> f32 {
+    fn proxy_weight<'s>(
+        &'s self,
+        eye: &Choices,
+        light: &EditState,
+        t: Token,
+        memo: &mut Option<MatchMemo<'s>>,
+    ) -> f32 {
         let Some(joined) = light.choices.join(eye) else {
             return 0.0;
         };
-        let mut tail = [(t, Some(self.p)); MAX_SUFFIX + 1];
-        for (slot, &e) in tail[1..].iter_mut().zip(self.suffix().iter().rev()) {
-            *slot = (e, None);
-        }
-        light.weight(&joined, &tail[..1 + self.suffix().len()])
+        let (regions, suffix) = (light.regions(self.p), self.suffix());
+        let matched = match &*memo {
+            Some(m) if m.token == t && m.regions == regions && m.suffix == suffix => m.matched,
+            _ => {
+                let matched = light.matched_after(t, regions, suffix.iter().rev().copied());
+                *memo = Some(MatchMemo {
+                    token: t,
+                    regions,
+                    suffix,
+                    matched,
+                });
+                matched
+            }
+        };
+        light.weight_matched(&joined, matched)
     }
 
     /// The eye-side tokens, eye first.
@@ -136,6 +153,16 @@ impl VisiblePoint {
         }
         s
     }
+}
+
+/// The filters a photon's joined path matched at its last visible point: neighbouring points
+/// mostly share the landing token, its regions and the eye suffix, so the automaton runs once
+/// per landing and lobe.
+pub(crate) struct MatchMemo<'a> {
+    token: Token,
+    regions: RegionBits,
+    suffix: &'a [Token],
+    matched: u64,
 }
 
 /// Wall time of the phases of the last iteration, in seconds.

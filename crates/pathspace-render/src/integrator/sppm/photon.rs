@@ -4,7 +4,7 @@
 
 use super::grid::HashGrid;
 use super::records::RecordBlock;
-use super::{Sppm, SppmSettings, VisiblePoint};
+use super::{MatchMemo, Sppm, SppmSettings, VisiblePoint};
 use crate::bsdf::Mode;
 use crate::edit_state::EditState;
 use crate::integrator::walk::{Next, SubPath, Vertex};
@@ -226,6 +226,7 @@ fn deposit_at<'s>(
     ph: &Photon,
     pixel: u32,
     memo: &mut Option<ClassMemo<'s>>,
+    matches: &mut [Option<MatchMemo<'s>>; 2],
     out: &mut DepositChunk,
 ) {
     let (settings, layers, vp_choices) = (cx.settings, cx.layers, cx.vp_choices);
@@ -260,10 +261,10 @@ fn deposit_at<'s>(
     let mut wlobe = [1.0f32; 2];
     if let Some(l) = ph.linked {
         f = Rgb::ZERO;
-        for (w, (lobe, fl)) in wlobe.iter_mut().zip(lobes.values) {
+        for ((w, (lobe, fl)), memo) in wlobe.iter_mut().zip(lobes.values).zip(&mut *matches) {
             *w = lobe.map_or(0.0, |lobe| {
                 let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
-                vp.proxy_weight(&vp_choices[pixel as usize], l, t)
+                vp.proxy_weight(&vp_choices[pixel as usize], l, t, memo)
             });
             f += fl * inv_cos * *w;
         }
@@ -367,9 +368,10 @@ impl Sppm {
                     let mut rng = Pcg32::for_sample(seed ^ PHOTON_STREAM, k, 2 * it as u64 + 1);
                     let mut deposit = |ph: &Photon| {
                         let mut memo: Option<ClassMemo> = None;
+                        let mut matches = [None, None];
                         for gp in grid.candidates(ph.p) {
                             if (gp.p - ph.p).length_squared() <= gp.r2 {
-                                deposit_at(&cx, ph, gp.index, &mut memo, &mut out);
+                                deposit_at(&cx, ph, gp.index, &mut memo, &mut matches, &mut out);
                             }
                         }
                     };
