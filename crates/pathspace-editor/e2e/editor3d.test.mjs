@@ -221,12 +221,20 @@ test('3D view: the shadow proxy gizmo moves the Cornell box shadow', async () =>
       const tr = window.pathspace.state.document.edits[0].transform.translate;
       return tr[0] < -0.3 && Math.abs(tr[1]) < 1e-3 && Math.abs(tr[2]) < 1e-3;
     }, null, { timeout: 30000 });
-    // The drag's last operation may still be on its way: the document can hold an earlier
-    // value of the drag than the ghost until the preview has settled.
-    await settled(page);
+    // The drag's last operation may still be on its way: the ghost follows the pointer at
+    // once, the document once the server has applied the operation and sent the new state
+    // (the preview can have settled on the one before, so waiting for it is not enough).
+    const ghostAtProxy = () => {
+      const tr = window.pathspace.state.document.edits[0].transform.translate;
+      const m = window.pathspace.view3d.ghosts[0].matrix;
+      return Math.abs(m[12] - tr[0]) < 1e-3 && Math.abs(m[13]) < 1e-3;
+    };
+    await page.waitForFunction(ghostAtProxy, null, { timeout: 30000 }).catch(async (e) => {
+      const tr = await page.evaluate(() => window.pathspace.state.document.edits[0].transform.translate);
+      const ghost = await page.evaluate(() => window.pathspace.view3d.ghosts[0].matrix);
+      throw new Error(`the ghost is not at the proxy: ${ghost} vs ${tr}`, { cause: e });
+    });
     const tr = await page.evaluate(() => window.pathspace.state.document.edits[0].transform.translate);
-    const ghost = await page.evaluate(() => window.pathspace.view3d.ghosts[0].matrix);
-    assert.ok(Math.abs(ghost[12] - tr[0]) < 1e-3 && Math.abs(ghost[13]) < 1e-3, `the ghost is at the proxy: ${ghost} vs ${tr}`);
     await settled(page);
     const after = await canvasMean(page, patch);
     assert.ok(after < before * 0.85, `the shadow did not move there: ${before} → ${after} (translate ${tr})`);
