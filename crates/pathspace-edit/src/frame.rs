@@ -9,7 +9,7 @@ use crate::document::{
 };
 use pathspace_math::region::Region;
 use pathspace_math::{Mat3, Mat4, Rgb, Vec3, luminance};
-use pathspace_paths::{FilterSet, Pattern};
+use pathspace_paths::{FilterSet, Pattern, RegionBits};
 
 /// A colour change: scale, offset, hue rotation and saturation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -243,6 +243,13 @@ impl FrameEdits {
     #[inline]
     pub fn retargets_on(&self, side: Side) -> u64 {
         self.retarget_masks[(side == Side::Eye) as usize]
+    }
+
+    /// The filters' regions (for direction `dir`'s automaton) that contain `p`.
+    #[inline]
+    pub fn regions_at(&self, dir: pathspace_paths::Direction, p: Vec3) -> RegionBits {
+        self.filters
+            .regions_at(dir, p.to_array(), &|r, q| self.in_region(r, q))
     }
 
     /// Region test for the filters: whether `p` lies in region `id`.

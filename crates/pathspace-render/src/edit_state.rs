@@ -94,9 +94,7 @@ impl<'a> EditState<'a> {
             Some(p) => {
                 let rb = match self.at {
                     Some((q, rb)) if q == p => rb,
-                    _ => f
-                        .filters
-                        .regions_at(self.dir, p.to_array(), &|r, q| f.in_region(r, q)),
+                    _ => f.regions_at(self.dir, p),
                 };
                 f.filters.step_in(self.dir, s, t, rb)
             }
@@ -266,9 +264,7 @@ impl<'a> EditState<'a> {
     /// The filters' regions that contain `p` (for [`EditState::matched_after`]).
     #[inline]
     pub fn regions(&self, p: Vec3) -> RegionBits {
-        let f = self.frame;
-        f.filters
-            .regions_at(self.dir, p.to_array(), &|r, q| f.in_region(r, q))
+        self.frame.regions_at(self.dir, p)
     }
 
     /// The filters matched by the full path that ends with a vertex `t` in the regions `rb`

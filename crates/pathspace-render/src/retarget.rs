@@ -97,9 +97,7 @@ impl<'a> Retargets<'a> {
     /// The filters' regions that contain `p`.
     #[inline]
     pub fn regions(&self, p: Vec3) -> RegionBits {
-        let f = self.edits;
-        f.filters
-            .regions_at(self.dir, p.to_array(), &|r, q| f.in_region(r, q))
+        self.edits.regions_at(self.dir, p)
     }
 
     /// Consume a vertex with token `t` in the regions `rb`.
