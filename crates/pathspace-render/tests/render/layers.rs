@@ -190,6 +190,21 @@ fn sppm_and_layers_are_independent_of_the_thread_count() {
             })
     };
     assert!(run(1) == run(2), "SPPM depends on the thread count");
+    // More photons than one round of the photon pass holds (65,536), on three threads: the
+    // rounds' landings sort and deposit alike whatever the number of sorting ranges.
+    let two_rounds = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let s = SppmSettings::new(PathSettings::from_mitsuba(12, 5), 70_000);
+                let mut s = Sppm::new(scene.clone(), camera.clone(), s, 7, Some(l.clone()));
+                s.iterate();
+                s.image()
+            })
+    };
+    assert!(two_rounds(1) == two_rounds(3), "SPPM rounds depend on the thread count");
     let pt = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

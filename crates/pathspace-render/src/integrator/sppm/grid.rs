@@ -28,6 +28,14 @@ pub struct HashGrid {
     entries: Vec<GridPoint>,
 }
 
+/// ⌊x⌋ as an integer, saturating like `x.floor() as i32`, without a call to libm's `floorf`
+/// (which x86-64 without SSE 4.1 cannot inline).
+#[inline]
+fn floor(x: f32) -> i32 {
+    let t = x as i32;
+    t.saturating_sub((x < t as f32) as i32)
+}
+
 fn hash(c: [i32; 3], size: usize) -> usize {
     let h = (c[0] as u32).wrapping_mul(73_856_093)
         ^ (c[1] as u32).wrapping_mul(19_349_663)
@@ -112,15 +120,58 @@ impl HashGrid {
         g
     }
 
+    /// The cell of `p`.
     fn cell_of(&self, p: Vec3) -> [i32; 3] {
         let c = (p - self.origin) * self.inv_cell;
-        [c.x.floor() as i32, c.y.floor() as i32, c.z.floor() as i32]
+        [floor(c.x), floor(c.y), floor(c.z)]
     }
 
-    /// Visible points whose cell list includes the cell of `p` (candidates; test the radius).
+    /// The bucket of the cell of `p`, or `None` when no visible point is entered there.
     #[inline]
-    pub fn candidates(&self, p: Vec3) -> &[GridPoint] {
+    pub fn bucket(&self, p: Vec3) -> Option<u32> {
         let h = hash(self.cell_of(p), self.size);
-        &self.entries[self.starts[h] as usize..self.starts[h + 1] as usize]
+        (self.starts[h] < self.starts[h + 1]).then_some(h as u32)
+    }
+
+    /// Visible points entered in bucket `b`: candidates for a photon in a cell of that bucket
+    /// (test the radius).
+    #[inline]
+    pub fn in_bucket(&self, b: u32) -> &[GridPoint] {
+        let b = b as usize;
+        &self.entries[self.starts[b] as usize..self.starts[b + 1] as usize]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::floor;
+
+    #[test]
+    fn floor_agrees_with_the_library_floor() {
+        for x in [
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.999_999_8,
+            -2.999_999_8,
+            1e9,
+            -1e9,
+            3e9,
+            -3e9,
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            8_388_609.0,
+            -8_388_609.0,
+            1e-30,
+            -1e-30,
+        ] {
+            assert_eq!(floor(x), x.floor() as i32, "{x}");
+        }
     }
 }

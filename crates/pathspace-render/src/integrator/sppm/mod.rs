@@ -12,6 +12,7 @@
 //! known, and the flux is filed under the layers it matches. With a record budget, the photons'
 //! sub-paths are kept as [`PathRecords`] for selection.
 
+mod deposit;
 mod eye;
 mod eye_cache;
 mod grid;
@@ -197,7 +198,7 @@ pub struct Sppm {
     layer_tau: Vec<Rgb>,
     records: Option<PathRecords>,
     /// Deposit storage kept between iterations.
-    deposit_pool: Vec<photon::DepositChunk>,
+    deposit_pool: deposit::Deposits,
     /// The edit stack at this frame (light-side retargets act in the photon pass).
     edits: Option<Arc<FrameEdits>>,
     iterations: u32,
@@ -246,7 +247,7 @@ impl Sppm {
             layer_ld_iter: vec![Rgb::ZERO; npix * stride],
             layer_tau: vec![Rgb::ZERO; npix * stride],
             records: (settings.records > 0).then(|| PathRecords::new(settings.records)),
-            deposit_pool: vec![],
+            deposit_pool: deposit::Deposits::default(),
             edits: None,
             iterations: 0,
             timings: SppmTimings::default(),
@@ -346,7 +347,7 @@ impl Sppm {
         };
         let t2 = Instant::now();
         self.update(&deposits);
-        self.deposit_pool = deposits.chunks;
+        self.deposit_pool = deposits;
         if let Some(r) = &mut self.records {
             r.push(blocks);
         }
@@ -362,7 +363,7 @@ impl Sppm {
     }
 
     /// Merge this iteration's deposits and shrink radii (Hachisuka & Jensen 2009, eq. 6–7).
-    fn update(&mut self, deposits: &photon::Deposits) {
+    fn update(&mut self, deposits: &deposit::Deposits) {
         let (nl, stride) = (self.n_layers(), self.stride());
         let (phi, m, layer_phi) = deposits.per_pixel(self.pixels.len(), stride);
         let gamma = self.settings.alpha;

@@ -1,20 +1,21 @@
 //! The photon pass: light paths traced from lights chosen by power, each carrying its token
-//! prefix and the layers' automaton state; at every diffuse or glossy vertex the photon is
-//! offered to the visible points around it.
+//! prefix and the layers' automaton state; every diffuse or glossy vertex is kept as a landing,
+//! and a round's landings are then offered to the visible points around them (`deposit`).
 
+use super::deposit::{
+    DepositChunk, DepositContext, Deposits, Landing, Landings, SpaceKey, deposit_sorted,
+};
 use super::grid::HashGrid;
 use super::records::RecordBlock;
-use super::{MatchMemo, Sppm, SppmSettings, VisiblePoint};
-use crate::bsdf::Mode;
+use super::{Sppm, SppmSettings};
 use crate::edit_state::EditState;
 use crate::integrator::walk::{Next, SubPath, Vertex};
-use crate::layers::{Layers, light_token, scatter_token};
-use crate::proxy::Choices;
+use crate::layers::{Layers, light_token};
 use crate::scene::RenderScene;
 use pathspace_edit::FrameEdits;
 use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Pcg32, Ray, Rgb, Vec3};
-use pathspace_paths::{Direction, Event, Kind, MAX_PATH, MatchState, PathPrefix, Token};
+use pathspace_paths::{Event, Kind, MAX_PATH, MatchState, PathPrefix, Token};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
@@ -154,154 +155,10 @@ pub fn trace_photon<'a>(
     }
 }
 
-/// Deposits of one range of photons, in photon order: pixel and flux, and with layers, per
-/// lobe of the visible point's BSDF, the flux and the mask of layers the full path matches.
-#[derive(Default)]
-pub struct DepositChunk {
-    pixel: Vec<u32>,
-    phi: Vec<Rgb>,
-    lobes: Vec<[(u16, Rgb); 2]>,
-}
-
-impl DepositChunk {
-    fn clear(&mut self) {
-        self.pixel.clear();
-        self.phi.clear();
-        self.lobes.clear();
-    }
-}
-
-/// One photon pass's deposits, in a fixed chunk order.
-pub struct Deposits {
-    /// The chunks, in photon order.
-    pub chunks: Vec<DepositChunk>,
-}
-
-impl Deposits {
-    /// Per-pixel sums (flux, photon count, layer flux with `stride` entries per pixel), added
-    /// in photon order so that they do not depend on the thread count.
-    pub fn per_pixel(&self, npix: usize, stride: usize) -> (Vec<Rgb>, Vec<u32>, Vec<Rgb>) {
-        let mut phi = vec![Rgb::ZERO; npix];
-        let mut m = vec![0u32; npix];
-        let mut layers = vec![Rgb::ZERO; npix * stride];
-        for c in &self.chunks {
-            for (&v, &f) in c.pixel.iter().zip(&c.phi) {
-                phi[v as usize] += f;
-                m[v as usize] += 1;
-            }
-            for (&v, lobes) in c.pixel.iter().zip(&c.lobes) {
-                let dst = &mut layers[v as usize * stride..(v as usize + 1) * stride];
-                for &(mut mask, value) in lobes {
-                    while mask != 0 {
-                        dst[mask.trailing_zeros() as usize] += value;
-                        mask &= mask - 1;
-                    }
-                }
-            }
-        }
-        (phi, m, layers)
-    }
-}
-
-/// The last full-path class computed at one photon landing: neighbouring visible points
-/// mostly share the landing token and the eye suffix, so the automaton runs once per landing.
-struct ClassMemo<'a> {
-    token: Token,
-    suffix: &'a [Token],
-    mask: u16,
-}
-
-/// What a deposit needs besides the photon: the iteration's visible points and settings.
-struct DepositContext<'s> {
-    vps: &'s [Option<VisiblePoint>],
-    vp_choices: &'s [Choices],
-    settings: &'s SppmSettings,
-    layers: Option<&'s Layers>,
-}
-
-/// Offer photon `ph` to the visible point of `pixel`, whose search sphere holds it.
-#[inline]
-fn deposit_at<'s>(
-    cx: &DepositContext<'s>,
-    ph: &Photon,
-    pixel: u32,
-    memo: &mut Option<ClassMemo<'s>>,
-    matches: &mut [Option<MatchMemo<'s>>; 2],
-    out: &mut DepositChunk,
-) {
-    let (settings, layers, vp_choices) = (cx.settings, cx.layers, cx.vp_choices);
-    let Some(vp) = &cx.vps[pixel as usize] else {
-        return;
-    };
-    // The camera sees originals only: a photon on a proxy lights a
-    // visible point only where the proxy lies on its original (an
-    // identity proxy), never the other surfaces near a moved copy.
-    if ph.on_proxy.is_some_and(|o| o != vp.object) {
-        return;
-    }
-    // The joined path: photon segments plus the eye's, as max_depth counts them.
-    if settings
-        .path
-        .max_depth
-        .is_some_and(|m| ph.segments + vp.eye_segments > m)
-    {
-        return;
-    }
-    let wl = vp.frame.to_local(ph.wi);
-    // Photons land per unit of geometric area (|cos_g θi| at their own
-    // landing point), so radiance is Σ Φ f |cos_s θi| / |cos_g θi| /
-    // (π r²): eval's |cos θi| is the shading one, divided by the
-    // photon's geometric one. (Dividing by the shading cosine, as
-    // pbrt-v4 does, drops |cos_s|/|cos_g|, which the light tracer's
-    // adjoint correction keeps.)
-    let inv_cos = 1.0 / ph.wi.dot(ph.ng).abs().max(1e-8);
-    let lobes = vp.bsdf.eval_lobes(vp.wo, wl, Mode::Radiance);
-    let mut f = lobes.total() * inv_cos;
-    // Proxies: each lobe's joined path is valid or not.
-    let mut wlobe = [1.0f32; 2];
-    if let Some(l) = ph.linked {
-        f = Rgb::ZERO;
-        for ((w, (lobe, fl)), memo) in wlobe.iter_mut().zip(lobes.values).zip(&mut *matches) {
-            *w = lobe.map_or(0.0, |lobe| {
-                let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
-                vp.proxy_weight(&vp_choices[pixel as usize], l, t, memo)
-            });
-            f += fl * inv_cos * *w;
-        }
-    }
-    if f == Rgb::ZERO {
-        return;
-    }
-    out.pixel.push(pixel);
-    out.phi.push(ph.power * f);
-    let (Some(l), Some(s)) = (layers, ph.state) else {
-        return;
-    };
-    let mut per_lobe = [(0u16, Rgb::ZERO); 2];
-    for ((slot, (lobe, fl)), w) in per_lobe.iter_mut().zip(lobes.values).zip(wlobe) {
-        let Some(lobe) = lobe else { continue };
-        let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
-        let suffix = vp.suffix();
-        let mask = match &*memo {
-            Some(m) if m.token == t && m.suffix == suffix => m.mask,
-            _ => {
-                let end = vp.close(l, s, t);
-                let mask = l.slots(l.set.matched(Direction::FromLight, end)) as u16;
-                *memo = Some(ClassMemo {
-                    token: t,
-                    suffix,
-                    mask,
-                });
-                mask
-            }
-        };
-        *slot = (mask, ph.power * fl * (inv_cos * w));
-    }
-    out.lobes.push(per_lobe);
-}
-
-/// Fixed number of photon chunks (deterministic merge order).
+/// Fixed number of photon chunks per round (deterministic merge order).
 const CHUNKS: u64 = 16;
+/// Most photons traced before their landings deposit (bounds the memory they take).
+const ROUND: u64 = 1 << 16;
 /// Photons between cancellation checks.
 const CANCEL_CHECK: u64 = 1024;
 /// Distinguishes photon streams from eye-pass streams of the same seed.
@@ -309,8 +166,7 @@ const PHOTON_STREAM: u64 = 0x5eed_0f07_f07e_0000;
 
 impl Sppm {
     /// Trace this iteration's photons against its visible points, writing records into the
-    /// `spare` blocks and deposits into the `pool` chunks (storage reused from earlier
-    /// iterations); `None` when cancelled. `progress` hears the photons traced so far, from
+    /// `spare` blocks and deposits into `pool` (storage reused from earlier iterations); `None` when cancelled. `progress` hears the photons traced so far, from
     /// the tracing threads, at every cancellation check. Returns the deposits, the
     /// record blocks (with a record budget) and the grid build time.
     pub(super) fn photon_pass(
@@ -318,7 +174,7 @@ impl Sppm {
         cancel: &AtomicBool,
         progress: &(dyn Fn(u64) + Sync),
         spare: Vec<RecordBlock>,
-        pool: Vec<DepositChunk>,
+        pool: Deposits,
     ) -> Option<(Deposits, Vec<RecordBlock>, f64)> {
         let t0 = Instant::now();
         let (scene, settings, it, seed) =
@@ -341,79 +197,105 @@ impl Sppm {
         };
         let record = self.records.is_some();
         let n = settings.photons;
-        let (mut spare, mut pool) = (spare, pool);
+        let mut spare = spare;
         let traced = AtomicU64::new(0);
         let report = |k: u64| progress(traced.fetch_add(k, Ordering::Relaxed) + k);
+        // Photons go in rounds of at most ROUND, which bounds the landings kept; each round's
+        // CHUNKS trace in parallel, then its landings deposit in space order.
+        let rounds = n.div_ceil(ROUND).max(1);
         spare.resize_with(CHUNKS as usize, RecordBlock::default);
-        pool.resize_with(CHUNKS as usize, DepositChunk::default);
-        let chunks: Vec<Option<(DepositChunk, RecordBlock)>> = pool
-            .into_par_iter()
-            .zip(spare)
-            .enumerate()
-            .map(|(c, (mut out, mut block))| {
-                let c = c as u64;
-                out.clear();
-                let mut path = PhotonPath::new();
-                let (begin, end) = (n * c / CHUNKS, n * (c + 1) / CHUNKS);
-                block.reset(it, end - begin);
-                for k in begin..end {
-                    if (k - begin) % CANCEL_CHECK == 0 {
-                        if k > begin {
-                            report(CANCEL_CHECK);
-                        }
-                        if cancel.load(Ordering::Relaxed) {
-                            return None;
-                        }
-                    }
-                    let mut rng = Pcg32::for_sample(seed ^ PHOTON_STREAM, k, 2 * it as u64 + 1);
-                    let mut deposit = |ph: &Photon| {
-                        let mut memo: Option<ClassMemo> = None;
-                        let mut matches = [None, None];
-                        for gp in grid.candidates(ph.p) {
-                            if (gp.p - ph.p).length_squared() <= gp.r2 {
-                                deposit_at(&cx, ph, gp.index, &mut memo, &mut matches, &mut out);
+        for block in &mut spare {
+            block.reset(it, 0);
+        }
+        let Deposits {
+            chunks: mut pool,
+            landings: mut batch,
+            mut sorted,
+        } = pool;
+        pool.resize_with((CHUNKS * rounds) as usize, DepositChunk::default);
+        batch.resize_with(CHUNKS as usize, Landings::default);
+        let mut linked: Vec<Vec<EditState>> = (0..CHUNKS).map(|_| vec![]).collect();
+        let space = SpaceKey::new(scene.center, scene.radius);
+        for r in 0..rounds {
+            let (round, m) = (n * r / rounds, n * (r + 1) / rounds - n * r / rounds);
+            let traced_all = batch
+                .par_iter_mut()
+                .zip(linked.par_iter_mut())
+                .zip(spare.par_iter_mut())
+                .enumerate()
+                .map(|(c, ((landings, states), block))| {
+                    let c = c as u64;
+                    landings.clear();
+                    states.clear();
+                    let mut path = PhotonPath::new();
+                    let (begin, end) = (round + m * c / CHUNKS, round + m * (c + 1) / CHUNKS);
+                    block.emitted += end - begin;
+                    for k in begin..end {
+                        if (k - begin) % CANCEL_CHECK == 0 {
+                            if k > begin {
+                                report(CANCEL_CHECK);
+                            }
+                            if cancel.load(Ordering::Relaxed) {
+                                return false;
                             }
                         }
-                    };
-                    trace_photon(
-                        scene,
-                        settings,
-                        layers,
-                        edits,
-                        &mut rng,
-                        &mut path,
-                        &mut deposit,
-                    );
-                    if record {
-                        let n = path.prefix.len();
-                        block.push_path(
-                            &path.vertices[..n],
-                            &path.powers[..n],
-                            path.prefix.as_slice(),
-                            path.landed,
+                        let mut rng = Pcg32::for_sample(seed ^ PHOTON_STREAM, k, 2 * it as u64 + 1);
+                        trace_photon(
+                            scene,
+                            settings,
+                            layers,
+                            edits,
+                            &mut rng,
+                            &mut path,
+                            &mut |ph| {
+                                let Some(bucket) = grid.bucket(ph.p) else {
+                                    return;
+                                };
+                                let landing = Landing {
+                                    p: ph.p,
+                                    wi: ph.wi,
+                                    ng: ph.ng,
+                                    power: ph.power,
+                                    on_proxy: ph.on_proxy,
+                                    segments: ph.segments,
+                                    state: ph.state,
+                                    bucket,
+                                    linked: u32::MAX,
+                                };
+                                landings.push(landing, space.of(ph.p), ph.linked, states);
+                            },
                         );
+                        if record {
+                            let n = path.prefix.len();
+                            block.push_path(
+                                &path.vertices[..n],
+                                &path.powers[..n],
+                                path.prefix.as_slice(),
+                                path.landed,
+                            );
+                        }
                     }
-                }
-                let last = (end - begin) % CANCEL_CHECK;
-                report(if last == 0 && end > begin {
-                    CANCEL_CHECK
-                } else {
-                    last
-                });
-                Some((out, block))
-            })
-            .collect();
-        let mut deposits = Deposits {
-            chunks: Vec::with_capacity(CHUNKS as usize),
-        };
-        let mut blocks = vec![];
-        for c in chunks {
-            let (d, b) = c?;
-            deposits.chunks.push(d);
-            if record {
-                blocks.push(b);
+                    let last = (end - begin) % CANCEL_CHECK;
+                    report(if last == 0 && end > begin {
+                        CANCEL_CHECK
+                    } else {
+                        last
+                    });
+                    true
+                })
+                .collect::<Vec<bool>>();
+            if traced_all.contains(&false) {
+                return None;
             }
+            let parts = &mut pool[(r * CHUNKS) as usize..((r + 1) * CHUNKS) as usize];
+            deposit_sorted(&grid, &cx, &batch, &linked, &mut sorted, parts);
         }
+        let deposits = Deposits {
+            chunks: pool,
+            landings: batch,
+            sorted,
+        };
+        let blocks = if record { spare } else { vec![] };
         Some((deposits, blocks, grid_s))
     }
 }

@@ -1,0 +1,410 @@
+//! The deposit phase of a photon pass. The landings of a batch of photons are put in space
+//! order (Morton order of their positions) and then offered to the visible points around them
+//! in that order, so that neighbouring landings read the same grid entries and visible points
+//! while these are in cache; in photon order, each landing jumps elsewhere in the grid. The
+//! order depends only on the landings, so the image depends neither on the thread count nor,
+//! pixel by pixel, on other pixels' visible points.
+
+use super::grid::HashGrid;
+use super::{MatchMemo, SppmSettings, VisiblePoint};
+use crate::bsdf::Mode;
+use crate::edit_state::EditState;
+use crate::layers::{Layers, scatter_token};
+use crate::proxy::Choices;
+use pathspace_math::{Rgb, Vec3};
+use pathspace_paths::{Direction, MatchState, Token};
+use pathspace_scene::ObjectId;
+use rayon::prelude::*;
+
+/// A photon at a diffuse or glossy vertex, kept until the deposit phase.
+#[derive(Clone, Copy)]
+pub struct Landing {
+    /// Where it is.
+    pub p: Vec3,
+    /// Unit direction back towards where it came from.
+    pub wi: Vec3,
+    /// Geometric normal where it landed.
+    pub ng: Vec3,
+    /// Power arriving.
+    pub power: Rgb,
+    /// The object it landed on, when it landed on a proxy (`None`: on an original).
+    pub on_proxy: Option<ObjectId>,
+    /// Segments from the light to here.
+    pub segments: u32,
+    /// The layers' state after the vertices before this one.
+    pub state: Option<MatchState>,
+    /// Its hash-grid bucket.
+    pub bucket: u32,
+    /// Index of the light sub-path's edit state in its chunk's list (`u32::MAX`: none).
+    pub linked: u32,
+}
+
+/// The landings of one chunk of photons, in photon order.
+#[derive(Default)]
+pub struct Landings {
+    /// The landings in buckets that hold visible points.
+    pub landings: Vec<Landing>,
+    /// Their places in space order ([`SpaceKey`]), parallel to `landings`.
+    pub keys: Vec<u32>,
+}
+
+impl Landing {
+    /// A placeholder, overwritten before it is read.
+    const EMPTY: Landing = Landing {
+        p: Vec3::ZERO,
+        wi: Vec3::ZERO,
+        ng: Vec3::ZERO,
+        power: Rgb::ZERO,
+        on_proxy: None,
+        segments: 0,
+        state: None,
+        bucket: 0,
+        linked: u32::MAX,
+    };
+}
+
+impl Landings {
+    /// Empty, keeping the storage.
+    pub fn clear(&mut self) {
+        self.landings.clear();
+        self.keys.clear();
+    }
+
+    /// Keep a landing with its space key, and its sub-path's edit state (with proxies) in
+    /// `states`.
+    #[inline]
+    pub fn push<'a>(
+        &mut self,
+        mut landing: Landing,
+        key: u32,
+        linked: Option<&EditState<'a>>,
+        states: &mut Vec<EditState<'a>>,
+    ) {
+        landing.linked = match linked {
+            Some(e) => {
+                states.push(*e);
+                states.len() as u32 - 1
+            }
+            None => u32::MAX,
+        };
+        self.keys.push(key);
+        self.landings.push(landing);
+    }
+}
+
+/// Deposit the landings of `batch` (chunks in photon order, with the edit states `linked`
+/// of each chunk) into `out` (one chunk per part, cleared first), sorting them in `sorted`
+/// (storage kept between passes): the landings are put in space order ([`SpaceKey`], then photon order),
+/// split into `out.len()` equal parts, and each part deposits in parallel. A pixel's deposits
+/// thus come in an order fixed by the landings alone, whatever the other visible points (an
+/// eye-side edit leaves the sums of the pixels it does not touch bit-identical).
+pub(super) fn deposit_sorted(
+    grid: &HashGrid,
+    cx: &DepositContext,
+    batch: &[Landings],
+    linked: &[Vec<EditState>],
+    sorted: &mut Vec<Landing>,
+    out: &mut [DepositChunk],
+) {
+    let linked = sort_spatially(batch, linked, sorted);
+    let (total, parts) = (sorted.len(), out.len().max(1));
+    out.par_iter_mut().enumerate().for_each(|(k, dst)| {
+        dst.clear();
+        let (begin, end) = (total * k / parts, total * (k + 1) / parts);
+        for ph in &sorted[begin..end] {
+            let linked = linked.get(ph.linked as usize);
+            let mut memo: Option<ClassMemo> = None;
+            let mut matches = [None, None];
+            for gp in grid.in_bucket(ph.bucket) {
+                if (gp.p - ph.p).length_squared() <= gp.r2 {
+                    deposit_at(cx, ph, linked, gp.index, &mut memo, &mut matches, dst);
+                }
+            }
+        }
+    });
+}
+
+/// The landings of `batch` copied into `sorted` in space order, stable in photon order (so
+/// that the deposits read them in sequence and neighbours share grid entries and visible
+/// points in cache); returns the chunks' edit states `linked` in one list, as renumbered. A counting sort, parallel over
+/// ranges of keys: each range reads all keys and writes its own part of the output, so the
+/// result does not depend on the number of ranges.
+fn sort_spatially<'a>(
+    batch: &[Landings],
+    linked: &[Vec<EditState<'a>>],
+    sorted: &mut Vec<Landing>,
+) -> Vec<EditState<'a>> {
+    let bases: Vec<u32> = linked
+        .iter()
+        .scan(0u32, |base, c| {
+            let b = *base;
+            *base += c.len() as u32;
+            Some(b)
+        })
+        .collect();
+    let linked: Vec<EditState> = linked.concat();
+    let ranges = rayon::current_num_threads().clamp(1, 16) as u32;
+    let range = |r: u32| (SpaceKey::KEYS * r / ranges)..(SpaceKey::KEYS * (r + 1) / ranges);
+    let keys = || batch.iter().flat_map(|c| &c.keys);
+    // Per range: where each of its keys starts in the range's part of the output.
+    let starts: Vec<Vec<u32>> = (0..ranges)
+        .into_par_iter()
+        .map(|r| {
+            let range = range(r);
+            let mut starts = vec![0u32; range.len() + 1];
+            for &k in keys().filter(|k| range.contains(k)) {
+                starts[(k - range.start) as usize + 1] += 1;
+            }
+            for i in 0..range.len() {
+                starts[i + 1] += starts[i];
+            }
+            starts
+        })
+        .collect();
+    let total = starts.iter().map(|s| s[s.len() - 1] as usize).sum();
+    sorted.clear();
+    sorted.resize(total, Landing::EMPTY);
+    let mut parts = Vec::with_capacity(ranges as usize);
+    let mut rest = &mut sorted[..];
+    for s in &starts {
+        let (part, tail) = rest.split_at_mut(s[s.len() - 1] as usize);
+        parts.push(part);
+        rest = tail;
+    }
+    parts
+        .into_par_iter()
+        .zip(starts)
+        .enumerate()
+        .for_each(|(r, (part, mut starts))| {
+            let range = range(r as u32);
+            for (chunk, base) in batch.iter().zip(&bases) {
+                for (l, &k) in chunk.landings.iter().zip(&chunk.keys) {
+                    if !range.contains(&k) {
+                        continue;
+                    }
+                    let slot = &mut starts[(k - range.start) as usize];
+                    let mut l = *l;
+                    if l.linked != u32::MAX {
+                        l.linked += base;
+                    }
+                    part[*slot as usize] = l;
+                    *slot += 1;
+                }
+            }
+        });
+    linked
+}
+
+/// Morton order over the scene's bounding cube, 2⁵ cells per axis: the key that puts
+/// landings near each other in space near each other in the deposit order.
+#[derive(Clone, Copy)]
+pub struct SpaceKey {
+    origin: Vec3,
+    scale: f32,
+}
+
+impl SpaceKey {
+    /// Number of keys.
+    pub const KEYS: u32 = 1 << 15;
+
+    /// Over the cube around the sphere at `center` of `radius`.
+    pub fn new(center: Vec3, radius: f32) -> Self {
+        let r = radius.max(1e-6);
+        Self {
+            origin: center - Vec3::splat(r),
+            scale: 32.0 / (2.0 * r),
+        }
+    }
+
+    /// The key of `p` (points outside the cube clamp to its faces).
+    #[inline]
+    pub fn of(&self, p: Vec3) -> u32 {
+        let c = ((p - self.origin) * self.scale).clamp(Vec3::ZERO, Vec3::splat(31.0));
+        spread(c.x as u32) | spread(c.y as u32) << 1 | spread(c.z as u32) << 2
+    }
+}
+
+/// The low 5 bits of `x`, two zero bits between each (for interleaving three coordinates).
+#[inline]
+fn spread(x: u32) -> u32 {
+    let mut x = x & 0x1f;
+    x = (x | x << 8) & 0x0300_f00f;
+    x = (x | x << 4) & 0x030c_30c3;
+    (x | x << 2) & 0x0924_9249
+}
+
+/// Deposits of one range of photon landings, in deposit order: pixel and flux, and with layers, per
+/// lobe of the visible point's BSDF, the flux and the mask of layers the full path matches.
+#[derive(Default)]
+pub struct DepositChunk {
+    pixel: Vec<u32>,
+    phi: Vec<Rgb>,
+    lobes: Vec<[(u16, Rgb); 2]>,
+}
+
+impl DepositChunk {
+    pub(super) fn clear(&mut self) {
+        self.pixel.clear();
+        self.phi.clear();
+        self.lobes.clear();
+    }
+}
+
+/// One photon pass's deposits, in a fixed chunk order, with the pass's working storage (kept
+/// from pass to pass).
+#[derive(Default)]
+pub struct Deposits {
+    /// The chunks, in deposit order.
+    pub chunks: Vec<DepositChunk>,
+    /// Each tracing chunk's landings.
+    pub landings: Vec<Landings>,
+    /// The landings in space order.
+    pub sorted: Vec<Landing>,
+}
+
+impl Deposits {
+    /// Per-pixel sums (flux, photon count, layer flux with `stride` entries per pixel), added
+    /// in photon order so that they do not depend on the thread count.
+    pub fn per_pixel(&self, npix: usize, stride: usize) -> (Vec<Rgb>, Vec<u32>, Vec<Rgb>) {
+        let mut phi = vec![Rgb::ZERO; npix];
+        let mut m = vec![0u32; npix];
+        let mut layers = vec![Rgb::ZERO; npix * stride];
+        for c in &self.chunks {
+            for (&v, &f) in c.pixel.iter().zip(&c.phi) {
+                phi[v as usize] += f;
+                m[v as usize] += 1;
+            }
+            for (&v, lobes) in c.pixel.iter().zip(&c.lobes) {
+                let dst = &mut layers[v as usize * stride..(v as usize + 1) * stride];
+                for &(mut mask, value) in lobes {
+                    while mask != 0 {
+                        dst[mask.trailing_zeros() as usize] += value;
+                        mask &= mask - 1;
+                    }
+                }
+            }
+        }
+        (phi, m, layers)
+    }
+}
+
+/// The last full-path class computed at one photon landing: neighbouring visible points
+/// mostly share the landing token and the eye suffix, so the automaton runs once per landing.
+struct ClassMemo<'a> {
+    token: Token,
+    suffix: &'a [Token],
+    mask: u16,
+}
+
+/// What a deposit needs besides the photon: the iteration's visible points and settings.
+pub(super) struct DepositContext<'s> {
+    pub vps: &'s [Option<VisiblePoint>],
+    pub vp_choices: &'s [Choices],
+    pub settings: &'s SppmSettings,
+    pub layers: Option<&'s Layers>,
+}
+
+/// Offer photon landing `ph` (with its light sub-path's edit state `linked`, with proxies)
+/// to the visible point of `pixel`, whose search sphere holds it.
+#[inline]
+fn deposit_at<'s>(
+    cx: &DepositContext<'s>,
+    ph: &Landing,
+    linked: Option<&EditState>,
+    pixel: u32,
+    memo: &mut Option<ClassMemo<'s>>,
+    matches: &mut [Option<MatchMemo<'s>>; 2],
+    out: &mut DepositChunk,
+) {
+    let (settings, layers, vp_choices) = (cx.settings, cx.layers, cx.vp_choices);
+    let Some(vp) = &cx.vps[pixel as usize] else {
+        return;
+    };
+    // The camera sees originals only: a photon on a proxy lights a
+    // visible point only where the proxy lies on its original (an
+    // identity proxy), never the other surfaces near a moved copy.
+    if ph.on_proxy.is_some_and(|o| o != vp.object) {
+        return;
+    }
+    // The joined path: photon segments plus the eye's, as max_depth counts them.
+    if settings
+        .path
+        .max_depth
+        .is_some_and(|m| ph.segments + vp.eye_segments > m)
+    {
+        return;
+    }
+    let wl = vp.frame.to_local(ph.wi);
+    // Photons land per unit of geometric area (|cos_g θi| at their own
+    // landing point), so radiance is Σ Φ f |cos_s θi| / |cos_g θi| /
+    // (π r²): eval's |cos θi| is the shading one, divided by the
+    // photon's geometric one. (Dividing by the shading cosine, as
+    // pbrt-v4 does, drops |cos_s|/|cos_g|, which the light tracer's
+    // adjoint correction keeps.)
+    let inv_cos = 1.0 / ph.wi.dot(ph.ng).abs().max(1e-8);
+    let lobes = vp.bsdf.eval_lobes(vp.wo, wl, Mode::Radiance);
+    let mut f = lobes.total() * inv_cos;
+    // Proxies: each lobe's joined path is valid or not.
+    let mut wlobe = [1.0f32; 2];
+    if let Some(l) = linked {
+        f = Rgb::ZERO;
+        for ((w, (lobe, fl)), memo) in wlobe.iter_mut().zip(lobes.values).zip(&mut *matches) {
+            *w = lobe.map_or(0.0, |lobe| {
+                let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
+                vp.proxy_weight(&vp_choices[pixel as usize], l, t, memo)
+            });
+            f += fl * inv_cos * *w;
+        }
+    }
+    if f == Rgb::ZERO {
+        return;
+    }
+    out.pixel.push(pixel);
+    out.phi.push(ph.power * f);
+    let (Some(l), Some(s)) = (layers, ph.state) else {
+        return;
+    };
+    let mut per_lobe = [(0u16, Rgb::ZERO); 2];
+    for ((slot, (lobe, fl)), w) in per_lobe.iter_mut().zip(lobes.values).zip(wlobe) {
+        let Some(lobe) = lobe else { continue };
+        let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
+        let suffix = vp.suffix();
+        let mask = match &*memo {
+            Some(m) if m.token == t && m.suffix == suffix => m.mask,
+            _ => {
+                let end = vp.close(l, s, t);
+                let mask = l.slots(l.set.matched(Direction::FromLight, end)) as u16;
+                *memo = Some(ClassMemo {
+                    token: t,
+                    suffix,
+                    mask,
+                });
+                mask
+            }
+        };
+        *slot = (mask, ph.power * fl * (inv_cos * w));
+    }
+    out.lobes.push(per_lobe);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn space_keys_interleave_the_axes_and_clamp_outside_the_cube() {
+        assert_eq!(spread(0b11111), 0b1_001_001_001_001);
+        assert_eq!(spread(0b10100), 0b1_000_001_000_000);
+        let k = SpaceKey::new(Vec3::ZERO, 1.0);
+        // The cube [-1, 1]³ in 32 cells per axis.
+        assert_eq!(k.of(Vec3::splat(-1.0)), 0);
+        assert_eq!(k.of(Vec3::splat(0.99)), SpaceKey::KEYS - 1);
+        assert_eq!(k.of(Vec3::new(-1.0 + 1.5 / 16.0, -1.0, -1.0)), 1);
+        assert_eq!(k.of(Vec3::new(-1.0, -1.0 + 1.5 / 16.0, -1.0)), 2);
+        assert_eq!(k.of(Vec3::new(-1.0, -1.0, -1.0 + 1.5 / 16.0)), 4);
+        assert_eq!(k.of(Vec3::splat(-7.0)), 0);
+        assert_eq!(k.of(Vec3::new(5.0, 9.0, 1e30)), SpaceKey::KEYS - 1);
+        // Not finite: somewhere in the cube, not a panic.
+        assert!(k.of(Vec3::splat(f32::NAN)) < SpaceKey::KEYS);
+    }
+}
