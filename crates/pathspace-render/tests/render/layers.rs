@@ -204,7 +204,10 @@ fn sppm_and_layers_are_independent_of_the_thread_count() {
                 s.image()
             })
     };
-    assert!(two_rounds(1) == two_rounds(3), "SPPM rounds depend on the thread count");
+    assert!(
+        two_rounds(1) == two_rounds(3),
+        "SPPM rounds depend on the thread count"
+    );
     let pt = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

@@ -37,6 +37,8 @@ pub struct Landing {
     pub bucket: u32,
     /// Index of the light sub-path's edit state in its chunk's list (`u32::MAX`: none).
     pub linked: u32,
+    /// The chunk of photons it belongs to (set by the sort).
+    pub chunk: u16,
 }
 
 /// The landings of one chunk of photons, in photon order.
@@ -60,6 +62,7 @@ impl Landing {
         state: None,
         bucket: 0,
         linked: u32::MAX,
+        chunk: 0,
     };
 }
 
@@ -106,13 +109,13 @@ pub(super) fn deposit_sorted(
     sorted: &mut Vec<Landing>,
     out: &mut [DepositChunk],
 ) {
-    let linked = sort_spatially(batch, linked, sorted);
+    sort_spatially(batch, sorted);
     let (total, parts) = (sorted.len(), out.len().max(1));
     out.par_iter_mut().enumerate().for_each(|(k, dst)| {
         dst.clear();
         let (begin, end) = (total * k / parts, total * (k + 1) / parts);
         for ph in &sorted[begin..end] {
-            let linked = linked.get(ph.linked as usize);
+            let linked = linked[ph.chunk as usize].get(ph.linked as usize);
             let mut memo: Option<ClassMemo> = None;
             let mut matches = [None, None];
             for gp in grid.in_bucket(ph.bucket) {
@@ -126,23 +129,10 @@ pub(super) fn deposit_sorted(
 
 /// The landings of `batch` copied into `sorted` in space order, stable in photon order (so
 /// that the deposits read them in sequence and neighbours share grid entries and visible
-/// points in cache); returns the chunks' edit states `linked` in one list, as renumbered. A counting sort, parallel over
-/// ranges of keys: each range reads all keys and writes its own part of the output, so the
-/// result does not depend on the number of ranges.
-fn sort_spatially<'a>(
-    batch: &[Landings],
-    linked: &[Vec<EditState<'a>>],
-    sorted: &mut Vec<Landing>,
-) -> Vec<EditState<'a>> {
-    let bases: Vec<u32> = linked
-        .iter()
-        .scan(0u32, |base, c| {
-            let b = *base;
-            *base += c.len() as u32;
-            Some(b)
-        })
-        .collect();
-    let linked: Vec<EditState> = linked.concat();
+/// points in cache), each marked with its chunk. A counting sort, parallel over ranges of
+/// keys: each range reads all keys and writes its own part of the output, so the result does
+/// not depend on the number of ranges.
+fn sort_spatially(batch: &[Landings], sorted: &mut Vec<Landing>) {
     let ranges = rayon::current_num_threads().clamp(1, 16) as u32;
     let range = |r: u32| (SpaceKey::KEYS * r / ranges)..(SpaceKey::KEYS * (r + 1) / ranges);
     let keys = || batch.iter().flat_map(|c| &c.keys);
@@ -177,22 +167,20 @@ fn sort_spatially<'a>(
         .enumerate()
         .for_each(|(r, (part, mut starts))| {
             let range = range(r as u32);
-            for (chunk, base) in batch.iter().zip(&bases) {
+            for (c, chunk) in batch.iter().enumerate() {
                 for (l, &k) in chunk.landings.iter().zip(&chunk.keys) {
                     if !range.contains(&k) {
                         continue;
                     }
                     let slot = &mut starts[(k - range.start) as usize];
-                    let mut l = *l;
-                    if l.linked != u32::MAX {
-                        l.linked += base;
-                    }
-                    part[*slot as usize] = l;
+                    part[*slot as usize] = Landing {
+                        chunk: c as u16,
+                        ..*l
+                    };
                     *slot += 1;
                 }
             }
         });
-    linked
 }
 
 /// Morton order over the scene's bounding cube, 2⁵ cells per axis: the key that puts

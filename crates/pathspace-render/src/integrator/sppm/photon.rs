@@ -261,6 +261,7 @@ impl Sppm {
                                     state: ph.state,
                                     bucket,
                                     linked: u32::MAX,
+                                    chunk: 0,
                                 };
                                 landings.push(landing, space.of(ph.p), ph.linked, states);
                             },
