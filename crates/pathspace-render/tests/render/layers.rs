@@ -169,6 +169,12 @@ fn partitioning_layers_sum_to_the_beauty_image_in_sppm() {
     }
 }
 
+/// `f` run on a pool of `threads` threads.
+fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads);
+    pool.build().unwrap().install(f)
+}
+
 #[test]
 fn sppm_and_layers_are_independent_of_the_thread_count() {
     use pathspace_render::{Sppm, SppmSettings};
@@ -177,44 +183,30 @@ fn sppm_and_layers_are_independent_of_the_thread_count() {
     let camera = PerspectiveCamera::new(&scene.scene.camera, W, H, 0.0);
     let settings = SppmSettings::new(PathSettings::from_mitsuba(12, 5), 10_000);
     let (scene, l) = (Arc::new(scene), Arc::new(l));
-    let run = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                let mut s = Sppm::new(scene.clone(), camera.clone(), settings, 7, Some(l.clone()));
-                s.iterate();
-                s.iterate();
-                (s.image(), s.layer(3))
-            })
+    let run = |threads| {
+        on_threads(threads, || {
+            let mut s = Sppm::new(scene.clone(), camera.clone(), settings, 7, Some(l.clone()));
+            s.iterate();
+            s.iterate();
+            (s.image(), s.layer(3))
+        })
     };
     assert!(run(1) == run(2), "SPPM depends on the thread count");
     // More photons than one round of the photon pass holds (65,536), on three threads: the
     // rounds' landings sort and deposit alike whatever the number of sorting ranges.
-    let two_rounds = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                let s = SppmSettings::new(PathSettings::from_mitsuba(12, 5), 70_000);
-                let mut s = Sppm::new(scene.clone(), camera.clone(), s, 7, Some(l.clone()));
-                s.iterate();
-                s.image()
-            })
+    let two_rounds = |threads| {
+        on_threads(threads, || {
+            let s = SppmSettings::new(PathSettings::from_mitsuba(12, 5), 70_000);
+            let mut s = Sppm::new(scene.clone(), camera.clone(), s, 7, Some(l.clone()));
+            s.iterate();
+            s.image()
+        })
     };
     assert!(
         two_rounds(1) == two_rounds(3),
         "SPPM rounds depend on the thread count"
     );
-    let pt = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| render_pt(&scene, &l, 2))
-    };
+    let pt = |threads| on_threads(threads, || render_pt(&scene, &l, 2));
     assert!(
         pt(1) == pt(2),
         "path-tracer layers depend on the thread count"
