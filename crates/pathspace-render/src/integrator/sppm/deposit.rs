@@ -6,33 +6,21 @@
 //! pixel by pixel, on other pixels' visible points.
 
 use super::grid::HashGrid;
+use super::photon::PhotonHit;
 use super::{MatchMemo, SppmSettings, VisiblePoint};
 use crate::bsdf::Mode;
 use crate::edit_state::EditState;
 use crate::layers::{Layers, scatter_token};
 use crate::proxy::Choices;
 use pathspace_math::{Rgb, Vec3};
-use pathspace_paths::{Direction, MatchState, Token};
-use pathspace_scene::ObjectId;
+use pathspace_paths::{Direction, Token};
 use rayon::prelude::*;
 
 /// A photon at a diffuse or glossy vertex, kept until the deposit phase.
 #[derive(Clone, Copy)]
 pub struct Landing {
-    /// Where it is.
-    pub p: Vec3,
-    /// Unit direction back towards where it came from.
-    pub wi: Vec3,
-    /// Geometric normal where it landed.
-    pub ng: Vec3,
-    /// Power arriving.
-    pub power: Rgb,
-    /// The object it landed on, when it landed on a proxy (`None`: on an original).
-    pub on_proxy: Option<ObjectId>,
-    /// Segments from the light to here.
-    pub segments: u32,
-    /// The layers' state after the vertices before this one.
-    pub state: Option<MatchState>,
+    /// Where and how it landed.
+    pub hit: PhotonHit,
     /// Its hash-grid bucket.
     pub bucket: u32,
     /// Index of the light sub-path's edit state in its chunk's list (`u32::MAX`: none).
@@ -53,13 +41,15 @@ pub struct Landings {
 impl Landing {
     /// A placeholder, overwritten before it is read.
     const EMPTY: Landing = Landing {
-        p: Vec3::ZERO,
-        wi: Vec3::ZERO,
-        ng: Vec3::ZERO,
-        power: Rgb::ZERO,
-        on_proxy: None,
-        segments: 0,
-        state: None,
+        hit: PhotonHit {
+            p: Vec3::ZERO,
+            wi: Vec3::ZERO,
+            ng: Vec3::ZERO,
+            power: Rgb::ZERO,
+            on_proxy: None,
+            segments: 0,
+            state: None,
+        },
         bucket: 0,
         linked: u32::MAX,
         chunk: 0,
@@ -73,17 +63,18 @@ impl Landings {
         self.keys.clear();
     }
 
-    /// Keep a landing with its space key, and its sub-path's edit state (with proxies) in
-    /// `states`.
+    /// Keep a photon that landed in grid bucket `bucket` with space key `key`, and its
+    /// sub-path's edit state (with proxies) in `states`.
     #[inline]
     pub fn push<'a>(
         &mut self,
-        mut landing: Landing,
+        hit: PhotonHit,
+        bucket: u32,
         key: u32,
         linked: Option<&EditState<'a>>,
         states: &mut Vec<EditState<'a>>,
     ) {
-        landing.linked = match linked {
+        let linked = match linked {
             Some(e) => {
                 states.push(*e);
                 states.len() as u32 - 1
@@ -91,16 +82,22 @@ impl Landings {
             None => u32::MAX,
         };
         self.keys.push(key);
-        self.landings.push(landing);
+        self.landings.push(Landing {
+            hit,
+            bucket,
+            linked,
+            chunk: 0,
+        });
     }
 }
 
 /// Deposit the landings of `batch` (chunks in photon order, with the edit states `linked`
 /// of each chunk) into `out` (one chunk per part, cleared first), sorting them in `sorted`
-/// (storage kept between passes): the landings are put in space order ([`SpaceKey`], then photon order),
-/// split into `out.len()` equal parts, and each part deposits in parallel. A pixel's deposits
-/// thus come in an order fixed by the landings alone, whatever the other visible points (an
-/// eye-side edit leaves the sums of the pixels it does not touch bit-identical).
+/// (storage kept between passes). The landings are put in space order ([`SpaceKey`], then
+/// photon order), split into `out.len()` equal parts, and each part deposits in parallel. A
+/// pixel's deposits thus come in an order fixed by the landings alone, whatever the other
+/// visible points (an eye-side edit leaves the sums of the pixels it does not touch
+/// bit-identical).
 pub(super) fn deposit_sorted(
     grid: &HashGrid,
     cx: &DepositContext,
@@ -119,8 +116,8 @@ pub(super) fn deposit_sorted(
             let mut memo: Option<ClassMemo> = None;
             let mut matches = [None, None];
             for gp in grid.in_bucket(ph.bucket) {
-                if (gp.p - ph.p).length_squared() <= gp.r2 {
-                    deposit_at(cx, ph, linked, gp.index, &mut memo, &mut matches, dst);
+                if (gp.p - ph.hit.p).length_squared() <= gp.r2 {
+                    deposit_at(cx, &ph.hit, linked, gp.index, &mut memo, &mut matches, dst);
                 }
             }
         }
@@ -297,7 +294,7 @@ pub(super) struct DepositContext<'s> {
 #[inline]
 fn deposit_at<'s>(
     cx: &DepositContext<'s>,
-    ph: &Landing,
+    ph: &PhotonHit,
     linked: Option<&EditState>,
     pixel: u32,
     memo: &mut Option<ClassMemo<'s>>,

@@ -2,9 +2,7 @@
 //! prefix and the layers' automaton state; every diffuse or glossy vertex is kept as a landing,
 //! and a round's landings are then offered to the visible points around them (`deposit`).
 
-use super::deposit::{
-    DepositChunk, DepositContext, Deposits, Landing, Landings, SpaceKey, deposit_sorted,
-};
+use super::deposit::{DepositChunk, DepositContext, Deposits, Landings, SpaceKey, deposit_sorted};
 use super::grid::HashGrid;
 use super::records::RecordBlock;
 use super::{Sppm, SppmSettings};
@@ -20,8 +18,9 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
-/// A photon at a vertex, as offered to the visible points.
-pub struct Photon<'a, 'b> {
+/// A photon at a diffuse or glossy vertex, as the visible points around it take it.
+#[derive(Clone, Copy)]
+pub struct PhotonHit {
     /// Where it is.
     pub p: Vec3,
     /// Unit direction back towards where it came from.
@@ -36,6 +35,12 @@ pub struct Photon<'a, 'b> {
     pub segments: u32,
     /// The layers' state after the vertices before this one.
     pub state: Option<MatchState>,
+}
+
+/// A photon at a vertex, as offered to the visible points.
+pub struct Photon<'a, 'b> {
+    /// Where and how it landed.
+    pub hit: PhotonHit,
     /// Proxy choices and edit-filter state of the light sub-path before this vertex (with
     /// proxies only).
     pub linked: Option<&'b EditState<'a>>,
@@ -125,13 +130,15 @@ pub fn trace_photon<'a>(
         // light — except where a retarget applied: that light is the photons' alone.
         if bsdf.has_smooth() && (!s.direct_nee || depth > 1 || touched) {
             deposit(&Photon {
-                p: si.p,
-                wi: si.wo,
-                ng: si.ng,
-                on_proxy: (si.rep != 0).then_some(si.object),
-                power: arriving,
-                segments: depth,
-                state: walk.class.map(|c| c.state),
+                hit: PhotonHit {
+                    p: si.p,
+                    wi: si.wo,
+                    ng: si.ng,
+                    on_proxy: (si.rep != 0).then_some(si.object),
+                    power: arriving,
+                    segments: depth,
+                    state: walk.class.map(|c| c.state),
+                },
                 linked: walk.proxies(),
             });
             if recorded {
@@ -166,14 +173,15 @@ const PHOTON_STREAM: u64 = 0x5eed_0f07_f07e_0000;
 
 impl Sppm {
     /// Trace this iteration's photons against its visible points, writing records into the
-    /// `spare` blocks and deposits into `pool` (storage reused from earlier iterations); `None` when cancelled. `progress` hears the photons traced so far, from
-    /// the tracing threads, at every cancellation check. Returns the deposits, the
+    /// `spare` blocks and deposits into `pool` (storage reused from earlier iterations);
+    /// `None` when cancelled. `progress` hears the photons traced so far, from the tracing
+    /// threads, at every cancellation check. Returns the deposits, the
     /// record blocks (with a record budget) and the grid build time.
     pub(super) fn photon_pass(
         &self,
         cancel: &AtomicBool,
         progress: &(dyn Fn(u64) + Sync),
-        spare: Vec<RecordBlock>,
+        mut spare: Vec<RecordBlock>,
         pool: Deposits,
     ) -> Option<(Deposits, Vec<RecordBlock>, f64)> {
         let t0 = Instant::now();
@@ -197,7 +205,6 @@ impl Sppm {
         };
         let record = self.records.is_some();
         let n = settings.photons;
-        let mut spare = spare;
         let traced = AtomicU64::new(0);
         let report = |k: u64| progress(traced.fetch_add(k, Ordering::Relaxed) + k);
         // Photons go in rounds of at most ROUND, which bounds the landings kept; each round's
@@ -248,22 +255,11 @@ impl Sppm {
                             &mut rng,
                             &mut path,
                             &mut |ph| {
-                                let Some(bucket) = grid.bucket(ph.p) else {
+                                let Some(bucket) = grid.bucket(ph.hit.p) else {
                                     return;
                                 };
-                                let landing = Landing {
-                                    p: ph.p,
-                                    wi: ph.wi,
-                                    ng: ph.ng,
-                                    power: ph.power,
-                                    on_proxy: ph.on_proxy,
-                                    segments: ph.segments,
-                                    state: ph.state,
-                                    bucket,
-                                    linked: u32::MAX,
-                                    chunk: 0,
-                                };
-                                landings.push(landing, space.of(ph.p), ph.linked, states);
+                                let key = space.of(ph.hit.p);
+                                landings.push(ph.hit, bucket, key, ph.linked, states);
                             },
                         );
                         if record {
@@ -284,8 +280,8 @@ impl Sppm {
                     });
                     true
                 })
-                .collect::<Vec<bool>>();
-            if traced_all.contains(&false) {
+                .all(|done| done);
+            if !traced_all {
                 return None;
             }
             let parts = &mut pool[(r * CHUNKS) as usize..((r + 1) * CHUNKS) as usize];
