@@ -197,9 +197,9 @@ impl Wide {
     }
 
     #[inline(always)]
-    fn traverse_leaves(&self, ray: &Ray, leaf: &mut impl LeafVisitor) {
+    fn traverse_leaves<V: LeafVisitor>(&self, ray: &Ray, leaf: &mut V) {
         match self {
-            Wide::Four(b) => b.traverse_leaves(ray, |r, c, t| leaf.visit(r, c, t)),
+            Wide::Four(b) => b.traverse_leaves(ray, leaf),
             #[cfg(target_arch = "x86_64")]
             Wide::Eight(b) => b.traverse_leaves(ray, leaf),
         }
@@ -279,6 +279,9 @@ pub fn occluded_triangle_bvh(bvh: &TriangleBvh, ray: &Ray) -> bool {
 /// `#[inline(always)]`; called out of line, every leaf cost a call and the reload of the
 /// traversal's vector registers).
 pub trait LeafVisitor {
+    /// Whether leaves must be visited front to back (closest hit); any-hit queries skip the
+    /// sorting of a node's children.
+    const ORDERED: bool = true;
     /// Test one leaf.
     fn visit(&mut self, reference: u32, count: u32, t_max: f32) -> Option<f32>;
 }
@@ -310,6 +313,7 @@ struct Any<'a> {
 }
 
 impl LeafVisitor for Any<'_> {
+    const ORDERED: bool = false;
     #[inline(always)]
     fn visit(&mut self, packet: u32, _: u32, t_max: f32) -> Option<f32> {
         let p = &self.packets[packet as usize];

@@ -2,6 +2,7 @@
 //! Wald et al. 2008): each node tests its four child boxes with one set of SIMD operations,
 //! and hit children are visited nearest first.
 
+use crate::blas::LeafVisitor;
 use crate::bvh2::{Bvh2, ROBUST_EXIT};
 use arrayvec::ArrayVec;
 use pathspace_math::glam::{BVec4A, Vec4};
@@ -92,14 +93,19 @@ impl Bvh4 {
     /// Visit leaf primitives front to back; `leaf(primitive, t_max)` returns the new t_max or
     /// `None` to stop (any-hit queries), as in [`Bvh2::traverse`].
     #[inline(always)]
-    pub fn traverse(&self, ray: &Ray, mut leaf: impl FnMut(u32, f32) -> Option<f32>) {
-        let indices = &self.indices;
-        self.traverse_leaves(ray, |first, count, mut t_max| {
-            for &p in &indices[first as usize..(first + count) as usize] {
-                t_max = leaf(p, t_max)?;
+    pub fn traverse(&self, ray: &Ray, leaf: impl FnMut(u32, f32) -> Option<f32>) {
+        /// Each primitive of a leaf in turn.
+        struct Each<'a, F>(&'a [u32], F);
+        impl<F: FnMut(u32, f32) -> Option<f32>> LeafVisitor for Each<'_, F> {
+            #[inline(always)]
+            fn visit(&mut self, first: u32, count: u32, mut t_max: f32) -> Option<f32> {
+                for &p in &self.0[first as usize..(first + count) as usize] {
+                    t_max = (self.1)(p, t_max)?;
+                }
+                Some(t_max)
             }
-            Some(t_max)
-        });
+        }
+        self.traverse_leaves(ray, &mut Each(&self.indices, leaf));
     }
 
     /// Replace every leaf reference (first, count) by `f(first, count)`, e.g. the index of a
@@ -117,14 +123,14 @@ impl Bvh4 {
         }
     }
 
-    /// Visit leaves front to back: `leaf(first, count, t_max)` gets the leaf's reference (its
-    /// first index into `indices`, or what [`Self::remap_leaves`] made of it) and returns the
-    /// new t_max, or `None` to stop.
+    /// Visit leaves (front to back where `V::ORDERED`): `leaf.visit(reference, count, t_max)`
+    /// gets the leaf's reference (its first index into `indices`, or what
+    /// [`Self::remap_leaves`] made of it) and returns the new t_max, or `None` to stop.
     #[inline(always)]
-    pub fn traverse_leaves(&self, ray: &Ray, mut leaf: impl FnMut(u32, u32, f32) -> Option<f32>) {
+    pub fn traverse_leaves<V: LeafVisitor>(&self, ray: &Ray, leaf: &mut V) {
         let mut t_max = ray.t_max;
         if let Some((first, count)) = self.root_leaf {
-            leaf(first, count, t_max);
+            leaf.visit(first, count, t_max);
             return;
         }
         if self.nodes.is_empty() {
@@ -142,44 +148,63 @@ impl Bvh4 {
         ];
         // Stack entries: (child, count, entry distance); count 0 = interior node. ArrayVec
         // leaves the storage uninitialised, which matters: zeroing it cost more than a node test.
+        // The entry being visited stays out of the stack, as in [`crate::bvh8`].
         let mut stack: ArrayVec<(u32, u32, f32), STACK> = ArrayVec::new();
-        stack.push((0, 0, 0.0));
-        while let Some((child, count, t_enter)) = stack.pop() {
-            if t_enter > t_max {
-                continue;
-            }
-            if count > 0 {
-                match leaf(child, count, t_max) {
-                    Some(t) => t_max = t,
-                    None => return,
+        let mut current = (0u32, 0u32, 0.0f32);
+        'walk: loop {
+            let (child, count, t_enter) = current;
+            'visit: {
+                if t_enter > t_max {
+                    break 'visit;
                 }
-                continue;
-            }
-            let node = &self.nodes[child as usize];
-            let mut tmin = Vec4::ZERO;
-            let mut tmax = Vec4::splat(t_max);
-            for axis in 0..3 {
-                let t0 = (node.min[axis] - o[axis]) * inv[axis];
-                let t1 = (node.max[axis] - o[axis]) * inv[axis];
-                tmin = tmin.max(t0.min(t1));
-                tmax = tmax.min(t0.max(t1));
-            }
-            let hit: BVec4A = tmin.cmple(tmax * ROBUST_EXIT);
-            let mut mask = hit.bitmask() & node.valid;
-            // Push hit children far to near so the nearest is popped first.
-            let base = stack.len();
-            while mask != 0 {
-                let lane = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                // Insertion sort by hand: `ArrayVec::insert` calls memmove for these 1–3 moves.
-                let entry = (node.child[lane], node.count[lane], tmin[lane]);
-                let mut j = stack.len();
-                stack.push(entry);
-                while j > base && stack[j - 1].2 < entry.2 {
-                    stack[j] = stack[j - 1];
-                    j -= 1;
+                if count > 0 {
+                    match leaf.visit(child, count, t_max) {
+                        Some(t) => t_max = t,
+                        None => return,
+                    }
+                    break 'visit;
                 }
-                stack[j] = entry;
+                let node = &self.nodes[child as usize];
+                let mut tmin = Vec4::ZERO;
+                let mut tmax = Vec4::splat(t_max);
+                for axis in 0..3 {
+                    let t0 = (node.min[axis] - o[axis]) * inv[axis];
+                    let t1 = (node.max[axis] - o[axis]) * inv[axis];
+                    tmin = tmin.max(t0.min(t1));
+                    tmax = tmax.min(t0.max(t1));
+                }
+                let hit: BVec4A = tmin.cmple(tmax * ROBUST_EXIT);
+                let mut mask = hit.bitmask() & node.valid;
+                if mask == 0 {
+                    break 'visit;
+                }
+                let entry = |lane: usize| (node.child[lane], node.count[lane], tmin[lane]);
+                if mask & (mask - 1) == 0 {
+                    current = entry(mask.trailing_zeros() as usize);
+                    continue 'walk;
+                }
+                // Closest hit: push far to near so the nearest is popped first.
+                let base = stack.len();
+                while mask != 0 {
+                    let lane = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    // Insertion sort by hand: `ArrayVec::insert` calls memmove for these 1–3
+                    // moves.
+                    let e = entry(lane);
+                    let mut j = stack.len();
+                    stack.push(e);
+                    if V::ORDERED {
+                        while j > base && stack[j - 1].2 < e.2 {
+                            stack[j] = stack[j - 1];
+                            j -= 1;
+                        }
+                        stack[j] = e;
+                    }
+                }
+            }
+            match stack.pop() {
+                Some(next) => current = next,
+                None => return,
             }
         }
     }

@@ -68,6 +68,14 @@ fn check_against_brute(scene: &Scene, accel: &Accel, ray: &Ray) -> Option<f32> {
         other => panic!("mismatch {other:?} for {ray:?}"),
     }
     assert_eq!(accel.occluded(ray), b.is_some(), "{ray:?}");
+    // Segments that end before or after the nearest surface (any-hit queries visit the
+    // children in no particular order, so they must still respect t_max).
+    if let Some(t) = b {
+        for (f, blocked) in [(0.99, false), (1.01, true)] {
+            let segment = Ray::with_t_max(ray.o, ray.d, t * f);
+            assert_eq!(accel.occluded(&segment), blocked, "{segment:?}");
+        }
+    }
     b
 }
 
