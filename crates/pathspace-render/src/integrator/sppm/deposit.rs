@@ -115,11 +115,9 @@ pub(super) fn deposit_sorted(
             let linked = linked[ph.chunk as usize].get(ph.linked as usize);
             let mut memo: Option<ClassMemo> = None;
             let mut matches = [None, None];
-            for gp in grid.in_bucket(ph.bucket) {
-                if (gp.p - ph.hit.p).length_squared() <= gp.r2 {
-                    deposit_at(cx, &ph.hit, linked, gp.index, &mut memo, &mut matches, dst);
-                }
-            }
+            grid.for_each_within(ph.bucket, ph.hit.p, |index| {
+                deposit_at(cx, &ph.hit, linked, index, &mut memo, &mut matches, dst);
+            });
         }
     });
 }

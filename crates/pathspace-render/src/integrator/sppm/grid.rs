@@ -2,22 +2,13 @@
 //! each point is entered in every cell its search sphere overlaps; entries are sorted by cell,
 //! so the grid is a deterministic function of the points whatever the thread count. Entries
 //! carry the point's position and squared radius, so that the range test of a photon touches
-//! only the cell's own contiguous memory.
+//! only the cell's own contiguous memory; they are stored by axis, and a photon tests four of
+//! them with one set of SIMD operations.
 
 use arrayvec::ArrayVec;
+use pathspace_math::glam::Vec4;
 use pathspace_math::{Bounds3, Vec3};
 use rayon::prelude::*;
-
-/// A visible point as the grid stores it.
-#[derive(Clone, Copy, Debug)]
-pub struct GridPoint {
-    /// Position.
-    pub p: Vec3,
-    /// Squared search radius.
-    pub r2: f32,
-    /// Index of the pixel.
-    pub index: u32,
-}
 
 /// Cells → visible points, in compressed rows.
 pub struct HashGrid {
@@ -25,8 +16,18 @@ pub struct HashGrid {
     inv_cell: f32,
     size: usize,
     starts: Vec<u32>,
-    entries: Vec<GridPoint>,
+    /// Entry positions by axis and squared radii, in bucket order, followed by `PAD` entries
+    /// that match nothing, so that a 4-wide load at any entry stays in bounds.
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+    r2: Vec<f32>,
+    /// The entries' pixel indices.
+    index: Vec<u32>,
 }
+
+/// Entries past the last one: a 4-wide load from the last entry reads three more.
+const PAD: usize = 3;
 
 /// ⌊x⌋ as an integer, saturating like `x.floor() as i32`, without a call to libm's `floorf`
 /// (which x86-64 without SSE 4.1 cannot inline).
@@ -69,7 +70,11 @@ impl HashGrid {
             inv_cell: 1.0 / cell,
             size,
             starts: vec![0; size + 1],
-            entries: vec![],
+            x: vec![],
+            y: vec![],
+            z: vec![],
+            r2: vec![],
+            index: vec![],
         };
         // (cell, point) pairs in point order, then a counting sort by cell: the grid is a
         // function of the points alone, whatever the thread count. A point's cells that hash
@@ -101,20 +106,15 @@ impl HashGrid {
             g.starts[i + 1] += g.starts[i];
         }
         let mut cursor = g.starts.clone();
-        let empty = GridPoint {
-            p: Vec3::ZERO,
-            r2: 0.0,
-            index: 0,
-        };
-        g.entries = vec![empty; pairs.len()];
+        // Padding: far away, with a negative squared radius that no distance is within.
+        let n = pairs.len() + PAD;
+        (g.x, g.y, g.z) = (vec![f32::MAX; n], vec![f32::MAX; n], vec![f32::MAX; n]);
+        (g.r2, g.index) = (vec![-1.0; n], vec![0; n]);
         for &(h, i) in &pairs {
             let (p, r) = points[i as usize];
             let slot = &mut cursor[h as usize];
-            g.entries[*slot as usize] = GridPoint {
-                p,
-                r2: r * r,
-                index: i,
-            };
+            let e = *slot as usize;
+            (g.x[e], g.y[e], g.z[e], g.r2[e], g.index[e]) = (p.x, p.y, p.z, r * r, i);
             *slot += 1;
         }
         g
@@ -133,12 +133,34 @@ impl HashGrid {
         (self.starts[h] < self.starts[h + 1]).then_some(h as u32)
     }
 
-    /// Visible points entered in bucket `b`: candidates for a photon in a cell of that bucket
-    /// (test the radius).
+    /// Call `f` with the pixel index of every visible point entered in bucket `b` whose
+    /// search sphere holds `p` (|point − p|² ≤ r²), in entry order.
     #[inline]
-    pub fn in_bucket(&self, b: u32) -> &[GridPoint] {
-        let b = b as usize;
-        &self.entries[self.starts[b] as usize..self.starts[b + 1] as usize]
+    pub fn for_each_within(&self, b: u32, p: Vec3, mut f: impl FnMut(u32)) {
+        let (start, end) = (
+            self.starts[b as usize] as usize,
+            self.starts[b as usize + 1] as usize,
+        );
+        let (px, py, pz) = (Vec4::splat(p.x), Vec4::splat(p.y), Vec4::splat(p.z));
+        let lanes = |v: &[f32], i: usize| Vec4::from_slice(&v[i..i + 4]);
+        for i in (start..end).step_by(4) {
+            let (dx, dy, dz) = (
+                lanes(&self.x, i) - px,
+                lanes(&self.y, i) - py,
+                lanes(&self.z, i) - pz,
+            );
+            // The same sum, in the same order, as `Vec3::length_squared`.
+            let d2 = dx * dx + dy * dy + dz * dz;
+            let mut hit = d2.cmple(lanes(&self.r2, i)).bitmask();
+            if end - i < 4 {
+                hit &= (1 << (end - i)) - 1;
+            }
+            while hit != 0 {
+                let lane = hit.trailing_zeros() as usize;
+                hit &= hit - 1;
+                f(self.index[i + lane]);
+            }
+        }
     }
 }
 

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Instruction counts of the hot loops, for the README's Speed section: cachegrind on one
+# thread counts instructions, which a shared machine's load does not change (wall-clock runs
+# there differ by 10-40% from one minute to the next).
+#
+# Usage: bench/instructions.sh [pt|sppm|all]   (from the repository root; needs valgrind)
+#   pt    the path tracer on Mitsuba's Cornell box (../shared/refs), 256², depth 8: the CLI at
+#         8 and at 2 samples per pixel to PNG, the difference per sample (scene loading and
+#         image writing cancel out; an EXR would add the coverage-alpha pass, which is not
+#         timed)
+#   sppm  the caustic box, 256², 50k photons, per iteration, for the configurations of
+#         `sppm_phases` (no records; records; four retargets; four proxies): N=3 minus N=1
+#         iterations, halved
+# Builds the release CLI and the sppm_phases example first.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+what=${1:-all}
+command -v valgrind >/dev/null || { echo "needs valgrind (apt-get install valgrind)" >&2; exit 1; }
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+# Total instructions of one command on one thread.
+count() {
+    RAYON_NUM_THREADS=1 valgrind --tool=cachegrind --cache-sim=no \
+        --cachegrind-out-file="$tmp/cg" "$@" >"$tmp/log" 2>&1 || {
+        cat "$tmp/log" >&2
+        exit 1
+    }
+    awk '/^summary:/ {print $2}' "$tmp/cg"
+}
+
+if [[ $what == pt || $what == all ]]; then
+    scene=../shared/refs/scenes/cbox/scene.xml
+    [[ -f $scene ]] || { echo "missing $scene" >&2; exit 1; }
+    cargo build --release -q -p pathspace-cli
+    pt() {
+        count target/release/pathspace render "$scene" --integrator pt --spp "$1" \
+            --max-depth 8 --threads 1 -o "$tmp/pt.png"
+    }
+    a=$(pt 2)
+    b=$(pt 8)
+    echo "pt cbox 256x256 depth 8: $(( (b - a) / (6 * 65536) )) instructions per sample"
+fi
+
+if [[ $what == sppm || $what == all ]]; then
+    cargo build --release -q -p pathspace-render --example sppm_phases
+    for cfg in "0 x" "1 x" "1 x 4" "1 x 4p"; do
+        # shellcheck disable=SC2086 # the configuration is several arguments
+        a=$(N=1 count target/release/examples/sppm_phases $cfg)
+        # shellcheck disable=SC2086
+        b=$(N=3 count target/release/examples/sppm_phases $cfg)
+        echo "sppm caustic box, sppm_phases $cfg: $(( (b - a) / 2000000 )) M instructions per iteration"
+    done
+fi
