@@ -65,6 +65,12 @@ impl Distribution1D {
     #[inline]
     pub fn sample(&self, u: f32) -> (usize, f32, f32) {
         let n = self.weights.len();
+        // One item (a scene's only light): what the search below gives, without it. Its
+        // weight is positive (all-zero weights became 1) and the total is that weight, so the
+        // probability is exactly 1.
+        if n == 1 {
+            return (0, 1.0, u.clamp(0.0, 1.0 - f32::EPSILON));
+        }
         // Largest i with cdf[i] <= u, among items of non-zero probability.
         let mut i = self
             .cdf
@@ -154,6 +160,27 @@ mod tests {
                 (c as f64 - n as f64 * p).abs() <= 5.0 * sigma + 1.0,
                 "item {i}: {c}"
             );
+        }
+    }
+
+    /// A single item takes the shortcut; it must give what the search gives, probability
+    /// and remapped u alike, at the ends of [0, 1) too.
+    #[test]
+    fn one_item_samples_like_the_search() {
+        for w in [0.3f32, 1.0, 7e20, 0.0] {
+            let d = Distribution1D::new(&[w]);
+            for u in [
+                0.0f32,
+                1e-30,
+                0.25,
+                0.5,
+                1.0 - f32::EPSILON,
+                1.0 - f32::EPSILON / 2.0,
+            ] {
+                let (lo, hi) = (d.cdf[0], d.cdf[1]);
+                let searched = ((u - lo) / (hi - lo)).clamp(0.0, 1.0 - f32::EPSILON);
+                assert_eq!(d.sample(u), (0, d.pmf(0), searched), "w {w} u {u}");
+            }
         }
     }
 
