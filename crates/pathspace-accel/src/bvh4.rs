@@ -1,9 +1,10 @@
 //! A 4-wide BVH collapsed from a [`Bvh2`] (the SAH tree with its grandchildren pulled up,
 //! Wald et al. 2008): each node tests its four child boxes with one set of SIMD operations,
-//! and hit children are visited nearest first.
+//! and hit children are visited nearest first (by closest-hit queries).
 
 use crate::blas::LeafVisitor;
 use crate::bvh2::{Bvh2, ROBUST_EXIT};
+use crate::stack::{self, Entry};
 use arrayvec::ArrayVec;
 use pathspace_math::glam::{BVec4A, Vec4};
 use pathspace_math::{Bounds3, Ray};
@@ -146,66 +147,35 @@ impl Bvh4 {
             Vec4::splat(1.0 / ray.d.y),
             Vec4::splat(1.0 / ray.d.z),
         ];
-        // Stack entries: (child, count, entry distance); count 0 = interior node. ArrayVec
-        // leaves the storage uninitialised, which matters: zeroing it cost more than a node test.
-        // The entry being visited stays out of the stack, as in [`crate::bvh8`].
-        let mut stack: ArrayVec<(u32, u32, f32), STACK> = ArrayVec::new();
-        let mut current = (0u32, 0u32, 0.0f32);
-        'walk: loop {
-            let (child, count, t_enter) = current;
-            'visit: {
-                if t_enter > t_max {
-                    break 'visit;
-                }
-                if count > 0 {
-                    match leaf.visit(child, count, t_max) {
-                        Some(t) => t_max = t,
-                        None => return,
-                    }
-                    break 'visit;
-                }
-                let node = &self.nodes[child as usize];
-                let mut tmin = Vec4::ZERO;
-                let mut tmax = Vec4::splat(t_max);
-                for axis in 0..3 {
-                    let t0 = (node.min[axis] - o[axis]) * inv[axis];
-                    let t1 = (node.max[axis] - o[axis]) * inv[axis];
-                    tmin = tmin.max(t0.min(t1));
-                    tmax = tmax.min(t0.max(t1));
-                }
-                let hit: BVec4A = tmin.cmple(tmax * ROBUST_EXIT);
-                let mut mask = hit.bitmask() & node.valid;
-                if mask == 0 {
-                    break 'visit;
-                }
-                let entry = |lane: usize| (node.child[lane], node.count[lane], tmin[lane]);
-                if mask & (mask - 1) == 0 {
-                    current = entry(mask.trailing_zeros() as usize);
-                    continue 'walk;
-                }
-                // Closest hit: push far to near so the nearest is popped first.
-                let base = stack.len();
-                while mask != 0 {
-                    let lane = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
-                    // Insertion sort by hand: `ArrayVec::insert` calls memmove for these 1–3
-                    // moves.
-                    let e = entry(lane);
-                    let mut j = stack.len();
-                    stack.push(e);
-                    if V::ORDERED {
-                        while j > base && stack[j - 1].2 < e.2 {
-                            stack[j] = stack[j - 1];
-                            j -= 1;
-                        }
-                        stack[j] = e;
-                    }
-                }
+        let mut stack: ArrayVec<Entry, STACK> = ArrayVec::new();
+        let mut current = Some((0u32, 0u32, 0.0f32));
+        while let Some((child, count, t_enter)) = current {
+            if t_enter > t_max {
+                current = stack.pop();
+                continue;
             }
-            match stack.pop() {
-                Some(next) => current = next,
-                None => return,
+            if count > 0 {
+                match leaf.visit(child, count, t_max) {
+                    Some(t) => t_max = t,
+                    None => return,
+                }
+                current = stack.pop();
+                continue;
             }
+            let node = &self.nodes[child as usize];
+            let mut tmin = Vec4::ZERO;
+            let mut tmax = Vec4::splat(t_max);
+            for axis in 0..3 {
+                let t0 = (node.min[axis] - o[axis]) * inv[axis];
+                let t1 = (node.max[axis] - o[axis]) * inv[axis];
+                tmin = tmin.max(t0.min(t1));
+                tmax = tmax.min(t0.max(t1));
+            }
+            let hit: BVec4A = tmin.cmple(tmax * ROBUST_EXIT);
+            let mask = hit.bitmask() & node.valid;
+            current = stack::next(&mut stack, mask, V::ORDERED, |lane| {
+                (node.child[lane], node.count[lane], tmin[lane])
+            });
         }
     }
 }

@@ -5,6 +5,7 @@
 
 use crate::blas::LeafVisitor;
 use crate::bvh2::{Bvh2, ROBUST_EXIT};
+use crate::stack::{self, Entry};
 use arrayvec::ArrayVec;
 use pathspace_math::{Bounds3, Ray};
 use std::arch::x86_64::*;
@@ -169,74 +170,48 @@ impl Bvh8 {
         // and far planes per axis up front saves a min and a max per axis and node.
         // The sign is the reciprocal's: a direction component of −0 has a negative one.
         let neg = inv.map(|v| v < 0.0);
-        // Stack entries: (child, count, entry distance); count 0 = interior node. The entry
-        // being visited stays out of the stack: a node with one hit child goes on to it
-        // directly (the common case in a tight tree), with no push and pop.
-        let mut stack: ArrayVec<(u32, u32, f32), STACK> = ArrayVec::new();
-        let mut current = (0u32, 0u32, 0.0f32);
-        'walk: loop {
-            let (child, count, t_enter) = current;
-            'visit: {
-                if t_enter > t_max {
-                    break 'visit;
-                }
-                if count > 0 {
-                    match leaf.visit(child, count, t_max) {
-                        Some(t) => t_max = t,
-                        None => return,
-                    }
-                    break 'visit;
-                }
-                let node = &self.nodes[child as usize];
-                let mut tnear = _mm256_setzero_ps();
-                let mut tfar = _mm256_set1_ps(t_max);
-                for a in 0..3 {
-                    let (near, far) = if neg[a] {
-                        (node.max[a], node.min[a])
-                    } else {
-                        (node.min[a], node.max[a])
-                    };
-                    let t0 = _mm256_mul_ps(_mm256_sub_ps(near, o8[a]), inv8[a]);
-                    let t1 = _mm256_mul_ps(_mm256_sub_ps(far, o8[a]), inv8[a]);
-                    tnear = _mm256_max_ps(tnear, t0);
-                    tfar = _mm256_min_ps(tfar, t1);
-                }
-                let tfar = _mm256_mul_ps(tfar, _mm256_set1_ps(ROBUST_EXIT));
-                let hit = _mm256_cmp_ps::<_CMP_LE_OQ>(tnear, tfar);
-                let mut mask = _mm256_movemask_ps(hit) as u32;
-                if mask == 0 {
-                    break 'visit;
-                }
-                let mut dist = [0.0f32; 8];
-                // SAFETY: `dist` is 8 f32s, the 32 bytes an unaligned 256-bit store writes.
-                unsafe { _mm256_storeu_ps(dist.as_mut_ptr(), tnear) };
-                let entry = |lane: usize| (node.child[lane], node.count[lane] as u32, dist[lane]);
-                if mask & (mask - 1) == 0 {
-                    current = entry(mask.trailing_zeros() as usize);
-                    continue 'walk;
-                }
-                let base = stack.len();
-                while mask != 0 {
-                    let lane = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
-                    let e = entry(lane);
-                    let mut j = stack.len();
-                    stack.push(e);
-                    // Closest-hit queries push far to near, so that the nearest is popped
-                    // first; any-hit queries take the children as they come.
-                    if V::ORDERED {
-                        while j > base && stack[j - 1].2 < e.2 {
-                            stack[j] = stack[j - 1];
-                            j -= 1;
-                        }
-                        stack[j] = e;
-                    }
-                }
+        let mut stack: ArrayVec<Entry, STACK> = ArrayVec::new();
+        let mut current = Some((0u32, 0u32, 0.0f32));
+        while let Some((child, count, t_enter)) = current {
+            if t_enter > t_max {
+                current = stack.pop();
+                continue;
             }
-            match stack.pop() {
-                Some(next) => current = next,
-                None => return,
+            if count > 0 {
+                match leaf.visit(child, count, t_max) {
+                    Some(t) => t_max = t,
+                    None => return,
+                }
+                current = stack.pop();
+                continue;
             }
+            let node = &self.nodes[child as usize];
+            let mut tnear = _mm256_setzero_ps();
+            let mut tfar = _mm256_set1_ps(t_max);
+            for a in 0..3 {
+                let (near, far) = if neg[a] {
+                    (node.max[a], node.min[a])
+                } else {
+                    (node.min[a], node.max[a])
+                };
+                let t0 = _mm256_mul_ps(_mm256_sub_ps(near, o8[a]), inv8[a]);
+                let t1 = _mm256_mul_ps(_mm256_sub_ps(far, o8[a]), inv8[a]);
+                tnear = _mm256_max_ps(tnear, t0);
+                tfar = _mm256_min_ps(tfar, t1);
+            }
+            let tfar = _mm256_mul_ps(tfar, _mm256_set1_ps(ROBUST_EXIT));
+            let hit = _mm256_cmp_ps::<_CMP_LE_OQ>(tnear, tfar);
+            let mask = _mm256_movemask_ps(hit) as u32;
+            if mask == 0 {
+                current = stack.pop();
+                continue;
+            }
+            let mut dist = [0.0f32; 8];
+            // SAFETY: `dist` is 8 f32s, the 32 bytes an unaligned 256-bit store writes.
+            unsafe { _mm256_storeu_ps(dist.as_mut_ptr(), tnear) };
+            current = stack::next(&mut stack, mask, V::ORDERED, |lane| {
+                (node.child[lane], node.count[lane] as u32, dist[lane])
+            });
         }
     }
 }
