@@ -2,11 +2,11 @@
 //! each point is entered in every cell its search sphere overlaps; entries are sorted by cell,
 //! so the grid is a deterministic function of the points whatever the thread count. Entries
 //! carry the point's position and squared radius, so that the range test of a photon touches
-//! only the cell's own contiguous memory; they are stored by axis, and a photon tests four of
-//! them with one set of SIMD operations.
+//! only the cell's own contiguous memory; a photon tests four of them with one set of SIMD
+//! operations.
 
 use arrayvec::ArrayVec;
-use pathspace_math::glam::Vec4;
+use pathspace_math::glam::{Mat4, Vec4};
 use pathspace_math::{Bounds3, Vec3};
 use rayon::prelude::*;
 
@@ -16,12 +16,11 @@ pub struct HashGrid {
     inv_cell: f32,
     size: usize,
     starts: Vec<u32>,
-    /// Entry positions by axis and squared radii, in bucket order, followed by `PAD` entries
-    /// that match nothing, so that a 4-wide load at any entry stays in bounds.
-    x: Vec<f32>,
-    y: Vec<f32>,
-    z: Vec<f32>,
-    r2: Vec<f32>,
+    /// Entry positions and squared radii (x, y, z, r²), in bucket order, followed by `PAD`
+    /// entries that match nothing, so that the four entries from any one are in bounds. (By
+    /// axis, in four arrays, the test needs no transpose, but the build's scattered writes
+    /// touch four times the cache lines; it cost more than the test saved.)
+    points: Vec<Vec4>,
     /// The entries' pixel indices.
     index: Vec<u32>,
 }
@@ -70,10 +69,7 @@ impl HashGrid {
             inv_cell: 1.0 / cell,
             size,
             starts: vec![0; size + 1],
-            x: vec![],
-            y: vec![],
-            z: vec![],
-            r2: vec![],
+            points: vec![],
             index: vec![],
         };
         // (cell, point) pairs in point order, then a counting sort by cell: the grid is a
@@ -108,13 +104,13 @@ impl HashGrid {
         let mut cursor = g.starts.clone();
         // Padding: far away, with a negative squared radius that no distance is within.
         let n = pairs.len() + PAD;
-        (g.x, g.y, g.z) = (vec![f32::MAX; n], vec![f32::MAX; n], vec![f32::MAX; n]);
-        (g.r2, g.index) = (vec![-1.0; n], vec![0; n]);
+        g.points = vec![Vec4::new(f32::MAX, f32::MAX, f32::MAX, -1.0); n];
+        g.index = vec![0; n];
         for &(h, i) in &pairs {
             let (p, r) = points[i as usize];
             let slot = &mut cursor[h as usize];
             let e = *slot as usize;
-            (g.x[e], g.y[e], g.z[e], g.r2[e], g.index[e]) = (p.x, p.y, p.z, r * r, i);
+            (g.points[e], g.index[e]) = (p.extend(r * r), i);
             *slot += 1;
         }
         g
@@ -142,16 +138,14 @@ impl HashGrid {
             self.starts[b as usize + 1] as usize,
         );
         let (px, py, pz) = (Vec4::splat(p.x), Vec4::splat(p.y), Vec4::splat(p.z));
-        let lanes = |v: &[f32], i: usize| Vec4::from_slice(&v[i..i + 4]);
         for i in (start..end).step_by(4) {
-            let (dx, dy, dz) = (
-                lanes(&self.x, i) - px,
-                lanes(&self.y, i) - py,
-                lanes(&self.z, i) - pz,
-            );
+            // Four entries as columns; transposed, the rows are x, y, z and r² by lane.
+            let [e0, e1, e2, e3] = [0, 1, 2, 3].map(|k| self.points[i + k]);
+            let m = Mat4::from_cols(e0, e1, e2, e3).transpose();
+            let (dx, dy, dz) = (m.x_axis - px, m.y_axis - py, m.z_axis - pz);
             // The same sum, in the same order, as `Vec3::length_squared`.
             let d2 = dx * dx + dy * dy + dz * dz;
-            let mut hit = d2.cmple(lanes(&self.r2, i)).bitmask();
+            let mut hit = d2.cmple(m.w_axis).bitmask();
             if end - i < 4 {
                 hit &= (1 << (end - i)) - 1;
             }
