@@ -17,7 +17,8 @@ pub struct HashGrid {
     size: usize,
     starts: Vec<u32>,
     /// Entry positions and squared radii (x, y, z, r²), in bucket order, followed by `PAD`
-    /// entries that match nothing, so that the four entries from any one are in bounds. (By
+    /// entries, so that the four entries from any one are in bounds (lanes past a bucket's
+    /// end are masked out; the padding also lies beyond every search radius). (By
     /// axis, in four arrays, the test needs no transpose, but the build's scattered writes
     /// touch four times the cache lines; it cost more than the test saved.)
     points: Vec<Vec4>,
@@ -102,7 +103,7 @@ impl HashGrid {
             g.starts[i + 1] += g.starts[i];
         }
         let mut cursor = g.starts.clone();
-        // Padding: far away, with a negative squared radius that no distance is within.
+        // Padding, read only by masked lanes: far away, with a negative squared radius.
         let n = pairs.len() + PAD;
         g.points = vec![Vec4::new(f32::MAX, f32::MAX, f32::MAX, -1.0); n];
         g.index = vec![0; n];
