@@ -21,10 +21,12 @@ pub enum Blas {
         /// Object-space bounds.
         bounds: Bounds3,
     },
-    /// A handful of triangles tested one by one.
+    /// A handful of triangles tested without a hierarchy, four at a time.
     List {
         /// The triangles.
         tris: Vec<TriAccel>,
+        /// The same, in SIMD packets of four.
+        packets: Vec<TriPacket>,
         /// Object-space bounds.
         bounds: Bounds3,
     },
@@ -62,7 +64,16 @@ impl Blas {
                     .collect();
                 let bounds = m.bounds();
                 if tris.len() <= LINEAR_LIMIT {
-                    return Blas::List { tris, bounds };
+                    let packets = tris
+                        .chunks(MAX_LEAF_TRIANGLES)
+                        .enumerate()
+                        .map(|(k, c)| TriPacket::new(c, (k * MAX_LEAF_TRIANGLES) as u32))
+                        .collect();
+                    return Blas::List {
+                        tris,
+                        packets,
+                        bounds,
+                    };
                 }
                 let (bvh, tris) = build_triangle_bvh_with(tris, width);
                 Blas::Bvh { bvh, tris, bounds }
@@ -106,17 +117,19 @@ impl Blas {
             Blas::Bvh { bvh, tris, .. } => {
                 intersect_triangle_bvh(bvh, tris, ray).map(|(t, tri, u, v)| (t, tri.prim, u, v))
             }
-            Blas::List { tris, .. } => {
-                let mut best: Option<LocalHit> = None;
+            Blas::List { tris, packets, .. } => {
+                let mut visit = Closest {
+                    packets,
+                    ray: ShearedRay::of(ray),
+                    best: None,
+                };
                 let mut t_max = ray.t_max;
-                let sheared = ShearedRay::of(ray);
-                for tri in tris {
-                    if let Some((t, u, v)) = tri.intersect(&sheared, t_max) {
-                        t_max = t;
-                        best = Some((t, tri.prim, u, v));
-                    }
+                for k in 0..packets.len() as u32 {
+                    t_max = visit.visit(k, 0, t_max).unwrap_or(t_max);
                 }
-                best
+                visit
+                    .best
+                    .map(|(t, first, lane, u, v)| (t, tris[first as usize + lane].prim, u, v))
             }
             Blas::Sphere { center, radius } => {
                 intersect_sphere(*center, *radius, ray).map(|t| (t, 0, 0.0, 0.0))
@@ -140,10 +153,13 @@ impl Blas {
     pub fn occluded(&self, ray: &Ray) -> bool {
         match self {
             Blas::Bvh { bvh, .. } => occluded_triangle_bvh(bvh, ray),
-            Blas::List { tris, .. } => {
-                let sheared = ShearedRay::of(ray);
-                tris.iter()
-                    .any(|t| t.intersect(&sheared, ray.t_max).is_some())
+            Blas::List { packets, .. } => {
+                let mut visit = Any {
+                    packets,
+                    ray: ShearedRay::of(ray),
+                    hit: false,
+                };
+                (0..packets.len() as u32).any(|k| visit.visit(k, 0, ray.t_max).is_none())
             }
             _ => self.intersect(ray).is_some(),
         }

@@ -301,3 +301,39 @@ fn a_deep_unbalanced_tree_reaching_far_is_traced_exactly() {
         }
     }
 }
+
+/// A tiny mesh's list of SIMD packets (two here, one of them partly filled) gives exactly what
+/// testing its triangles one by one gives: the same nearest triangle, distance and
+/// barycentrics, and the same occlusion of segments.
+#[test]
+fn triangle_lists_answer_like_one_triangle_at_a_time() {
+    let mut m = sphere_mesh(Vec3::ZERO, 1.0, 2);
+    m.indices.truncate(6);
+    let n = m.triangle_count();
+    let list = Blas::build(&Shape::Mesh(Arc::new(m.clone())));
+    assert!(matches!(list, Blas::List { .. }) && n > 4, "{n} triangles");
+    let tris: Vec<_> = (0..n)
+        .map(|i| crate::triangle::TriAccel::new(m.triangle(i), i as u32, 0))
+        .collect();
+    let mut rng = Pcg32::new(8, 1);
+    let mut hits = 0;
+    for k in 0..20_000 {
+        let o = square_to_uniform_sphere(rng.next_2d()) * 3.0;
+        let target = square_to_uniform_sphere(rng.next_2d()) * 0.9;
+        let t_max = if k % 2 == 0 { f32::INFINITY } else { 3.0 };
+        let ray = Ray::with_t_max(o, (target - o).normalize(), t_max);
+        let sheared = crate::triangle::ShearedRay::of(&ray);
+        let mut expected = None;
+        let mut t_near = ray.t_max;
+        for t in &tris {
+            if let Some((th, u, v)) = t.intersect(&sheared, t_near) {
+                t_near = th;
+                expected = Some((th, t.prim, u, v));
+            }
+        }
+        assert_eq!(list.intersect(&ray), expected, "{ray:?}");
+        assert_eq!(list.occluded(&ray), expected.is_some(), "{ray:?}");
+        hits += expected.is_some() as u32;
+    }
+    assert!(hits > 2000 && hits < 18_000, "{hits} hits: test both");
+}

@@ -189,7 +189,7 @@ impl PathTracer<'_> {
                 }
                 path.push(Vertex {
                     probe,
-                    token: s.token,
+                    token: s.token(&si),
                     p: si.p,
                 });
             }
@@ -256,28 +256,28 @@ impl PathTracer<'_> {
         let light = light_token(object);
         let mut result = Rgb::ZERO;
         for (lobe, f) in d.f.values.iter().filter_map(|(l, f)| l.map(|l| (l, *f))) {
-            let token = scatter_token(lobe, si.wo, d.wi, si.ng, si.object);
-            let here = Vertex {
-                probe: Probe::new(si.object, bsdf),
-                token,
-                p: si.p,
-            };
-            if self
-                .edits
-                .light
-                .is_some_and(|r| moved_by(&r, light, Some(here), path))
-            {
-                continue;
+            // Only edits and layers read the vertex's token.
+            let token = || scatter_token(lobe, si.wo, d.wi, si.ng, si.object);
+            if let Some(r) = &self.edits.light {
+                let here = Vertex {
+                    probe: Probe::new(si.object, bsdf),
+                    token: token(),
+                    p: si.p,
+                };
+                if moved_by(r, light, Some(here), path) {
+                    continue;
+                }
             }
-            let tail = [(token, Some(si.p)), (light, None)];
+            let tail = || [(token(), Some(si.p)), (light, None)];
             let w = match (linked, &nee) {
                 (Some(l), _) if owned => {
+                    let tail = tail();
                     if l.occluded_owned(scene, &shadow, skip, &tail) {
                         continue;
                     }
                     l.own_weight(&tail)
                 }
-                (Some(l), Some(c)) => l.weight(c, &tail),
+                (Some(l), Some(c)) => l.weight(c, &tail()),
                 _ => 1.0,
             };
             if w == 0.0 {
@@ -286,7 +286,7 @@ impl PathTracer<'_> {
             let c = walk.beta * f * li * w;
             result += c;
             if let Some(cl) = &walk.class {
-                cl.add(&[token, light], c, out);
+                cl.add(&[token(), light], c, out);
             }
         }
         result

@@ -202,7 +202,7 @@ impl Sppm {
                     let Some(s) = walk.scatter(&si, &bsdf, &mut rng) else {
                         break;
                     };
-                    tokens[len] = s.token;
+                    tokens[len] = s.token(&si);
                     len += 1;
                     ray = s.ray;
                 }
