@@ -189,7 +189,7 @@ impl PathTracer<'_> {
                 }
                 path.push(Vertex {
                     probe,
-                    token: s.token(&si),
+                    token: s.token,
                     p: si.p,
                 });
             }

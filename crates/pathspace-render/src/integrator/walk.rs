@@ -55,18 +55,12 @@ pub struct Scattered {
     pub ray: Ray,
     /// Its direction (world).
     pub wi: Vec3,
+    /// The vertex's token.
+    pub token: Token,
     /// The lobe sampled.
     pub lobe: Lobe,
     /// Solid-angle density of the sample.
     pub pdf: f32,
-}
-
-impl Scattered {
-    /// The token of the vertex `si` this sample scattered at.
-    #[inline]
-    pub fn token(&self, si: &SurfaceInteraction) -> Token {
-        scatter_token(self.lobe, si.wo, self.wi, si.ng, si.object)
-    }
 }
 
 /// The layers and a sub-path's state in their automaton.
@@ -310,14 +304,11 @@ impl<'a> SubPath<'a> {
         let (u1, u2) = (rng.next_f32(), rng.next_2d());
         let bs = bsdf.sample(wo, u1, u2, self.mode)?;
         let wi = si.to_world(bs.wi);
-        // Only the automata read the vertex's token (and callers that ask, see
-        // [`Scattered::token`]).
-        let token = || scatter_token(bs.lobe, si.wo, wi, si.ng, si.object);
+        let token = scatter_token(bs.lobe, si.wo, wi, si.ng, si.object);
         if let Some(c) = &mut self.class {
-            c.state = c.layers.set.step(c.dir, c.state, token());
+            c.state = c.layers.set.step(c.dir, c.state, token);
         }
         if let Some(e) = &mut self.edits {
-            let token = token();
             e.step(token, si.p);
             // A proxy was picked whose filter this path can no longer match.
             if e.doomed() {
@@ -340,6 +331,7 @@ impl<'a> SubPath<'a> {
         Some(Scattered {
             ray: spawn_ray(si.p, si.ng, wi),
             wi,
+            token,
             lobe: bs.lobe,
             pdf: bs.pdf,
         })

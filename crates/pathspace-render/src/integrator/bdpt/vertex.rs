@@ -332,7 +332,7 @@ fn extend<'a>(
         }
         let here = path[n - 1];
         path[n - 1].delta = delta;
-        path[n - 1].token = s.token(&si);
+        path[n - 1].token = s.token;
         path[n - 2].pdf_rev = here.to_area(pdf_rev, &path[n - 2]);
         ray = s.ray;
         if !walk.roulette(rng, rr_depth) {

@@ -202,7 +202,7 @@ impl Sppm {
                     let Some(s) = walk.scatter(&si, &bsdf, &mut rng) else {
                         break;
                     };
-                    tokens[len] = s.token(&si);
+                    tokens[len] = s.token;
                     len += 1;
                     ray = s.ray;
                 }

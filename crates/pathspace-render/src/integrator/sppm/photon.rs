@@ -153,7 +153,7 @@ pub fn trace_photon<'a>(
             break;
         };
         if recorded {
-            path.prefix.set_last(sc.token(&si));
+            path.prefix.set_last(sc.token);
         }
         ray = sc.ray;
         if !walk.roulette(rng, s.path.rr_depth) {
