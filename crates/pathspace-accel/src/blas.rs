@@ -1,5 +1,5 @@
-//! Bottom-level structures: a binned-SAH BVH over a mesh's triangles, a plain list for tiny
-//! meshes, or an analytic sphere / disk.
+//! Bottom-level structures: a binned-SAH BVH over a mesh's triangles, a list of four-triangle
+//! SIMD packets for tiny meshes, or an analytic sphere / disk.
 
 use crate::bvh2::Bvh2;
 use crate::bvh4::Bvh4;
