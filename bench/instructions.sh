@@ -19,9 +19,17 @@ command -v valgrind >/dev/null || { echo "needs valgrind (apt-get install valgri
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
+# Address-space randomisation off where setarch can do it: memcpy's instruction count depends
+# on the alignment of its buffers, which made the configurations with edits (which copy more)
+# differ by about 1.5% from one run of the same binary to the next.
+norandom=()
+if setarch "$(uname -m)" -R true 2>/dev/null; then
+    norandom=(setarch "$(uname -m)" -R)
+fi
+
 # Total instructions of one command on one thread.
 count() {
-    RAYON_NUM_THREADS=1 valgrind --tool=cachegrind --cache-sim=no \
+    RAYON_NUM_THREADS=1 "${norandom[@]}" valgrind --tool=cachegrind --cache-sim=no \
         --cachegrind-out-file="$tmp/cg" "$@" >"$tmp/log" 2>&1 || {
         cat "$tmp/log" >&2
         exit 1
