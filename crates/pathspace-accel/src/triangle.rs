@@ -70,8 +70,8 @@ impl TriAccel {
     }
 
     /// Hit distance and barycentrics (b1, b2) of corners 1 and 2 when the ray meets the
-    /// triangle in (0, t_max).
-    #[inline(always)]
+    /// triangle in (0, t_max): the one-triangle test that the packets are checked against.
+    #[cfg(test)]
     pub fn intersect(&self, r: &ShearedRay, t_max: f32) -> Option<(f32, f32, f32)> {
         let [kx, ky, kz] = r.k;
         let [a, b, c] = self.p.map(|p| p - r.o);
