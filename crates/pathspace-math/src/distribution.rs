@@ -3,6 +3,9 @@
 
 use glam::Vec2;
 
+/// Up to this many items, sampling counts the cdf entries below `u` instead of searching.
+const SMALL: usize = 16;
+
 /// A discrete distribution over `n` items proportional to non-negative weights.
 #[derive(Clone, Debug)]
 pub struct Distribution1D {
@@ -71,12 +74,15 @@ impl Distribution1D {
         if n == 1 {
             return (0, 1.0, u.clamp(0.0, 1.0 - f32::EPSILON));
         }
-        // Largest i with cdf[i] <= u, among items of non-zero probability.
-        let mut i = self
-            .cdf
-            .partition_point(|&c| c <= u)
-            .saturating_sub(1)
-            .min(n - 1);
+        // Largest i with cdf[i] <= u, among items of non-zero probability. The cdf does not
+        // decrease, so the entries <= u are a prefix: for a few items (an emitter's triangles,
+        // a room's lights) counting them all, without branches, is cheaper than the search.
+        let below = if n <= SMALL {
+            self.cdf.iter().map(|&c| (c <= u) as usize).sum()
+        } else {
+            self.cdf.partition_point(|&c| c <= u)
+        };
+        let mut i = below.saturating_sub(1).min(n - 1);
         while self.weights[i] == 0.0 && i + 1 < n {
             i += 1;
         }
@@ -180,6 +186,39 @@ mod tests {
                 let (lo, hi) = (d.cdf[0], d.cdf[1]);
                 let searched = ((u - lo) / (hi - lo)).clamp(0.0, 1.0 - f32::EPSILON);
                 assert_eq!(d.sample(u), (0, d.pmf(0), searched), "w {w} u {u}");
+            }
+        }
+    }
+
+    /// Few items are sampled by counting the cdf entries below u: the item must be the one
+    /// the binary search finds, on the cdf's own steps, at zero-weight items, past the ends
+    /// and for NaN too.
+    #[test]
+    fn few_items_are_counted_like_the_search() {
+        let mut rng = Pcg32::new(3, 7);
+        for n in 2..=SMALL + 1 {
+            let weights: Vec<f32> = (0..n)
+                .map(|i| if i % 3 == 1 { 0.0 } else { rng.next_f32() })
+                .collect();
+            let d = Distribution1D::new(&weights);
+            let steps = d.cdf.clone();
+            let fixed = [-1.0, 0.0, 1e-30, 1.0 - f32::EPSILON, 1.0, 2.0, f32::NAN];
+            for u in steps
+                .into_iter()
+                .chain(fixed)
+                .chain((0..200).map(|_| rng.next_f32()))
+            {
+                let mut expected = d
+                    .cdf
+                    .partition_point(|&c| c <= u)
+                    .saturating_sub(1)
+                    .min(n - 1);
+                while d.weights[expected] == 0.0 && expected + 1 < n {
+                    expected += 1;
+                }
+                let (i, p, r) = d.sample(u);
+                assert_eq!((i, p), (expected, d.pmf(expected)), "n {n} u {u}");
+                assert!(u.is_nan() || (0.0..1.0).contains(&r), "n {n} u {u} r {r}");
             }
         }
     }

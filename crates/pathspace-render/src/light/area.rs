@@ -18,6 +18,9 @@ pub enum ShapeSampler {
         mesh: Arc<TriangleMesh>,
         /// Triangle selection by area.
         triangles: Distribution1D,
+        /// Each triangle's corners and face normal, in one place (sampling reads them for
+        /// every light sample; through the index buffer they are three scattered loads).
+        corners: Vec<([Vec3; 3], Vec3)>,
         /// Total area.
         area: f32,
     },
@@ -87,9 +90,16 @@ impl ShapeSampler {
                     .map(|i| m.triangle_area(i))
                     .collect();
                 let area = areas.iter().sum();
+                let corners = (0..m.triangle_count())
+                    .map(|i| {
+                        let [pa, pb, pc] = m.triangle(i);
+                        ([pa, pb, pc], (pb - pa).cross(pc - pa).normalize_or_zero())
+                    })
+                    .collect();
                 ShapeSampler::Mesh {
                     mesh: m.clone(),
                     triangles: Distribution1D::new(&areas),
+                    corners,
                     area,
                 }
             }
@@ -163,19 +173,24 @@ impl ShapeSampler {
     pub fn sample_area(&self, u: Vec2) -> Option<(Vec3, Vec3)> {
         match self {
             ShapeSampler::Mesh {
-                mesh, triangles, ..
+                mesh,
+                triangles,
+                corners,
+                ..
             } => {
                 let (i, _, ux) = triangles.sample(u.x);
                 let b = square_to_uniform_triangle(Vec2::new(ux, u.y));
-                let [a, bb, c] = mesh.indices[i];
-                let [pa, pb, pc] = mesh.triangle(i);
+                let ([pa, pb, pc], face) = corners[i];
                 let p = pa * (1.0 - b.x - b.y) + pb * b.x + pc * b.y;
                 let n = match &mesh.normals {
-                    Some(ns) => (ns[a as usize] * (1.0 - b.x - b.y)
-                        + ns[bb as usize] * b.x
-                        + ns[c as usize] * b.y)
-                        .normalize_or_zero(),
-                    None => (pb - pa).cross(pc - pa).normalize_or_zero(),
+                    Some(ns) => {
+                        let [a, bb, c] = mesh.indices[i];
+                        (ns[a as usize] * (1.0 - b.x - b.y)
+                            + ns[bb as usize] * b.x
+                            + ns[c as usize] * b.y)
+                            .normalize_or_zero()
+                    }
+                    None => face,
                 };
                 (n != Vec3::ZERO).then_some((p, n))
             }
