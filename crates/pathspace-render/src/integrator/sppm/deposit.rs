@@ -243,6 +243,8 @@ pub struct Deposits {
     pub landings: Vec<Landings>,
     /// The landings in space order.
     pub sorted: Vec<Landing>,
+    /// The visible points' hash grid.
+    pub grid: HashGrid,
 }
 
 impl Deposits {

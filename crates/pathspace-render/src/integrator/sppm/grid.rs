@@ -10,7 +10,8 @@ use pathspace_math::glam::{Mat4, Vec4};
 use pathspace_math::{Bounds3, Vec3};
 use rayon::prelude::*;
 
-/// Cells → visible points, in compressed rows.
+/// Cells → visible points, in compressed rows. Its storage is kept from build to build.
+#[derive(Default)]
 pub struct HashGrid {
     origin: Vec3,
     inv_cell: f32,
@@ -24,10 +25,17 @@ pub struct HashGrid {
     points: Vec<Vec4>,
     /// The entries' pixel indices.
     index: Vec<u32>,
+    /// Per part of the points, in point order: (bucket, point) for each bucket a point's
+    /// search sphere overlaps.
+    pairs: Vec<Vec<(u32, u32)>>,
 }
 
 /// Entries past the last one: a 4-wide load from the last entry reads three more.
 const PAD: usize = 3;
+
+/// Parts the points are split into to find their buckets in parallel (a fixed number: the
+/// entries' order must not depend on the thread count).
+const PARTS: usize = 16;
 
 /// ⌊x⌋ as an integer, saturating like `x.floor() as i32`, without a call to libm's `floorf`
 /// (which x86-64 without SSE 4.1 cannot inline).
@@ -37,84 +45,148 @@ fn floor(x: f32) -> i32 {
     t.saturating_sub((x < t as f32) as i32)
 }
 
+/// The bucket of cell `c` among `size` (a power of two: a mask, not a division, which cost
+/// more than the rest of a point's entry). Which buckets collide changes only what a photon
+/// tests, never what it finds: a point is entered in every bucket of the cells its sphere
+/// overlaps.
 fn hash(c: [i32; 3], size: usize) -> usize {
     let h = (c[0] as u32).wrapping_mul(73_856_093)
         ^ (c[1] as u32).wrapping_mul(19_349_663)
         ^ (c[2] as u32).wrapping_mul(83_492_791);
-    h as usize % size
+    h as usize & (size - 1)
 }
 
 impl HashGrid {
-    /// Build over points `p` with radii `r` (points with radius 0 are left out).
-    pub fn build(points: &[(Vec3, f32)]) -> Self {
-        let live: Vec<u32> = (0..points.len() as u32)
-            .filter(|&i| points[i as usize].1 > 0.0)
-            .collect();
-        let bounds = live.iter().fold(Bounds3::EMPTY, |b, &i| {
-            let (p, r) = points[i as usize];
-            b.union(Bounds3::new(p - Vec3::splat(r), p + Vec3::splat(r)))
-        });
-        let max_r = live
-            .iter()
-            .map(|&i| points[i as usize].1)
-            .fold(0.0f32, f32::max);
-        let size = (2 * live.len()).max(1);
+    /// Rebuild over points `p` with radii `r` (points with radius 0 are left out), reusing
+    /// the storage. Every step runs in parallel and yields what a serial build in point
+    /// order would: the grid is a function of the points alone, whatever the thread count.
+    pub fn rebuild(&mut self, points: &[(Vec3, f32)]) {
+        // Bounds and the largest radius, per part and then over the parts in order (min and
+        // max are exact, so this is what one pass in point order gives).
+        let n = points.len();
+        let part = |k: usize| n * k / PARTS..n * (k + 1) / PARTS;
+        let live = |i: usize| Some(points[i]).filter(|(_, r)| *r > 0.0);
+        let (bounds, max_r, live_n) = (0..PARTS)
+            .into_par_iter()
+            .map(|k| {
+                part(k).filter_map(live).fold(
+                    (Bounds3::EMPTY, 0.0f32, 0usize),
+                    |(b, m, c), (p, r)| {
+                        let ball = Bounds3::new(p - Vec3::splat(r), p + Vec3::splat(r));
+                        (b.union(ball), m.max(r), c + 1)
+                    },
+                )
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            .fold((Bounds3::EMPTY, 0.0f32, 0usize), |a, b| {
+                (a.0.union(b.0), a.1.max(b.1), a.2 + b.2)
+            });
+        let size = (2 * live_n).max(1).next_power_of_two();
         let cell = (2.0 * max_r).max(1e-6);
-        let origin = if bounds.is_empty() {
+        self.origin = if bounds.is_empty() {
             Vec3::ZERO
         } else {
             bounds.min
         };
-        let mut g = HashGrid {
-            origin,
-            inv_cell: 1.0 / cell,
-            size,
-            starts: vec![0; size + 1],
-            points: vec![],
-            index: vec![],
-        };
-        // (cell, point) pairs in point order, then a counting sort by cell: the grid is a
-        // function of the points alone, whatever the thread count. A point's cells that hash
-        // alike are entered once (else a photon there would count twice for it).
-        let pairs: Vec<(u32, u32)> = live
-            .par_iter()
-            .flat_map_iter(|&i| {
-                let (p, r) = points[i as usize];
-                let (lo, hi) = (g.cell_of(p - Vec3::splat(r)), g.cell_of(p + Vec3::splat(r)));
-                let all = (lo[2]..=hi[2]).flat_map(move |z| {
-                    (lo[1]..=hi[1]).flat_map(move |y| {
-                        (lo[0]..=hi[0]).map(move |x| hash([x, y, z], size) as u32)
-                    })
-                });
+        self.inv_cell = 1.0 / cell;
+        self.size = size;
+        // (bucket, point) pairs, part by part in point order. A point's cells that hash alike
+        // are entered once (else a photon there would count twice for it).
+        let mut pairs = std::mem::take(&mut self.pairs);
+        pairs.resize_with(PARTS, Vec::new);
+        pairs.par_iter_mut().enumerate().for_each(|(k, out)| {
+            out.clear();
+            for (i, (p, r)) in part(k).filter_map(|i| Some(i).zip(live(i))) {
+                let (lo, hi) = (
+                    self.cell_of(p - Vec3::splat(r)),
+                    self.cell_of(p + Vec3::splat(r)),
+                );
                 // A ball no wider than a cell overlaps at most 3 cells per axis.
                 let mut cells: ArrayVec<u32, 27> = ArrayVec::new();
-                for h in all {
-                    if !cells.contains(&h) && cells.try_push(h).is_err() {
-                        break;
+                'all: for z in lo[2]..=hi[2] {
+                    for y in lo[1]..=hi[1] {
+                        for x in lo[0]..=hi[0] {
+                            let h = hash([x, y, z], size) as u32;
+                            if !cells.contains(&h) && cells.try_push(h).is_err() {
+                                break 'all;
+                            }
+                        }
                     }
                 }
-                cells.into_iter().map(move |h| (h, i))
+                out.extend(cells.iter().map(|&h| (h, i as u32)));
+            }
+        });
+        let all = || pairs.iter().flatten();
+        // A counting sort by bucket, parallel over ranges of buckets: each range counts and
+        // places its own entries, reading every pair in point order.
+        let ranges = rayon::current_num_threads().clamp(1, 16);
+        let range = |r: usize| size * r / ranges..size * (r + 1) / ranges;
+        self.starts.clear();
+        self.starts.resize(size + 1, 0);
+        let mut counts: Vec<&mut [u32]> = Vec::with_capacity(ranges);
+        let mut rest = &mut self.starts[1..];
+        for r in 0..ranges {
+            let (part, tail) = rest.split_at_mut(range(r).len());
+            counts.push(part);
+            rest = tail;
+        }
+        // Per range: its buckets' entry counts, summed up within the range.
+        let totals: Vec<u32> = counts
+            .par_iter_mut()
+            .enumerate()
+            .map(|(r, c)| {
+                let range = range(r);
+                for &(h, _) in all().filter(|(h, _)| range.contains(&(*h as usize))) {
+                    c[h as usize - range.start] += 1;
+                }
+                for b in 1..c.len() {
+                    c[b] += c[b - 1];
+                }
+                c.last().copied().unwrap_or(0)
             })
             .collect();
-        for &(h, _) in &pairs {
-            g.starts[h as usize + 1] += 1;
+        // Ranges after the first start after the entries of those before.
+        let mut offset = 0;
+        let mut firsts = Vec::with_capacity(ranges);
+        for (c, t) in counts.iter_mut().zip(&totals) {
+            firsts.push(offset);
+            c.iter_mut().for_each(|s| *s += offset);
+            offset += t;
         }
-        for i in 0..size {
-            g.starts[i + 1] += g.starts[i];
-        }
-        let mut cursor = g.starts.clone();
+        let n = offset as usize;
         // Padding, read only by masked lanes: far away, with a negative squared radius.
-        let n = pairs.len() + PAD;
-        g.points = vec![Vec4::new(f32::MAX, f32::MAX, f32::MAX, -1.0); n];
-        g.index = vec![0; n];
-        for &(h, i) in &pairs {
-            let (p, r) = points[i as usize];
-            let slot = &mut cursor[h as usize];
-            let e = *slot as usize;
-            (g.points[e], g.index[e]) = (p.extend(r * r), i);
-            *slot += 1;
+        self.points.clear();
+        self.points
+            .resize(n + PAD, Vec4::new(f32::MAX, f32::MAX, f32::MAX, -1.0));
+        self.index.clear();
+        self.index.resize(n + PAD, 0);
+        let mut outs = Vec::with_capacity(ranges);
+        let (mut pts, mut idx) = (&mut self.points[..n], &mut self.index[..n]);
+        for t in &totals {
+            let (a, pts_tail) = pts.split_at_mut(*t as usize);
+            let (b, idx_tail) = idx.split_at_mut(*t as usize);
+            outs.push((a, b));
+            (pts, idx) = (pts_tail, idx_tail);
         }
-        g
+        let starts = &self.starts;
+        outs.into_par_iter()
+            .enumerate()
+            .for_each(|(r, (pts, idx))| {
+                let range = range(r);
+                // Each bucket's next slot, relative to the range's first entry.
+                let first = firsts[r];
+                let mut cursor: Vec<u32> =
+                    starts[range.clone()].iter().map(|s| s - first).collect();
+                for &(h, i) in all().filter(|(h, _)| range.contains(&(*h as usize))) {
+                    let (p, rad) = points[i as usize];
+                    let slot = &mut cursor[h as usize - range.start];
+                    let e = *slot as usize;
+                    (pts[e], idx[e]) = (p.extend(rad * rad), i);
+                    *slot += 1;
+                }
+            });
+        self.pairs = pairs;
     }
 
     /// The cell of `p`.
@@ -161,7 +233,91 @@ impl HashGrid {
 
 #[cfg(test)]
 mod tests {
-    use super::floor;
+    use super::{HashGrid, floor};
+    use pathspace_math::{Pcg32, Vec3};
+
+    /// Points of all sizes (none, tiny, one larger than the rest), some sharing positions.
+    fn points(n: usize) -> Vec<(Vec3, f32)> {
+        let mut rng = Pcg32::new(11, 3);
+        (0..n)
+            .map(|i| {
+                let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 4.0 - 2.0;
+                let r = match i % 7 {
+                    0 => 0.0,
+                    1 => 1e-4,
+                    _ if i == 500 => 0.9,
+                    _ => 0.02 + 0.1 * rng.next_f32(),
+                };
+                (if i % 11 == 5 { Vec3::splat(0.5) } else { p }, r)
+            })
+            .collect()
+    }
+
+    /// Every point whose sphere holds a position is found once, from that position's
+    /// bucket, and no other (brute force over all points).
+    #[test]
+    fn finds_exactly_the_points_whose_spheres_hold_a_position() {
+        let pts = points(3000);
+        let mut grid = HashGrid::default();
+        // A rebuild reuses the storage of a larger grid.
+        grid.rebuild(&points(5000));
+        grid.rebuild(&pts);
+        let mut rng = Pcg32::new(5, 9);
+        let mut found_some = 0;
+        for k in 0..4000 {
+            let q = if k % 5 == 0 {
+                // On and near the points themselves.
+                pts[k % pts.len()].0 + Vec3::splat(0.01 * rng.next_f32())
+            } else {
+                Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 4.4 - 2.2
+            };
+            let mut expected: Vec<u32> = (0..pts.len() as u32)
+                .filter(|&i| {
+                    let (p, r) = pts[i as usize];
+                    r > 0.0 && (p - q).length_squared() <= r * r
+                })
+                .collect();
+            let mut found = vec![];
+            if let Some(b) = grid.bucket(q) {
+                grid.for_each_within(b, q, |i| found.push(i));
+            }
+            found.sort();
+            expected.sort();
+            assert_eq!(found, expected, "query {q}");
+            found_some += !found.is_empty() as usize;
+        }
+        assert!(found_some > 500, "{found_some}");
+    }
+
+    /// The grid is the same whatever the thread count that builds it.
+    #[test]
+    fn the_grid_does_not_depend_on_the_thread_count() {
+        let pts = points(20_000);
+        let build = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut g = HashGrid::default();
+                g.rebuild(&pts);
+                g
+            })
+        };
+        let one = build(1);
+        for threads in [2, 3, 7] {
+            let g = build(threads);
+            assert_eq!(g.starts, one.starts, "{threads} threads");
+            assert_eq!(g.index, one.index, "{threads} threads");
+            let bits = |g: &HashGrid| {
+                g.points
+                    .iter()
+                    .map(|e| e.to_array().map(f32::to_bits))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&g), bits(&one), "{threads} threads");
+        }
+    }
 
     #[test]
     fn floor_agrees_with_the_library_floor() {

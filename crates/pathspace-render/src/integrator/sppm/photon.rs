@@ -3,7 +3,6 @@
 //! and a round's landings are then offered to the visible points around them (`deposit`).
 
 use super::deposit::{DepositChunk, DepositContext, Deposits, Landings, SpaceKey, deposit_sorted};
-use super::grid::HashGrid;
 use super::records::RecordBlock;
 use super::{Sppm, SppmSettings};
 use crate::edit_state::EditState;
@@ -182,7 +181,7 @@ impl Sppm {
         cancel: &AtomicBool,
         progress: &(dyn Fn(u64) + Sync),
         mut spare: Vec<RecordBlock>,
-        pool: Deposits,
+        mut pool: Deposits,
     ) -> Option<(Deposits, Vec<RecordBlock>, f64)> {
         let t0 = Instant::now();
         let (scene, settings, it, seed) =
@@ -195,7 +194,8 @@ impl Sppm {
             .zip(&self.pixels)
             .map(|(vp, px)| vp.map_or((Vec3::ZERO, 0.0), |v| (v.p, px.radius)))
             .collect();
-        let grid = HashGrid::build(&points);
+        let mut grid = std::mem::take(&mut pool.grid);
+        grid.rebuild(&points);
         let grid_s = t0.elapsed().as_secs_f64();
         let cx = DepositContext {
             vps: &self.vps,
@@ -218,6 +218,7 @@ impl Sppm {
             chunks: mut pool,
             landings: mut batch,
             mut sorted,
+            ..
         } = pool;
         pool.resize_with((CHUNKS * rounds) as usize, DepositChunk::default);
         batch.resize_with(CHUNKS as usize, Landings::default);
@@ -291,6 +292,7 @@ impl Sppm {
             chunks: pool,
             landings: batch,
             sorted,
+            grid,
         };
         let blocks = if record { spare } else { vec![] };
         Some((deposits, blocks, grid_s))
