@@ -44,7 +44,7 @@ impl Landing {
         hit: PhotonHit {
             p: Vec3::ZERO,
             wi: Vec3::ZERO,
-            ng: Vec3::ZERO,
+            inv_cos: 0.0,
             power: Rgb::ZERO,
             on_proxy: None,
             segments: 0,
@@ -326,7 +326,7 @@ fn deposit_at<'s>(
     // photon's geometric one. (Dividing by the shading cosine, as
     // pbrt-v4 does, drops |cos_s|/|cos_g|, which the light tracer's
     // adjoint correction keeps.)
-    let inv_cos = 1.0 / ph.wi.dot(ph.ng).abs().max(1e-8);
+    let inv_cos = ph.inv_cos;
     let lobes = vp.bsdf.eval_lobes(vp.wo, wl, Mode::Radiance);
     let mut f = lobes.total() * inv_cos;
     // Proxies: each lobe's joined path is valid or not.

@@ -24,8 +24,10 @@ pub struct PhotonHit {
     pub p: Vec3,
     /// Unit direction back towards where it came from.
     pub wi: Vec3,
-    /// Geometric normal where it landed.
-    pub ng: Vec3,
+    /// 1 / |cos θ| between `wi` and the geometric normal where it landed (photons land per
+    /// unit of geometric area; kept instead of the normal: the deposit needs nothing else
+    /// of it, and the landings are copied when sorted).
+    pub inv_cos: f32,
     /// The object it landed on, when it landed on a proxy (`None`: on an original).
     pub on_proxy: Option<pathspace_scene::ObjectId>,
     /// Power arriving.
@@ -132,7 +134,7 @@ pub fn trace_photon<'a>(
                 hit: PhotonHit {
                     p: si.p,
                     wi: si.wo,
-                    ng: si.ng,
+                    inv_cos: 1.0 / si.wo.dot(si.ng).abs().max(1e-8),
                     on_proxy: (si.rep != 0).then_some(si.object),
                     power: arriving,
                     segments: depth,
