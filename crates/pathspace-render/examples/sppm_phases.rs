@@ -79,7 +79,7 @@ fn main() {
     if restart {
         sppm.set_eye_cache(EyeCache::with_budget(256 << 20));
     }
-    let mut sum = [0.0f64; 4];
+    let mut sum = [0.0f64; 5];
     let n: usize = std::env::var("N").map_or(30, |v| v.parse().unwrap());
     for i in 0..n + 2 {
         if restart && i > 0 {
@@ -90,18 +90,19 @@ fn main() {
         sppm.iterate();
         let t = sppm.timings();
         if i >= 2 {
-            let v = [t.eye, t.grid, t.photons, t.update];
-            for k in 0..4 {
+            let v = [t.eye, t.grid, t.photons, t.update, t.deposit];
+            for k in 0..5 {
                 sum[k] = if i == 2 { v[k] } else { sum[k].min(v[k]) };
             }
         }
     }
-    let tot: f64 = sum.iter().sum();
+    let tot: f64 = sum[..4].iter().sum();
     println!(
-        "min: eye {:.1} ms grid {:.1} ms photons {:.1} ms update {:.1} ms  => {:.2} it/s",
+        "min: eye {:.1} ms grid {:.1} ms photons {:.1} ms (deposits {:.1}) update {:.1} ms  => {:.2} it/s",
         sum[0] * 1e3,
         sum[1] * 1e3,
         sum[2] * 1e3,
+        sum[4] * 1e3,
         sum[3] * 1e3,
         1.0 / tot
     );

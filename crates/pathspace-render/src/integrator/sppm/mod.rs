@@ -175,6 +175,8 @@ pub struct SppmTimings {
     pub grid: f64,
     /// Photon tracing and deposits.
     pub photons: f64,
+    /// Of `photons`: putting the landings in space order and depositing them.
+    pub deposit: f64,
     /// Merging deposits and updating radii and flux.
     pub update: f64,
 }
@@ -341,7 +343,8 @@ impl Sppm {
         let t1 = Instant::now();
         let spare = self.records.as_mut().map_or(vec![], |r| r.take_spare(16));
         let pool = std::mem::take(&mut self.deposit_pool);
-        let Some((deposits, blocks, grid_s)) = self.photon_pass(cancel, progress, spare, pool)
+        let Some((deposits, blocks, (grid_s, deposit_s))) =
+            self.photon_pass(cancel, progress, spare, pool)
         else {
             return false;
         };
@@ -357,6 +360,7 @@ impl Sppm {
             eye: (t1 - t0).as_secs_f64(),
             grid: grid_s,
             photons: (t2 - t1).as_secs_f64() - grid_s,
+            deposit: deposit_s,
             update: (t3 - t2).as_secs_f64(),
         };
         true

@@ -177,14 +177,15 @@ impl Sppm {
     /// `spare` blocks and deposits into `pool` (storage reused from earlier iterations);
     /// `None` when cancelled. `progress` hears the photons traced so far, from the tracing
     /// threads, at every cancellation check. Returns the deposits, the
-    /// record blocks (with a record budget) and the grid build time.
+    /// record blocks (with a record budget), and the times of the grid build and of the
+    /// deposits (seconds).
     pub(super) fn photon_pass(
         &self,
         cancel: &AtomicBool,
         progress: &(dyn Fn(u64) + Sync),
         mut spare: Vec<RecordBlock>,
         mut pool: Deposits,
-    ) -> Option<(Deposits, Vec<RecordBlock>, f64)> {
+    ) -> Option<(Deposits, Vec<RecordBlock>, (f64, f64))> {
         let t0 = Instant::now();
         let (scene, settings, it, seed) =
             (&*self.scene, &self.settings, self.iterations, self.seed);
@@ -226,6 +227,7 @@ impl Sppm {
         batch.resize_with(CHUNKS as usize, Landings::default);
         let mut linked: Vec<Vec<EditState>> = (0..CHUNKS).map(|_| vec![]).collect();
         let space = SpaceKey::new(scene.center, scene.radius);
+        let mut deposit_s = 0.0;
         for r in 0..rounds {
             let (round, m) = (n * r / rounds, n * (r + 1) / rounds - n * r / rounds);
             let traced_all = batch
@@ -288,7 +290,9 @@ impl Sppm {
                 return None;
             }
             let parts = &mut pool[(r * CHUNKS) as usize..((r + 1) * CHUNKS) as usize];
+            let t = Instant::now();
             deposit_sorted(&grid, &cx, &batch, &linked, &mut sorted, parts);
+            deposit_s += t.elapsed().as_secs_f64();
         }
         let deposits = Deposits {
             chunks: pool,
@@ -297,6 +301,6 @@ impl Sppm {
             grid,
         };
         let blocks = if record { spare } else { vec![] };
-        Some((deposits, blocks, grid_s))
+        Some((deposits, blocks, (grid_s, deposit_s)))
     }
 }
