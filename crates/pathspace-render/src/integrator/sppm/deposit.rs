@@ -5,6 +5,7 @@
 //! order depends only on the landings, so the image depends neither on the thread count nor,
 //! pixel by pixel, on other pixels' visible points.
 
+use super::counting::{KeyRanges, split_mut};
 use super::grid::HashGrid;
 use super::photon::PhotonHit;
 use super::{MatchMemo, SppmSettings, VisiblePoint};
@@ -124,58 +125,33 @@ pub(super) fn deposit_sorted(
 
 /// The landings of `batch` copied into `sorted` in space order, stable in photon order (so
 /// that the deposits read them in sequence and neighbours share grid entries and visible
-/// points in cache), each marked with its chunk. A counting sort, parallel over ranges of
-/// keys: each range reads all keys and writes its own part of the output, so the result does
-/// not depend on the number of ranges.
+/// points in cache), each marked with its chunk.
 fn sort_spatially(batch: &[Landings], sorted: &mut Vec<Landing>) {
-    let ranges = rayon::current_num_threads().clamp(1, 16) as u32;
-    let range = |r: u32| (SpaceKey::KEYS * r / ranges)..(SpaceKey::KEYS * (r + 1) / ranges);
-    let keys = || batch.iter().flat_map(|c| &c.keys);
-    // Per range: where each of its keys starts in the range's part of the output.
-    let starts: Vec<Vec<u32>> = (0..ranges)
-        .into_par_iter()
-        .map(|r| {
-            let range = range(r);
-            let mut starts = vec![0u32; range.len() + 1];
-            for &k in keys().filter(|k| range.contains(k)) {
-                starts[(k - range.start) as usize + 1] += 1;
-            }
-            for i in 0..range.len() {
-                starts[i + 1] += starts[i];
-            }
-            starts
-        })
-        .collect();
-    let total = starts.iter().map(|s| s[s.len() - 1] as usize).sum();
+    let sort = KeyRanges::new(SpaceKey::KEYS as usize);
+    let mut starts = vec![];
+    sort.count(
+        || batch.iter().flat_map(|c| c.keys.iter().copied()),
+        &mut starts,
+    );
+    let starts = &starts;
     sorted.clear();
-    sorted.resize(total, Landing::EMPTY);
-    let mut parts = Vec::with_capacity(ranges as usize);
-    let mut rest = &mut sorted[..];
-    for s in &starts {
-        let (part, tail) = rest.split_at_mut(s[s.len() - 1] as usize);
-        parts.push(part);
-        rest = tail;
-    }
-    parts
-        .into_par_iter()
-        .zip(starts)
-        .enumerate()
-        .for_each(|(r, (part, mut starts))| {
-            let range = range(r as u32);
-            for (c, chunk) in batch.iter().enumerate() {
-                for (l, &k) in chunk.landings.iter().zip(&chunk.keys) {
-                    if !range.contains(&k) {
-                        continue;
-                    }
-                    let slot = &mut starts[(k - range.start) as usize];
-                    part[*slot as usize] = Landing {
-                        chunk: c as u16,
-                        ..*l
-                    };
-                    *slot += 1;
-                }
-            }
-        });
+    sorted.resize(starts[SpaceKey::KEYS as usize] as usize, Landing::EMPTY);
+    let parts = split_mut(sorted, &sort.slots(starts));
+    let items = || {
+        batch.iter().enumerate().flat_map(|(c, chunk)| {
+            chunk
+                .keys
+                .iter()
+                .copied()
+                .zip(chunk.landings.iter().map(move |l| (c, l)))
+        })
+    };
+    sort.place(starts, parts, items, |part, slot, (c, l)| {
+        part[slot] = Landing {
+            chunk: c as u16,
+            ..*l
+        };
+    });
 }
 
 /// Morton order over the scene's bounding cube, 2⁵ cells per axis: the key that puts

@@ -5,6 +5,7 @@
 //! only the cell's own contiguous memory; a photon tests four of them with one set of SIMD
 //! operations.
 
+use super::counting::{KeyRanges, split_mut};
 use arrayvec::ArrayVec;
 use pathspace_math::glam::{Mat4, Vec4};
 use pathspace_math::{Bounds3, Vec3};
@@ -117,75 +118,26 @@ impl HashGrid {
                 out.extend(cells.iter().map(|&h| (h, i as u32)));
             }
         });
-        let all = || pairs.iter().flatten();
-        // A counting sort by bucket, parallel over ranges of buckets: each range counts and
-        // places its own entries, reading every pair in point order.
-        let ranges = rayon::current_num_threads().clamp(1, 16);
-        let range = |r: usize| size * r / ranges..size * (r + 1) / ranges;
-        self.starts.clear();
-        self.starts.resize(size + 1, 0);
-        let mut counts: Vec<&mut [u32]> = Vec::with_capacity(ranges);
-        let mut rest = &mut self.starts[1..];
-        for r in 0..ranges {
-            let (part, tail) = rest.split_at_mut(range(r).len());
-            counts.push(part);
-            rest = tail;
-        }
-        // Per range: its buckets' entry counts, summed up within the range.
-        let totals: Vec<u32> = counts
-            .par_iter_mut()
-            .enumerate()
-            .map(|(r, c)| {
-                let range = range(r);
-                for &(h, _) in all().filter(|(h, _)| range.contains(&(*h as usize))) {
-                    c[h as usize - range.start] += 1;
-                }
-                for b in 1..c.len() {
-                    c[b] += c[b - 1];
-                }
-                c.last().copied().unwrap_or(0)
-            })
-            .collect();
-        // Ranges after the first start after the entries of those before.
-        let mut offset = 0;
-        let mut firsts = Vec::with_capacity(ranges);
-        for (c, t) in counts.iter_mut().zip(&totals) {
-            firsts.push(offset);
-            c.iter_mut().for_each(|s| *s += offset);
-            offset += t;
-        }
-        let n = offset as usize;
+        // A counting sort of the pairs by bucket, in point order.
+        let all = || pairs.iter().flatten().copied();
+        let sort = KeyRanges::new(size);
+        sort.count(|| all().map(|(h, _)| h), &mut self.starts);
+        let n = self.starts[size] as usize;
         // Padding, read only by masked lanes: far away, with a negative squared radius.
         self.points.clear();
         self.points
             .resize(n + PAD, Vec4::new(f32::MAX, f32::MAX, f32::MAX, -1.0));
         self.index.clear();
         self.index.resize(n + PAD, 0);
-        let mut outs = Vec::with_capacity(ranges);
-        let (mut pts, mut idx) = (&mut self.points[..n], &mut self.index[..n]);
-        for t in &totals {
-            let (a, pts_tail) = pts.split_at_mut(*t as usize);
-            let (b, idx_tail) = idx.split_at_mut(*t as usize);
-            outs.push((a, b));
-            (pts, idx) = (pts_tail, idx_tail);
-        }
-        let starts = &self.starts;
-        outs.into_par_iter()
-            .enumerate()
-            .for_each(|(r, (pts, idx))| {
-                let range = range(r);
-                // Each bucket's next slot, relative to the range's first entry.
-                let first = firsts[r];
-                let mut cursor: Vec<u32> =
-                    starts[range.clone()].iter().map(|s| s - first).collect();
-                for &(h, i) in all().filter(|(h, _)| range.contains(&(*h as usize))) {
-                    let (p, rad) = points[i as usize];
-                    let slot = &mut cursor[h as usize - range.start];
-                    let e = *slot as usize;
-                    (pts[e], idx[e]) = (p.extend(rad * rad), i);
-                    *slot += 1;
-                }
-            });
+        let slots = sort.slots(&self.starts);
+        let parts = split_mut(&mut self.points[..n], &slots)
+            .into_iter()
+            .zip(split_mut(&mut self.index[..n], &slots))
+            .collect();
+        sort.place(&self.starts, parts, all, |(pts, idx), e, i| {
+            let (p, r) = points[i as usize];
+            (pts[e], idx[e]) = (p.extend(r * r), i);
+        });
         self.pairs = pairs;
     }
 

@@ -12,6 +12,7 @@
 //! known, and the flux is filed under the layers it matches. With a record budget, the photons'
 //! sub-paths are kept as [`PathRecords`] for selection.
 
+mod counting;
 mod deposit;
 mod eye;
 mod eye_cache;
