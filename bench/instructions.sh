@@ -3,7 +3,7 @@
 # thread counts instructions, which a shared machine's load does not change (wall-clock runs
 # there differ by 10-40% from one minute to the next).
 #
-# Usage: bench/instructions.sh [pt|sppm|all]   (from the repository root; needs valgrind)
+# Usage: bench/instructions.sh [pt|sppm|bvh|all]   (from the repository root; needs valgrind)
 #   pt    the path tracer on Mitsuba's Cornell box (../shared/refs), 256², depth 8: the CLI at
 #         8 and at 2 samples per pixel to PNG, the difference per sample (scene loading and
 #         image writing cancel out; an EXR would add the coverage-alpha pass, which is not
@@ -11,7 +11,10 @@
 #   sppm  the caustic box, 256², 50k photons, per iteration, for the configurations of
 #         `sppm_phases` (no records; records; four retargets; four proxies): N=3 minus N=1
 #         iterations, halved
-# Builds the release CLI and the sppm_phases example first.
+#   bvh   the BVH benchmark's ray sets (primary, diffuse, shadow) on the bunny and the Buddha,
+#         per ray: the `bvh_rays` example at N=3 minus N=1 passes, halved (building the tree
+#         and the rays cancels out)
+# Builds the release CLI and the examples first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 what=${1:-all}
@@ -58,5 +61,17 @@ if [[ $what == sppm || $what == all ]]; then
         # shellcheck disable=SC2086
         b=$(N=3 count target/release/examples/sppm_phases $cfg)
         echo "sppm caustic box, sppm_phases $cfg: $(( (b - a) / 2000000 )) M instructions per iteration"
+    done
+fi
+
+if [[ $what == bvh || $what == all ]]; then
+    cargo build --release -q -p pathspace-accel --example bvh_rays
+    for mesh in stanford-bunny.obj happy-buddha-100k.obj; do
+        for kind in primary diffuse shadow; do
+            a=$(N=1 count target/release/examples/bvh_rays $mesh $kind)
+            b=$(N=3 count target/release/examples/bvh_rays $mesh $kind)
+            rays=$(N=1 target/release/examples/bvh_rays $mesh $kind | awk '{print $3}')
+            echo "bvh $mesh $kind: $(( (b - a) / (2 * rays) )) instructions per ray"
+        done
     done
 fi

@@ -1,9 +1,10 @@
-//! A binary BVH over boxes: binned SAH build (Wald 2007) and ordered, stack-based traversal
-//! with SIMD slab tests. Both levels use it: triangles of the static level and meshes, and the
-//! proxy groups of the top level.
+//! A binary BVH over boxes: binned SAH build over all three axes (Wald 2007), with costs
+//! counted in leaf blocks, and ordered, stack-based traversal with SIMD slab tests. Both
+//! levels use it: triangles of the static level and meshes, and the proxy groups of the top
+//! level.
 
 use arrayvec::ArrayVec;
-use pathspace_math::{Bounds3, Ray, Vec3, Vec3A};
+use pathspace_math::{Bounds3, Ray, Vec3A};
 
 /// A box in SIMD layout.
 #[derive(Clone, Copy, Debug)]
@@ -23,10 +24,34 @@ impl BoxA {
         }
     }
 
-    /// Half the surface area.
+    /// The empty box: inverted, so that any union replaces it.
+    pub const EMPTY: Self = Self {
+        min: Vec3A::INFINITY,
+        max: Vec3A::NEG_INFINITY,
+    };
+
+    /// Half the surface area (0 for the empty box).
     pub fn half_area(&self) -> f32 {
-        let d = self.max - self.min;
+        let d = (self.max - self.min).max(Vec3A::ZERO);
         d.x * d.y + d.y * d.z + d.z * d.x
+    }
+
+    /// The smallest box holding both.
+    #[inline(always)]
+    pub fn union(&self, o: &BoxA) -> Self {
+        Self {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
+    }
+
+    /// The smallest box holding this one and a point.
+    #[inline(always)]
+    pub fn grow(&self, p: Vec3A) -> Self {
+        Self {
+            min: self.min.min(p),
+            max: self.max.max(p),
+        }
     }
 
     /// Entry distance of a ray (origin `o`, reciprocal direction `inv_d`) within (0, t_max).
@@ -65,9 +90,15 @@ pub struct Bvh2 {
 pub(crate) const ROBUST_EXIT: f32 =
     1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
-const BINS: usize = 16;
-/// SAH cost of a box test relative to a primitive test.
-const TRAVERSAL_COST: f32 = 1.0;
+/// Bins per axis of the SAH sweep.
+const BINS: usize = 32;
+/// SAH cost of a binary node relative to testing one leaf block (a SIMD packet of up to four
+/// triangles). The wide trees test two (4-wide) or three (8-wide) binary levels in one node
+/// test, which costs about as much as a packet, so a binary node costs a fraction of one.
+/// Measured (cachegrind): 0.25 gave the fewest instructions per path-tracer sample on Mitsuba's
+/// Cornell box (9305 against 9317 for 0.125 and 9636 for 0.375 and 1.0) and per SPPM
+/// iteration on the caustic box (882 M for 0.125–0.375, 920 M for 0.5 and 1.0).
+const TRAVERSAL_COST: f32 = 0.25;
 /// Depth after which splits are by count only (at most log2(n) more levels follow).
 const MAX_DEPTH: usize = 64;
 /// Traversal stack size: MAX_DEPTH plus log2 of any realistic primitive count.
@@ -76,15 +107,26 @@ const STACK: usize = 128;
 impl Bvh2 {
     /// Build over primitive boxes; leaves hold at most `max_leaf` primitives.
     pub fn build(bounds: &[Bounds3], max_leaf: usize) -> Self {
-        let mut bvh = Bvh2 {
-            nodes: Vec::with_capacity(2 * bounds.len()),
-            indices: (0..bounds.len() as u32).collect(),
-        };
+        Self::build_parallel_from(bounds, max_leaf, PARALLEL_MIN)
+    }
+
+    /// [`Self::build`], building the halves of subtrees of `parallel_min` or more primitives
+    /// in parallel.
+    fn build_parallel_from(bounds: &[Bounds3], max_leaf: usize, parallel_min: usize) -> Self {
+        let mut indices: Vec<u32> = (0..bounds.len() as u32).collect();
+        let mut nodes = Vec::with_capacity(2 * bounds.len());
         if !bounds.is_empty() {
-            let centers: Vec<Vec3> = bounds.iter().map(|b| b.center()).collect();
-            bvh.build_node(bounds, &centers, 0, bounds.len(), max_leaf.max(1), 0);
+            let boxes: Vec<BoxA> = bounds.iter().map(BoxA::new).collect();
+            let centers: Vec<Vec3A> = bounds.iter().map(|b| Vec3A::from(b.center())).collect();
+            let input = Input {
+                boxes: &boxes,
+                centers: &centers,
+                max_leaf: max_leaf.max(1),
+                parallel_min,
+            };
+            input.build_node(&mut nodes, &mut indices, 0, 0);
         }
-        bvh
+        Bvh2 { nodes, indices }
     }
 
     /// True when there is nothing to trace.
@@ -103,96 +145,6 @@ impl Bvh2 {
             min: n.bounds.min.into(),
             max: n.bounds.max.into(),
         })
-    }
-
-    fn build_node(
-        &mut self,
-        bounds: &[Bounds3],
-        centers: &[Vec3],
-        start: usize,
-        end: usize,
-        max_leaf: usize,
-        depth: usize,
-    ) -> usize {
-        let node_box = self.indices[start..end]
-            .iter()
-            .fold(Bounds3::EMPTY, |b, &i| b.union(bounds[i as usize]));
-        let index = self.nodes.len();
-        let n = end - start;
-        self.nodes.push(Node {
-            bounds: BoxA::new(&node_box),
-            offset: start as u32,
-            count: n as u32,
-        });
-        if n <= 1 {
-            return index;
-        }
-        let cbox = Bounds3::from_points(
-            self.indices[start..end]
-                .iter()
-                .map(|&i| centers[i as usize]),
-        );
-        let axis = cbox.max_axis();
-        let (lo, ext) = (cbox.min[axis], cbox.diagonal()[axis]);
-        let mut mid = None;
-        // Past MAX_DEPTH only median splits are made, so the traversal stack cannot overflow.
-        if ext > 0.0 && depth < MAX_DEPTH {
-            let scale = BINS as f32 / ext;
-            let bin_of =
-                |i: u32| (((centers[i as usize][axis] - lo) * scale) as usize).min(BINS - 1);
-            let mut bins = [(Bounds3::EMPTY, 0usize); BINS];
-            for &i in &self.indices[start..end] {
-                let b = &mut bins[bin_of(i)];
-                b.0 = b.0.union(bounds[i as usize]);
-                b.1 += 1;
-            }
-            // Sweep from the right to get suffix areas, then from the left.
-            let mut right = [(0.0f32, 0usize); BINS];
-            let (mut rb, mut rc) = (Bounds3::EMPTY, 0);
-            for k in (1..BINS).rev() {
-                rb = rb.union(bins[k].0);
-                rc += bins[k].1;
-                right[k] = (rb.surface_area(), rc);
-            }
-            let (mut lb, mut lc) = (Bounds3::EMPTY, 0);
-            let mut best = (f32::INFINITY, 0);
-            for k in 1..BINS {
-                lb = lb.union(bins[k - 1].0);
-                lc += bins[k - 1].1;
-                let (ra, rcount) = right[k];
-                if lc == 0 || rcount == 0 {
-                    continue;
-                }
-                let cost = lb.surface_area() * lc as f32 + ra * rcount as f32;
-                if cost < best.0 {
-                    best = (cost, k);
-                }
-            }
-            let leaf_cost = node_box.surface_area() * n as f32;
-            let split_cost = TRAVERSAL_COST * node_box.surface_area() + best.0;
-            if best.1 > 0 && (n > max_leaf || split_cost < leaf_cost) {
-                let part = &mut self.indices[start..end];
-                let mut i = 0;
-                for j in 0..part.len() {
-                    if bin_of(part[j]) < best.1 {
-                        part.swap(i, j);
-                        i += 1;
-                    }
-                }
-                mid = Some(start + i);
-            }
-        }
-        let mid = match mid {
-            Some(m) => m,
-            None if n <= max_leaf => return index,
-            // All centres coincide (or no useful split): halve the list.
-            None => start + n / 2,
-        };
-        self.build_node(bounds, centers, start, mid, max_leaf, depth + 1);
-        let right = self.build_node(bounds, centers, mid, end, max_leaf, depth + 1);
-        self.nodes[index].offset = right as u32;
-        self.nodes[index].count = 0;
-        index
     }
 
     /// How a wide tree collapsed from this one starts: its bounds and, for a tree that is a
@@ -289,5 +241,270 @@ impl Bvh2 {
                 None => return,
             }
         }
+    }
+}
+
+/// What a build reads: the primitives' boxes and centres, and the leaf size.
+struct Input<'a> {
+    boxes: &'a [BoxA],
+    centers: &'a [Vec3A],
+    max_leaf: usize,
+    parallel_min: usize,
+}
+
+/// Subtrees with at least this many primitives build their two halves in parallel.
+const PARALLEL_MIN: usize = 4096;
+
+impl Input<'_> {
+    /// Append the subtree over `indices` (which start at `first` in the whole index list) to
+    /// `nodes` in depth-first order, as its own node, its left subtree, then its right one;
+    /// returns its node index. Halves built in parallel go into their own vectors, which are
+    /// then appended with their interior offsets moved, so the tree is the same node for node
+    /// whatever the thread count.
+    fn build_node(
+        &self,
+        nodes: &mut Vec<Node>,
+        indices: &mut [u32],
+        first: usize,
+        depth: usize,
+    ) -> usize {
+        let (mut node_box, mut cbox) = (BoxA::EMPTY, BoxA::EMPTY);
+        for &i in indices.iter() {
+            node_box = node_box.union(&self.boxes[i as usize]);
+            cbox = cbox.grow(self.centers[i as usize]);
+        }
+        let index = nodes.len();
+        let n = indices.len();
+        nodes.push(Node {
+            bounds: node_box,
+            offset: first as u32,
+            count: n as u32,
+        });
+        if n <= 1 {
+            return index;
+        }
+        let max_leaf = self.max_leaf;
+        let mut mid = None;
+        // Past MAX_DEPTH only median splits are made, so the traversal stack cannot overflow.
+        if depth < MAX_DEPTH
+            && let Some(split) = Split::best(indices, self.boxes, self.centers, &cbox, max_leaf)
+        {
+            // Leaves are tested `max_leaf` primitives at a time (the triangles' SIMD packets),
+            // so costs count blocks, not primitives (Embree's builders do the same).
+            let blocks = |c: usize| c.div_ceil(max_leaf) as f32;
+            let area = node_box.half_area();
+            let leaf_cost = area * blocks(n);
+            let split_cost = TRAVERSAL_COST * area + split.cost;
+            if n > max_leaf || split_cost < leaf_cost {
+                let mut i = 0;
+                for j in 0..n {
+                    if split.left(self.centers[indices[j] as usize]) {
+                        indices.swap(i, j);
+                        i += 1;
+                    }
+                }
+                mid = Some(i);
+            }
+        }
+        let mid = match mid {
+            Some(m) => m,
+            None if n <= max_leaf => return index,
+            // All centres coincide (or no useful split): halve the list.
+            None => n / 2,
+        };
+        let (left, right) = indices.split_at_mut(mid);
+        let right_root = if n >= self.parallel_min {
+            let (l, r) = rayon::join(
+                || self.subtree(left, first, depth + 1),
+                || self.subtree(right, first + mid, depth + 1),
+            );
+            append(nodes, l);
+            let right_root = nodes.len();
+            append(nodes, r);
+            right_root
+        } else {
+            self.build_node(nodes, left, first, depth + 1);
+            self.build_node(nodes, right, first + mid, depth + 1)
+        };
+        nodes[index].offset = right_root as u32;
+        nodes[index].count = 0;
+        index
+    }
+
+    /// A subtree in a vector of its own (interior offsets relative to it).
+    fn subtree(&self, indices: &mut [u32], first: usize, depth: usize) -> Vec<Node> {
+        let mut nodes = Vec::with_capacity(2 * indices.len());
+        self.build_node(&mut nodes, indices, first, depth);
+        nodes
+    }
+}
+
+/// Append a subtree built on its own, moving its interior offsets to where it now starts.
+fn append(nodes: &mut Vec<Node>, subtree: Vec<Node>) {
+    let base = nodes.len() as u32;
+    nodes.extend(subtree.into_iter().map(|mut n| {
+        if n.count == 0 {
+            n.offset += base;
+        }
+        n
+    }));
+}
+
+/// A binned SAH split (Wald 2007) over all three axes of a node's centroid box.
+struct Split {
+    axis: usize,
+    /// Lower end and bins per unit length of the centroid box along `axis`.
+    lo: f32,
+    scale: f32,
+    /// Primitives in bins below this go left.
+    bin: usize,
+    /// Σ half area × blocks of both sides.
+    cost: f32,
+}
+
+impl Split {
+    /// The cheapest split of `indices` by bins of their centres, or `None` when every axis
+    /// has all centres in one bin.
+    fn best(
+        indices: &[u32],
+        boxes: &[BoxA],
+        centers: &[Vec3A],
+        cbox: &BoxA,
+        max_leaf: usize,
+    ) -> Option<Split> {
+        let ext = cbox.max - cbox.min;
+        let scale = Vec3A::select(
+            ext.cmpgt(Vec3A::ZERO),
+            Vec3A::splat(BINS as f32) / ext,
+            Vec3A::ZERO,
+        );
+        let mut bins = [[(BoxA::EMPTY, 0usize); BINS]; 3];
+        for &i in indices {
+            let b = ((centers[i as usize] - cbox.min) * scale).to_array();
+            for axis in 0..3 {
+                let bin = &mut bins[axis][(b[axis] as usize).min(BINS - 1)];
+                bin.0 = bin.0.union(&boxes[i as usize]);
+                bin.1 += 1;
+            }
+        }
+        let blocks = |c: usize| c.div_ceil(max_leaf) as f32;
+        let mut best: Option<Split> = None;
+        for (axis, bins) in bins.iter().enumerate() {
+            if scale[axis] == 0.0 {
+                continue;
+            }
+            // Sweep from the right to get suffix costs, then from the left.
+            let mut right = [0.0f32; BINS];
+            let (mut rb, mut rc) = (BoxA::EMPTY, 0);
+            for k in (1..BINS).rev() {
+                rb = rb.union(&bins[k].0);
+                rc += bins[k].1;
+                right[k] = if rc == 0 {
+                    -1.0
+                } else {
+                    rb.half_area() * blocks(rc)
+                };
+            }
+            let (mut lb, mut lc) = (BoxA::EMPTY, 0);
+            for k in 1..BINS {
+                lb = lb.union(&bins[k - 1].0);
+                lc += bins[k - 1].1;
+                if lc == 0 || right[k] < 0.0 {
+                    continue;
+                }
+                let cost = lb.half_area() * blocks(lc) + right[k];
+                if best.as_ref().is_none_or(|b| cost < b.cost) {
+                    best = Some(Split {
+                        axis,
+                        lo: cbox.min[axis],
+                        scale: scale[axis],
+                        bin: k,
+                        cost,
+                    });
+                }
+            }
+        }
+        best
+    }
+
+    /// Whether a primitive with this centre goes left.
+    #[inline(always)]
+    fn left(&self, c: Vec3A) -> bool {
+        (((c[self.axis] - self.lo) * self.scale) as usize).min(BINS - 1) < self.bin
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pathspace_math::{Pcg32, Vec3};
+
+    fn random_boxes(n: usize) -> Vec<Bounds3> {
+        let mut rng = Pcg32::new(5, 9);
+        (0..n)
+            .map(|_| {
+                let c = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 10.0;
+                let h = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 0.2;
+                Bounds3::new(c - h, c + h)
+            })
+            .collect()
+    }
+
+    fn in_pool(threads: usize, f: impl FnOnce() -> Bvh2 + Send) -> Bvh2 {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool")
+            .install(f)
+    }
+
+    #[test]
+    fn the_tree_does_not_depend_on_the_thread_count() {
+        // Large enough that several levels build their halves in parallel; the reference is
+        // built in one vector, with no subtree built on its own.
+        let boxes = random_boxes(6 * PARALLEL_MIN);
+        let one = Bvh2::build_parallel_from(&boxes, 4, usize::MAX);
+        for threads in [1, 2, 3, 8] {
+            let many = in_pool(threads, || Bvh2::build(&boxes, 4));
+            assert_eq!(one.indices, many.indices, "{threads} threads");
+            assert_eq!(one.nodes.len(), many.nodes.len(), "{threads} threads");
+            for (a, b) in one.nodes.iter().zip(&many.nodes) {
+                assert_eq!(
+                    (a.bounds.min, a.bounds.max, a.offset, a.count),
+                    (b.bounds.min, b.bounds.max, b.offset, b.count),
+                    "{threads} threads"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn every_primitive_lies_in_one_leaf_within_its_ancestors_boxes() {
+        let boxes = random_boxes(3 * PARALLEL_MIN);
+        let bvh = Bvh2::build(&boxes, 4);
+        let mut seen = vec![0u32; boxes.len()];
+        // (node, the box of its parent), depth first.
+        let mut todo = vec![(0usize, bvh.nodes[0].bounds)];
+        while let Some((n, parent)) = todo.pop() {
+            let node = &bvh.nodes[n];
+            let b = node.bounds;
+            assert!(b.min.cmpge(parent.min).all() && b.max.cmple(parent.max).all());
+            if node.count > 0 {
+                assert!(node.count <= 4, "leaf of {}", node.count);
+                let first = node.offset as usize;
+                for &p in &bvh.indices[first..first + node.count as usize] {
+                    let pb = BoxA::new(&boxes[p as usize]);
+                    assert!(pb.min.cmpge(b.min).all() && pb.max.cmple(b.max).all());
+                    seen[p as usize] += 1;
+                }
+            } else {
+                todo.push((n + 1, b));
+                todo.push((node.offset as usize, b));
+            }
+        }
+        assert!(
+            seen.iter().all(|&k| k == 1),
+            "each primitive in exactly one leaf"
+        );
     }
 }

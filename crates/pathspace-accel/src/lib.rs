@@ -22,6 +22,7 @@ pub use tlas::{GroupId, Representation, TopLevel};
 
 use pathspace_math::{Bounds3, Ray, Transform};
 use pathspace_scene::{ObjectId, Scene, Shape};
+use rayon::prelude::*;
 use static_level::StaticLevel;
 use triangle::TriAccel;
 
@@ -60,11 +61,6 @@ impl Accel {
 
     /// [`Self::build`] with a chosen width for the triangle hierarchies (benchmarks, tests).
     pub fn build_with(scene: &Scene, width: Width) -> Self {
-        let blas: std::sync::Arc<[Blas]> = scene
-            .shapes
-            .iter()
-            .map(|s| Blas::build_with(&s.shape, width))
-            .collect();
         let reps = scene
             .shapes
             .iter()
@@ -91,7 +87,19 @@ impl Accel {
                     .map(move |i| TriAccel::new(m.triangle(i), i as u32, g as u32))
             })
             .collect();
-        let merged = StaticLevel::new(source, scene.shapes.len(), width);
+        // The shapes' own trees and the merged one are independent: built side by side (each
+        // tree is the same whatever the thread count).
+        let (blas, merged) = rayon::join(
+            || -> std::sync::Arc<[Blas]> {
+                let built: Vec<Blas> = scene
+                    .shapes
+                    .par_iter()
+                    .map(|s| Blas::build_with(&s.shape, width))
+                    .collect();
+                built.into()
+            },
+            || StaticLevel::new(source, scene.shapes.len(), width),
+        );
         let top = TopLevel::build(&blas, reps, &|g| merged.contains(g));
         Self { blas, merged, top }
     }

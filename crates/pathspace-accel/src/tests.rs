@@ -82,7 +82,8 @@ fn check_against_brute(scene: &Scene, accel: &Accel, ray: &Ray) -> Option<f32> {
 #[test]
 fn bvh_agrees_with_brute_force() {
     let scene = scene_of(vec![
-        Shape::Mesh(Arc::new(sphere_mesh(Vec3::ZERO, 1.0, 24))),
+        // 9,000 triangles: big enough that the build makes subtrees in parallel.
+        Shape::Mesh(Arc::new(sphere_mesh(Vec3::ZERO, 1.0, 48))),
         Shape::Mesh(Arc::new(sphere_mesh(Vec3::new(1.5, 0.2, 0.0), 0.7, 16))),
         Shape::Mesh(Arc::new(TriangleMesh::rectangle())),
     ]);
