@@ -4,6 +4,8 @@
 
 #[path = "common/rays.rs"]
 mod rays;
+#[path = "common/shared.rs"]
+mod shared;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use pathspace_accel::{Accel, Width};

@@ -5,6 +5,8 @@
 
 #[path = "../benches/common/rays.rs"]
 mod rays;
+#[path = "../benches/common/shared.rs"]
+mod shared;
 
 use pathspace_accel::Accel;
 use pathspace_scene::Shape;

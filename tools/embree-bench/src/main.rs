@@ -20,6 +20,8 @@
 //!   surface get no shadow ray (as in next-event estimation).
 
 mod embree;
+#[path = "../../../crates/pathspace-accel/benches/common/shared.rs"]
+mod shared;
 
 use embree::{Device, Quality, RTCRay, RTCRayHit, ray_occluded, rayhit_result};
 use pathspace_accel::{Accel, Hit, Width};
@@ -28,10 +30,9 @@ use pathspace_math::sampling::{square_to_cosine_hemisphere, square_to_uniform_tr
 use pathspace_math::{Frame, Pcg32, Ray, Vec2, Vec3};
 use pathspace_scene::io::mitsuba::load_mitsuba;
 use pathspace_scene::io::obj::load_obj;
-use pathspace_scene::{MaterialId, ObjectKind, Scene, Shape, ShapeInstance, TriangleMesh};
+use pathspace_scene::{Scene, Shape, TriangleMesh};
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::Instant;
 
 const SEED: u64 = 0x5eed_2024;
@@ -117,15 +118,7 @@ fn mesh_file(file: &str) -> Option<PathBuf> {
 fn obj_case(name: &str, file: &str) -> Result<Case, String> {
     let path = mesh_file(file).ok_or_else(|| format!("{file} not found"))?;
     let mesh = load_obj(&path).map_err(|e| e.to_string())?;
-    let mut s = Scene::default();
-    let object = s.push_object(Some(file.into()), ObjectKind::Shape(0));
-    s.shapes.push(ShapeInstance {
-        object,
-        type_name: "obj".into(),
-        shape: Shape::Mesh(Arc::new(mesh)),
-        material: MaterialId(0),
-        emission: None,
-    });
+    let s = shared::one_mesh_scene(file, mesh);
     Ok(Case {
         name: name.into(),
         labels: vec![file.into()],
@@ -227,17 +220,7 @@ fn primary_rays(case: &Case, side: usize) -> Vec<Ray> {
     match case.camera {
         CameraKind::BoundingSphere => {
             let (c, r) = case.scene.bounds().bounding_sphere();
-            (0..side * side)
-                .map(|i| {
-                    let (x, y) = (
-                        (i % side) as f32 / side as f32 - 0.5,
-                        (i / side) as f32 / side as f32 - 0.5,
-                    );
-                    let o = c + Vec3::new(0.0, 0.0, 3.0 * r);
-                    let target = c + Vec3::new(2.0 * r * x, 2.0 * r * y, 0.0);
-                    Ray::new(o, (target - o).normalize())
-                })
-                .collect()
+            shared::sphere_grid(c, r, side)
         }
         CameraKind::SceneCamera => {
             // As pathspace-render's PerspectiveCamera::generate_ray, through pixel centres of a
