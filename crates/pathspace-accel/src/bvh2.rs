@@ -90,8 +90,22 @@ pub struct Bvh2 {
 pub(crate) const ROBUST_EXIT: f32 =
     1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
-/// Bins per axis of the SAH sweep.
+/// Bins per axis of the SAH sweep (at most; a node of n primitives gets n, but at least
+/// `MIN_BINS`).
 const BINS: usize = 32;
+const MIN_BINS: usize = 4;
+
+/// A side's SAH weight: its primitives in leaf blocks of `max_leaf`, ⌈c / max_leaf⌉ (a shift
+/// for the power-of-two sizes the builders use: a division here was an eighth of the build).
+#[inline(always)]
+fn blocks(c: usize, max_leaf: usize) -> f32 {
+    let n = if max_leaf.is_power_of_two() {
+        (c + max_leaf - 1) >> max_leaf.trailing_zeros()
+    } else {
+        c.div_ceil(max_leaf)
+    };
+    n as f32
+}
 /// SAH cost of a binary node relative to testing one leaf block (a SIMD packet of up to four
 /// triangles). The wide trees test two (4-wide) or three (8-wide) binary levels in one node
 /// test, which costs about as much as a packet, so a binary node costs a fraction of one.
@@ -291,7 +305,7 @@ impl Input<'_> {
         {
             // Leaves are tested `max_leaf` primitives at a time (the triangles' SIMD packets),
             // so costs count blocks, not primitives (Embree's builders do the same).
-            let blocks = |c: usize| c.div_ceil(max_leaf) as f32;
+            let blocks = |c: usize| blocks(c, max_leaf);
             let area = node_box.half_area();
             let leaf_cost = area * blocks(n);
             let split_cost = TRAVERSAL_COST * area + split.cost;
@@ -356,7 +370,8 @@ struct Split {
     /// Lower end and bins per unit length of the centroid box along `axis`.
     lo: f32,
     scale: f32,
-    /// Primitives in bins below this go left.
+    /// Bins along the axis, and the bin from which primitives go right.
+    bins: usize,
     bin: usize,
     /// Σ half area × blocks of both sides.
     cost: f32,
@@ -372,22 +387,25 @@ impl Split {
         cbox: &BoxA,
         max_leaf: usize,
     ) -> Option<Split> {
+        // Small nodes get fewer bins: the sweep's cost is per bin, and for a handful of
+        // primitives it was most of the build.
+        let nbins = indices.len().clamp(MIN_BINS, BINS);
         let ext = cbox.max - cbox.min;
         let scale = Vec3A::select(
             ext.cmpgt(Vec3A::ZERO),
-            Vec3A::splat(BINS as f32) / ext,
+            Vec3A::splat(nbins as f32) / ext,
             Vec3A::ZERO,
         );
         let mut bins = [[(BoxA::EMPTY, 0usize); BINS]; 3];
         for &i in indices {
             let b = ((centers[i as usize] - cbox.min) * scale).to_array();
             for axis in 0..3 {
-                let bin = &mut bins[axis][(b[axis] as usize).min(BINS - 1)];
+                let bin = &mut bins[axis][(b[axis] as usize).min(nbins - 1)];
                 bin.0 = bin.0.union(&boxes[i as usize]);
                 bin.1 += 1;
             }
         }
-        let blocks = |c: usize| c.div_ceil(max_leaf) as f32;
+        let blocks = |c: usize| blocks(c, max_leaf);
         let mut best: Option<Split> = None;
         for (axis, bins) in bins.iter().enumerate() {
             if scale[axis] == 0.0 {
@@ -396,7 +414,7 @@ impl Split {
             // Sweep from the right to get suffix costs, then from the left.
             let mut right = [0.0f32; BINS];
             let (mut rb, mut rc) = (BoxA::EMPTY, 0);
-            for k in (1..BINS).rev() {
+            for k in (1..nbins).rev() {
                 rb = rb.union(&bins[k].0);
                 rc += bins[k].1;
                 right[k] = if rc == 0 {
@@ -406,7 +424,7 @@ impl Split {
                 };
             }
             let (mut lb, mut lc) = (BoxA::EMPTY, 0);
-            for k in 1..BINS {
+            for k in 1..nbins {
                 lb = lb.union(&bins[k - 1].0);
                 lc += bins[k - 1].1;
                 if lc == 0 || right[k] < 0.0 {
@@ -418,6 +436,7 @@ impl Split {
                         axis,
                         lo: cbox.min[axis],
                         scale: scale[axis],
+                        bins: nbins,
                         bin: k,
                         cost,
                     });
@@ -430,7 +449,7 @@ impl Split {
     /// Whether a primitive with this centre goes left.
     #[inline(always)]
     fn left(&self, c: Vec3A) -> bool {
-        (((c[self.axis] - self.lo) * self.scale) as usize).min(BINS - 1) < self.bin
+        (((c[self.axis] - self.lo) * self.scale) as usize).min(self.bins - 1) < self.bin
     }
 }
 
