@@ -46,6 +46,39 @@ pub enum Blas {
     },
 }
 
+/// The shapes' bottom levels, each built the first time it is needed. A mesh that stays in
+/// the merged static level is never traced on its own, so its own tree (as large as its part
+/// of the merged one) waits until the mesh gets proxies or moves.
+pub(crate) struct Bottoms {
+    shapes: Vec<Shape>,
+    width: Width,
+    built: Vec<std::sync::OnceLock<Blas>>,
+}
+
+impl Bottoms {
+    /// Bottom levels for `shapes` (in scene order), none built yet.
+    pub(crate) fn new(shapes: Vec<Shape>, width: Width) -> Self {
+        let built = shapes.iter().map(|_| std::sync::OnceLock::new()).collect();
+        Self {
+            shapes,
+            width,
+            built,
+        }
+    }
+
+    /// Shape `i`'s bottom level, built now if it was not yet.
+    #[inline]
+    pub(crate) fn get(&self, i: u32) -> &Blas {
+        self.built[i as usize]
+            .get_or_init(|| Blas::build_with(&self.shapes[i as usize], self.width))
+    }
+
+    /// Shape `i`'s object-space bounds, which are its bottom level's, without building it.
+    pub(crate) fn bounds(&self, i: u32) -> Bounds3 {
+        self.shapes[i as usize].bounds()
+    }
+}
+
 /// Hit within one bottom level: (t, prim, b1, b2).
 pub type LocalHit = (f32, u32, f32, f32);
 

@@ -20,9 +20,9 @@ mod triangle;
 pub use blas::{Blas, Width};
 pub use tlas::{GroupId, Representation, TopLevel};
 
+use blas::Bottoms;
 use pathspace_math::{Bounds3, Ray, Transform};
 use pathspace_scene::{ObjectId, Scene, Shape};
-use rayon::prelude::*;
 use static_level::StaticLevel;
 use triangle::TriAccel;
 
@@ -48,7 +48,7 @@ pub type RepChoice = Option<u16>;
 /// copied); the merged static level and the top level are copied.
 #[derive(Clone)]
 pub struct Accel {
-    blas: std::sync::Arc<[Blas]>,
+    blas: std::sync::Arc<Bottoms>,
     merged: StaticLevel,
     top: TopLevel,
 }
@@ -87,26 +87,20 @@ impl Accel {
                     .map(move |i| TriAccel::new(m.triangle(i), i as u32, g as u32))
             })
             .collect();
-        // The shapes' own trees and the merged one are independent: built side by side (each
-        // tree is the same whatever the thread count).
-        let (blas, merged) = rayon::join(
-            || -> std::sync::Arc<[Blas]> {
-                let built: Vec<Blas> = scene
-                    .shapes
-                    .par_iter()
-                    .map(|s| Blas::build_with(&s.shape, width))
-                    .collect();
-                built.into()
-            },
-            || StaticLevel::new(source, scene.shapes.len(), width),
-        );
+        // Each shape's own tree is built when its group leaves the merged level (or when first
+        // traced through the top level: the analytic shapes, which cost nothing to build).
+        let blas = std::sync::Arc::new(Bottoms::new(
+            scene.shapes.iter().map(|s| s.shape.clone()).collect(),
+            width,
+        ));
+        let merged = StaticLevel::new(source, scene.shapes.len(), width);
         let top = TopLevel::build(&blas, reps, &|g| merged.contains(g));
         Self { blas, merged, top }
     }
 
     /// Bottom-level structure of shape `i`.
     pub fn blas(&self, i: usize) -> &Blas {
-        &self.blas[i]
+        self.blas.get(i as u32)
     }
 
     /// The top level (groups and their representations).
@@ -119,6 +113,7 @@ impl Accel {
         if reps.len() != 1 || reps[0].to_world.is_some() {
             self.merged.remove(group);
         }
+        self.build_bottoms(&reps);
         let merged = &self.merged;
         self.top
             .set_representations(&self.blas, group, reps, &|g| merged.contains(g));
@@ -129,8 +124,17 @@ impl Accel {
     pub fn make_dynamic(&mut self, group: GroupId) {
         if self.merged.contains(group) {
             self.merged.remove(group);
+            self.build_bottoms(self.top.group(group));
             let merged = &self.merged;
             self.top.rebuild(&self.blas, &|g| merged.contains(g));
+        }
+    }
+
+    /// Build the bottom levels of representations now, on the thread that edits the scene,
+    /// rather than in the first ray that meets them.
+    fn build_bottoms(&self, reps: &[Representation]) {
+        for r in reps {
+            self.blas.get(r.blas);
         }
     }
 

@@ -2,7 +2,7 @@
 //! and its proxies — with a joint box over all its representations; the caller decides per ray
 //! which representation to test once the ray reaches that box (paper §5.2, appendix A).
 
-use crate::blas::Blas;
+use crate::blas::Bottoms;
 use crate::bvh2::Bvh2;
 use crate::{Hit, RepChoice};
 use pathspace_math::{Bounds3, Ray, Transform, Vec3};
@@ -36,8 +36,8 @@ pub struct TopLevel {
     world: Bounds3,
 }
 
-fn rep_bounds(blas: &[Blas], rep: &Representation) -> Bounds3 {
-    let b = blas[rep.blas as usize].bounds();
+fn rep_bounds(blas: &Bottoms, rep: &Representation) -> Bounds3 {
+    let b = blas.bounds(rep.blas);
     match &rep.to_world {
         None => b,
         Some(t) => Bounds3::from_points((0..8).map(|i| {
@@ -53,8 +53,8 @@ fn rep_bounds(blas: &[Blas], rep: &Representation) -> Bounds3 {
 impl TopLevel {
     /// Build over groups of representations.
     /// Groups for which `merged` is true are traced elsewhere and left out of the tree.
-    pub fn build(
-        blas: &[Blas],
+    pub(crate) fn build(
+        blas: &Bottoms,
         groups: Vec<Vec<Representation>>,
         merged: &dyn Fn(GroupId) -> bool,
     ) -> Self {
@@ -90,9 +90,9 @@ impl TopLevel {
     }
 
     /// Replace a group's representations and rebuild the hierarchy.
-    pub fn set_representations(
+    pub(crate) fn set_representations(
         &mut self,
-        blas: &[Blas],
+        blas: &Bottoms,
         g: GroupId,
         reps: Vec<Representation>,
         merged: &dyn Fn(GroupId) -> bool,
@@ -102,7 +102,7 @@ impl TopLevel {
     }
 
     /// Recompute joint boxes and rebuild the tree (cheap: one entry per object).
-    pub fn rebuild(&mut self, blas: &[Blas], merged: &dyn Fn(GroupId) -> bool) {
+    pub(crate) fn rebuild(&mut self, blas: &Bottoms, merged: &dyn Fn(GroupId) -> bool) {
         self.group_bounds = self
             .groups
             .iter()
@@ -148,9 +148,9 @@ impl TopLevel {
     }
 
     /// Closest hit.
-    pub fn intersect(
+    pub(crate) fn intersect(
         &self,
-        blas: &[Blas],
+        blas: &Bottoms,
         ray: &Ray,
         choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice,
     ) -> Option<Hit> {
@@ -161,7 +161,7 @@ impl TopLevel {
                 let rep = &reps[ri as usize];
                 let mut local = Self::local_ray(ray, rep);
                 local.t_max = t_max;
-                if let Some((t, prim, u, v)) = blas[rep.blas as usize].intersect(&local) {
+                if let Some((t, prim, u, v)) = blas.get(rep.blas).intersect(&local) {
                     best = Some(Hit {
                         t,
                         prim,
@@ -178,9 +178,9 @@ impl TopLevel {
     }
 
     /// Any hit before `ray.t_max`.
-    pub fn occluded(
+    pub(crate) fn occluded(
         &self,
-        blas: &[Blas],
+        blas: &Bottoms,
         ray: &Ray,
         choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice,
     ) -> bool {
@@ -189,7 +189,7 @@ impl TopLevel {
             let reps = &self.groups[g.0 as usize];
             if let Some(ri) = choose(g, reps) {
                 let rep = &reps[ri as usize];
-                if blas[rep.blas as usize].occluded(&Self::local_ray(ray, rep)) {
+                if blas.get(rep.blas).occluded(&Self::local_ray(ray, rep)) {
                     hit = true;
                     return None;
                 }
