@@ -305,9 +305,8 @@ impl Input<'_> {
         {
             // Leaves are tested `max_leaf` primitives at a time (the triangles' SIMD packets),
             // so costs count blocks, not primitives (Embree's builders do the same).
-            let blocks = |c: usize| blocks(c, max_leaf);
             let area = node_box.half_area();
-            let leaf_cost = area * blocks(n);
+            let leaf_cost = area * blocks(n, max_leaf);
             let split_cost = TRAVERSAL_COST * area + split.cost;
             if n > max_leaf || split_cost < leaf_cost {
                 let mut i = 0;
@@ -405,7 +404,6 @@ impl Split {
                 bin.1 += 1;
             }
         }
-        let blocks = |c: usize| blocks(c, max_leaf);
         let mut best: Option<Split> = None;
         for (axis, bins) in bins.iter().enumerate() {
             if scale[axis] == 0.0 {
@@ -420,7 +418,7 @@ impl Split {
                 right[k] = if rc == 0 {
                     -1.0
                 } else {
-                    rb.half_area() * blocks(rc)
+                    rb.half_area() * blocks(rc, max_leaf)
                 };
             }
             let (mut lb, mut lc) = (BoxA::EMPTY, 0);
@@ -430,7 +428,7 @@ impl Split {
                 if lc == 0 || right[k] < 0.0 {
                     continue;
                 }
-                let cost = lb.half_area() * blocks(lc) + right[k];
+                let cost = lb.half_area() * blocks(lc, max_leaf) + right[k];
                 if best.as_ref().is_none_or(|b| cost < b.cost) {
                     best = Some(Split {
                         axis,
