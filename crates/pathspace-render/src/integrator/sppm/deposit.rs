@@ -221,6 +221,8 @@ pub struct Deposits {
     pub sorted: Vec<Landing>,
     /// The visible points' hash grid.
     pub grid: HashGrid,
+    /// How many light sub-path edit states (with proxies) each tracing chunk held.
+    pub linked_capacity: Vec<usize>,
 }
 
 impl Deposits {

@@ -221,11 +221,17 @@ impl Sppm {
             chunks: mut pool,
             landings: mut batch,
             mut sorted,
+            linked_capacity,
             ..
         } = pool;
         pool.resize_with((CHUNKS * rounds) as usize, DepositChunk::default);
         batch.resize_with(CHUNKS as usize, Landings::default);
-        let mut linked: Vec<Vec<EditState>> = (0..CHUNKS).map(|_| vec![]).collect();
+        // The edit states borrow this pass's scene, so their storage cannot be kept; it is
+        // reserved at the size the last pass reached instead (growing it from nothing each
+        // pass copied every state about log2(n) times).
+        let mut linked: Vec<Vec<EditState>> = (0..CHUNKS as usize)
+            .map(|c| Vec::with_capacity(linked_capacity.get(c).copied().unwrap_or(0)))
+            .collect();
         let space = SpaceKey::new(scene.center, scene.radius);
         let mut deposit_s = 0.0;
         for r in 0..rounds {
@@ -299,6 +305,7 @@ impl Sppm {
             landings: batch,
             sorted,
             grid,
+            linked_capacity: linked.iter().map(Vec::capacity).collect(),
         };
         let blocks = if record { spare } else { vec![] };
         Some((deposits, blocks, (grid_s, deposit_s)))
