@@ -338,3 +338,56 @@ fn triangle_lists_answer_like_one_triangle_at_a_time() {
     }
     assert!(hits > 2000 && hits < 18_000, "{hits} hits: test both");
 }
+
+/// A ray asks the caller for a representation in exactly the groups whose joint box it
+/// reaches (the pick of appendix A happens there): with one traced group (a bare leaf, which
+/// the wide tree visits untested) and with several.
+#[test]
+fn the_caller_is_asked_in_the_groups_whose_box_the_ray_reaches() {
+    for n in [1usize, 2, 6] {
+        let shapes = (0..n)
+            .map(|i| {
+                let c = Vec3::new(3.0 * i as f32, (i % 2) as f32, 0.5 * i as f32);
+                Shape::Mesh(Arc::new(sphere_mesh(c, 1.0, 6)))
+            })
+            .collect();
+        let scene = scene_of(shapes);
+        let mut accel = Accel::build(&scene);
+        for g in 0..n as u32 {
+            accel.make_dynamic(GroupId(g));
+        }
+        let mut rng = Pcg32::new(n as u64, 3);
+        let (mut reached, mut missed) = (0, 0);
+        for _ in 0..2000 {
+            let o = Vec3::new(
+                rng.next_f32() * 24.0 - 6.0,
+                rng.next_f32() * 8.0 - 4.0,
+                rng.next_f32() * 8.0 - 4.0,
+            );
+            // Towards somewhere around a group, so that rays reach, miss and stop short.
+            let g = ((rng.next_f32() * n as f32) as usize).min(n - 1);
+            let around = square_to_uniform_sphere(rng.next_2d()) * 2.0 * rng.next_f32();
+            let target = Vec3::new(3.0 * g as f32, (g % 2) as f32, 0.5 * g as f32) + around;
+            let ray = Ray::with_t_max(o, (target - o).normalize(), rng.next_f32() * 20.0);
+            let mut asked = vec![];
+            // Choosing nothing leaves t_max as it is: every group reached is asked.
+            accel.intersect_with(&ray, &mut |g, _| {
+                asked.push(g.0);
+                None
+            });
+            asked.sort_unstable();
+            let inv_d = pathspace_math::glam::Vec3A::from(ray.d).recip();
+            let expected: Vec<u32> = (0..n as u32)
+                .filter(|&g| {
+                    let b = crate::bvh2::BoxA::new(&accel.top_level().group_bounds(GroupId(g)));
+                    b.hit(pathspace_math::glam::Vec3A::from(ray.o), inv_d, ray.t_max)
+                        .is_some()
+                })
+                .collect();
+            assert_eq!(asked, expected, "{n} groups, {ray:?}");
+            reached += usize::from(!expected.is_empty());
+            missed += usize::from(expected.len() < n);
+        }
+        assert!(reached > 100 && missed > 100, "{n}: {reached} {missed}");
+    }
+}

@@ -3,8 +3,10 @@
 //! which representation to test once the ray reaches that box (paper §5.2, appendix A).
 
 use crate::blas::Bottoms;
-use crate::bvh2::Bvh2;
+use crate::bvh2::{BoxA, Bvh2};
+use crate::bvh4::Bvh4;
 use crate::{Hit, RepChoice};
+use pathspace_math::glam::Vec3A;
 use pathspace_math::{Bounds3, Ray, Transform, Vec3};
 use pathspace_scene::ObjectId;
 
@@ -30,8 +32,10 @@ pub struct Representation {
 pub struct TopLevel {
     groups: Vec<Vec<Representation>>,
     group_bounds: Vec<Bounds3>,
-    /// Tree over the traced groups; its primitive `k` is group `traced[k]`.
-    bvh: Bvh2,
+    /// Tree over the traced groups; its primitive `k` is group `traced[k]`. Four-wide: a
+    /// scene has a handful of traced groups (the objects with proxies, moved or shadow-linked),
+    /// whose boxes one node tests together.
+    bvh: Bvh4,
     traced: Vec<u32>,
     world: Bounds3,
 }
@@ -61,7 +65,7 @@ impl TopLevel {
         let mut t = Self {
             groups,
             group_bounds: vec![],
-            bvh: Bvh2::default(),
+            bvh: Bvh4::default(),
             traced: vec![],
             world: Bounds3::EMPTY,
         };
@@ -124,13 +128,23 @@ impl TopLevel {
             .map(|&g| self.group_bounds[g as usize])
             .collect();
         // One group per leaf: the leaf's box is the group's joint box.
-        self.bvh = Bvh2::build(&boxes, 1);
+        self.bvh = Bvh4::from_bvh2(&Bvh2::build(&boxes, 1));
     }
 
     /// Walk the tree, calling `leaf(group, ray_t_max)` for each group whose joint box the ray
     /// reaches; `leaf` returns a new t_max (closest hit) or `None` to stop (any hit).
     #[inline]
     fn traverse(&self, ray: &Ray, mut leaf: impl FnMut(GroupId, f32) -> Option<f32>) {
+        if let [g] = self.traced[..] {
+            // The tree of one group is a bare leaf, which the wide traversal visits without
+            // testing its box; a ray picks in a group only once it reaches that box.
+            let inv_d = Vec3A::from(ray.d).recip();
+            let b = BoxA::new(&self.group_bounds[g as usize]);
+            if b.hit(Vec3A::from(ray.o), inv_d, ray.t_max).is_some() {
+                leaf(GroupId(g), ray.t_max);
+            }
+            return;
+        }
         self.bvh.traverse(ray, |k, t_max| {
             leaf(GroupId(self.traced[k as usize]), t_max)
         });
