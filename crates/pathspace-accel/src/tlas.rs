@@ -27,15 +27,26 @@ pub struct Representation {
     pub shape: u32,
 }
 
+/// The top level's tree over the traced groups.
+#[derive(Clone)]
+enum GroupTree {
+    /// Everything is in the merged static level (no proxies, moves or shadow links).
+    Empty,
+    /// One group (often an analytic shape): its joint box alone. (A wide tree of one group
+    /// is a bare leaf, which its traversal visits without testing the box, and a ray must
+    /// pick in a group only once it reaches that box.)
+    One(u32, BoxA),
+    /// Four-wide: a scene has a handful of traced groups, whose boxes one node tests together.
+    Wide(Bvh4),
+}
+
 /// Top-level BVH over groups.
 #[derive(Clone)]
 pub struct TopLevel {
     groups: Vec<Vec<Representation>>,
     group_bounds: Vec<Bounds3>,
-    /// Tree over the traced groups; its primitive `k` is group `traced[k]`. Four-wide: a
-    /// scene has a handful of traced groups (the objects with proxies, moved or shadow-linked),
-    /// whose boxes one node tests together.
-    bvh: Bvh4,
+    /// Tree over the traced groups; its primitive `k` is group `traced[k]`.
+    tree: GroupTree,
     traced: Vec<u32>,
     world: Bounds3,
 }
@@ -65,7 +76,7 @@ impl TopLevel {
         let mut t = Self {
             groups,
             group_bounds: vec![],
-            bvh: Bvh4::default(),
+            tree: GroupTree::Empty,
             traced: vec![],
             world: Bounds3::EMPTY,
         };
@@ -127,27 +138,30 @@ impl TopLevel {
             .iter()
             .map(|&g| self.group_bounds[g as usize])
             .collect();
-        // One group per leaf: the leaf's box is the group's joint box.
-        self.bvh = Bvh4::from_bvh2(&Bvh2::build(&boxes, 1));
+        self.tree = match self.traced[..] {
+            [] => GroupTree::Empty,
+            [g] => GroupTree::One(g, BoxA::new(&boxes[0])),
+            // One group per leaf: the leaf's box is the group's joint box.
+            _ => GroupTree::Wide(Bvh4::from_bvh2(&Bvh2::build(&boxes, 1))),
+        };
     }
 
     /// Walk the tree, calling `leaf(group, ray_t_max)` for each group whose joint box the ray
     /// reaches; `leaf` returns a new t_max (closest hit) or `None` to stop (any hit).
     #[inline]
     fn traverse(&self, ray: &Ray, mut leaf: impl FnMut(GroupId, f32) -> Option<f32>) {
-        if let [g] = self.traced[..] {
-            // The tree of one group is a bare leaf, which the wide traversal visits without
-            // testing its box; a ray picks in a group only once it reaches that box.
-            let inv_d = Vec3A::from(ray.d).recip();
-            let b = BoxA::new(&self.group_bounds[g as usize]);
-            if b.hit(Vec3A::from(ray.o), inv_d, ray.t_max).is_some() {
-                leaf(GroupId(g), ray.t_max);
+        match &self.tree {
+            GroupTree::Empty => {}
+            GroupTree::One(g, b) => {
+                let inv_d = Vec3A::from(ray.d).recip();
+                if b.hit(Vec3A::from(ray.o), inv_d, ray.t_max).is_some() {
+                    leaf(GroupId(*g), ray.t_max);
+                }
             }
-            return;
+            GroupTree::Wide(bvh) => bvh.traverse(ray, |k, t_max| {
+                leaf(GroupId(self.traced[k as usize]), t_max)
+            }),
         }
-        self.bvh.traverse(ray, |k, t_max| {
-            leaf(GroupId(self.traced[k as usize]), t_max)
-        });
     }
 
     fn local_ray(ray: &Ray, rep: &Representation) -> Ray {
@@ -168,6 +182,9 @@ impl TopLevel {
         ray: &Ray,
         choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice,
     ) -> Option<Hit> {
+        if self.traced.is_empty() {
+            return None;
+        }
         let mut best: Option<Hit> = None;
         self.traverse(ray, |g, t_max| {
             let reps = &self.groups[g.0 as usize];
@@ -198,6 +215,9 @@ impl TopLevel {
         ray: &Ray,
         choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice,
     ) -> bool {
+        if self.traced.is_empty() {
+            return false;
+        }
         let mut hit = false;
         self.traverse(ray, |g, t_max| {
             let reps = &self.groups[g.0 as usize];
