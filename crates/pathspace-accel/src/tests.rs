@@ -1,4 +1,5 @@
 use super::*;
+use pathspace_math::glam::Vec3A;
 use pathspace_math::{Pcg32, Vec3, sampling::square_to_uniform_sphere};
 use pathspace_scene::{MaterialId, ShapeInstance, TriangleMesh};
 use std::sync::Arc;
@@ -344,12 +345,10 @@ fn triangle_lists_answer_like_one_triangle_at_a_time() {
 /// the wide tree visits untested) and with several.
 #[test]
 fn the_caller_is_asked_in_the_groups_whose_box_the_ray_reaches() {
+    let center = |i: usize| Vec3::new(3.0 * i as f32, (i % 2) as f32, 0.5 * i as f32);
     for n in [1usize, 2, 6] {
         let shapes = (0..n)
-            .map(|i| {
-                let c = Vec3::new(3.0 * i as f32, (i % 2) as f32, 0.5 * i as f32);
-                Shape::Mesh(Arc::new(sphere_mesh(c, 1.0, 6)))
-            })
+            .map(|i| Shape::Mesh(Arc::new(sphere_mesh(center(i), 1.0, 6))))
             .collect();
         let scene = scene_of(shapes);
         let mut accel = Accel::build(&scene);
@@ -367,7 +366,7 @@ fn the_caller_is_asked_in_the_groups_whose_box_the_ray_reaches() {
             // Towards somewhere around a group, so that rays reach, miss and stop short.
             let g = ((rng.next_f32() * n as f32) as usize).min(n - 1);
             let around = square_to_uniform_sphere(rng.next_2d()) * 2.0 * rng.next_f32();
-            let target = Vec3::new(3.0 * g as f32, (g % 2) as f32, 0.5 * g as f32) + around;
+            let target = center(g) + around;
             let ray = Ray::with_t_max(o, (target - o).normalize(), rng.next_f32() * 20.0);
             let mut asked = vec![];
             // Choosing nothing leaves t_max as it is: every group reached is asked.
@@ -376,12 +375,11 @@ fn the_caller_is_asked_in_the_groups_whose_box_the_ray_reaches() {
                 None
             });
             asked.sort_unstable();
-            let inv_d = pathspace_math::glam::Vec3A::from(ray.d).recip();
+            let (o, inv_d) = (Vec3A::from(ray.o), Vec3A::from(ray.d).recip());
             let expected: Vec<u32> = (0..n as u32)
                 .filter(|&g| {
                     let b = crate::bvh2::BoxA::new(&accel.top_level().group_bounds(GroupId(g)));
-                    b.hit(pathspace_math::glam::Vec3A::from(ray.o), inv_d, ray.t_max)
-                        .is_some()
+                    b.hit(o, inv_d, ray.t_max).is_some()
                 })
                 .collect();
             assert_eq!(asked, expected, "{n} groups, {ray:?}");
