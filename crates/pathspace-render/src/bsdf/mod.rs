@@ -190,6 +190,11 @@ impl MaterialParams {
         }
     }
 
+    /// The material model (two-sided wrappers removed).
+    pub fn material(&self) -> &Material {
+        &self.material
+    }
+
     /// The BSDF at texture coordinates `uv`.
     pub fn bsdf(&self, uv: Vec2) -> Bsdf {
         let model = match &self.material {
