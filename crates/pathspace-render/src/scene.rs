@@ -85,9 +85,11 @@ impl RenderScene {
     }
 
     /// Surface geometry at a hit.
+    #[inline]
     pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
         let rep = self.accel.representation(hit);
         let shape = &self.scene.shapes[rep.shape as usize];
+        // Triangles are the hot case, kept inline; the analytic shapes are called.
         let (mut p, mut ng, mut n, uv, dpdu) = match &shape.shape {
             Shape::Mesh(m) => {
                 let [i0, i1, i2] = m.indices[hit.prim as usize];
@@ -122,6 +124,41 @@ impl RenderScene {
                 };
                 (p, ng, n, uv, dpdu)
             }
+            analytic => self.analytic_geometry(analytic, ray, hit),
+        };
+        if let Some(t) = &rep.to_world {
+            p = t.point(p);
+            ng = t.normal(ng).normalize();
+            n = t.normal(n).normalize();
+        }
+        let frame = if dpdu != Vec3::ZERO {
+            Frame::from_normal_tangent(n, dpdu)
+        } else {
+            Frame::from_normal(n)
+        };
+        SurfaceInteraction {
+            p,
+            ng,
+            frame,
+            uv,
+            wo: -ray.d,
+            t: hit.t,
+            shape: rep.shape,
+            object: rep.object,
+            rep: hit.rep,
+        }
+    }
+
+    /// Position, geometric and shading normal, uv and dp/du at a hit on a sphere or a disk
+    /// (object space unless the representation's transform applies after).
+    #[inline(never)]
+    fn analytic_geometry(
+        &self,
+        shape: &Shape,
+        ray: &Ray,
+        hit: &Hit,
+    ) -> (Vec3, Vec3, Vec3, Vec2, Vec3) {
+        match shape {
             Shape::Sphere {
                 center,
                 radius,
@@ -147,27 +184,7 @@ impl RenderScene {
                 );
                 (p, n, n, uv, to_world.vector(Vec3::X))
             }
-        };
-        if let Some(t) = &rep.to_world {
-            p = t.point(p);
-            ng = t.normal(ng).normalize();
-            n = t.normal(n).normalize();
-        }
-        let frame = if dpdu != Vec3::ZERO {
-            Frame::from_normal_tangent(n, dpdu)
-        } else {
-            Frame::from_normal(n)
-        };
-        SurfaceInteraction {
-            p,
-            ng,
-            frame,
-            uv,
-            wo: -ray.d,
-            t: hit.t,
-            shape: rep.shape,
-            object: rep.object,
-            rep: hit.rep,
+            Shape::Mesh(_) => unreachable!("triangles are handled inline"),
         }
     }
 

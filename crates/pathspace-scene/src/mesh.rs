@@ -84,6 +84,29 @@ impl TriangleMesh {
         self.normals = Some(acc.into_iter().map(|n| n.normalize_or_zero()).collect());
     }
 
+    /// Drop the shading normals when they are every triangle's face normal (a flat mesh: walls,
+    /// boxes, quad lights, whose computed vertex normals are the faces' own up to rounding);
+    /// the renderer then shades with the geometric normal instead of interpolating and
+    /// renormalising three equal normals at every hit and light sample. Returns whether they
+    /// were dropped. A zero-area triangle constrains nothing.
+    pub fn drop_flat_normals(&mut self) -> bool {
+        /// cos of the largest angle between a vertex normal and its face's that counts as equal
+        /// (0.08°: rounding in normalising is about 1e-7).
+        const SAME: f32 = 1.0 - 1e-6;
+        let Some(ns) = &self.normals else {
+            return false;
+        };
+        let flat = self.indices.iter().all(|t| {
+            let [a, b, c] = t.map(|i| self.positions[i as usize]);
+            let face = (b - a).cross(c - a).normalize_or_zero();
+            face == Vec3::ZERO || t.iter().all(|&i| ns[i as usize].dot(face) >= SAME)
+        });
+        if flat {
+            self.normals = None;
+        }
+        flat
+    }
+
     /// Drop degenerate (zero-area or non-finite) triangles; returns how many were removed.
     pub fn remove_degenerate(&mut self) -> usize {
         let before = self.indices.len();
@@ -152,6 +175,36 @@ impl TriangleMesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Flat meshes lose their normals (given or computed); bent, reversed or smooth normals
+    /// stay.
+    #[test]
+    fn only_normals_equal_to_the_faces_are_dropped() {
+        let mut r = TriangleMesh::rectangle();
+        assert!(r.drop_flat_normals() && r.normals.is_none());
+        // Computed normals of a tilted quad (two triangles in one plane).
+        let mut q = TriangleMesh::rectangle();
+        q.transform(&Transform::rotate(Vec3::X, 40.0).unwrap());
+        q.compute_vertex_normals();
+        assert!(
+            q.drop_flat_normals(),
+            "computed normals of a plane are its face normal"
+        );
+        for bend in [1e-2f32, -1.0] {
+            let mut m = TriangleMesh::rectangle();
+            let ns = m.normals.as_mut().unwrap();
+            ns[2] = Vec3::new(bend.abs().min(0.5), 0.0, bend.signum()).normalize();
+            assert!(!m.drop_flat_normals() && m.normals.is_some(), "bend {bend}");
+        }
+        // A smooth mesh: the cube's corners with normals pointing out of the centre.
+        let mut c = TriangleMesh::cube();
+        c.normals = Some(c.positions.iter().map(|p| p.normalize()).collect());
+        assert!(!c.drop_flat_normals());
+        // Nothing to drop.
+        let mut none = TriangleMesh::cube();
+        none.normals = None;
+        assert!(!none.drop_flat_normals());
+    }
 
     #[test]
     fn cube_faces_wind_outwards() {

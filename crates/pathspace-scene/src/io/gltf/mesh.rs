@@ -119,6 +119,7 @@ pub fn primitive_mesh(
     if m.normals.is_none() {
         m.compute_vertex_normals();
     }
+    m.drop_flat_normals();
     Ok(Some(m))
 }
 

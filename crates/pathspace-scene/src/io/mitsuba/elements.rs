@@ -402,6 +402,7 @@ impl<'c, 'a, 'input> SceneBuilder<'c, 'a, 'input> {
             } else if mesh.normals.is_none() {
                 mesh.compute_vertex_normals();
             }
+            mesh.drop_flat_normals();
             if flip_normals {
                 mesh.indices.iter_mut().for_each(|t| t.swap(1, 2));
                 if let Some(ns) = &mut mesh.normals {
