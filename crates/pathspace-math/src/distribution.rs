@@ -9,9 +9,13 @@ const SMALL: usize = 16;
 /// A discrete distribution over `n` items proportional to non-negative weights.
 #[derive(Clone, Debug)]
 pub struct Distribution1D {
-    weights: Vec<f32>,
     cdf: Vec<f32>,
     total: f32,
+    /// Weight / total per item (the weights themselves are not kept): probabilities are
+    /// read, not divided, at every sample.
+    probs: Vec<f32>,
+    /// 1 / (cdf[i + 1] − cdf[i]) per item (0 where the item has no width), for remapping `u`.
+    inv_widths: Vec<f32>,
 }
 
 impl Distribution1D {
@@ -36,21 +40,34 @@ impl Distribution1D {
         if let Some(last) = cdf.last_mut() {
             *last = 1.0;
         }
+        let total = total as f32;
+        let probs = w.iter().map(|&x| x / total).collect();
+        let inv_widths = cdf
+            .windows(2)
+            .map(|c| {
+                if c[1] > c[0] {
+                    1.0 / (c[1] - c[0])
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         Self {
-            weights: w,
             cdf,
-            total: total as f32,
+            total,
+            probs,
+            inv_widths,
         }
     }
 
     /// Number of items.
     pub fn len(&self) -> usize {
-        self.weights.len()
+        self.probs.len()
     }
 
     /// True when there are no items.
     pub fn is_empty(&self) -> bool {
-        self.weights.is_empty()
+        self.probs.is_empty()
     }
 
     /// Sum of the (sanitised) weights.
@@ -61,13 +78,13 @@ impl Distribution1D {
     /// Probability of item `i`.
     #[inline]
     pub fn pmf(&self, i: usize) -> f32 {
-        self.weights[i] / self.total
+        self.probs[i]
     }
 
     /// Sample an item with `u` in [0,1); returns (index, probability, `u` remapped to [0,1)).
     #[inline]
     pub fn sample(&self, u: f32) -> (usize, f32, f32) {
-        let n = self.weights.len();
+        let n = self.probs.len();
         // One item (a scene's only light): what the search below gives, without it. Its
         // weight is positive (all-zero weights became 1) and the total is that weight, so the
         // probability is exactly 1.
@@ -83,15 +100,11 @@ impl Distribution1D {
             self.cdf.partition_point(|&c| c <= u)
         };
         let mut i = below.saturating_sub(1).min(n - 1);
-        while self.weights[i] == 0.0 && i + 1 < n {
+        while self.probs[i] == 0.0 && i + 1 < n {
             i += 1;
         }
-        let (lo, hi) = (self.cdf[i], self.cdf[i + 1]);
-        let u_rem = if hi > lo {
-            ((u - lo) / (hi - lo)).clamp(0.0, 1.0 - f32::EPSILON)
-        } else {
-            0.0
-        };
+        // A zero width has a zero inverse, which maps u to 0.
+        let u_rem = ((u - self.cdf[i]) * self.inv_widths[i]).clamp(0.0, 1.0 - f32::EPSILON);
         (i, self.pmf(i), u_rem)
     }
 }
@@ -213,7 +226,7 @@ mod tests {
                     .partition_point(|&c| c <= u)
                     .saturating_sub(1)
                     .min(n - 1);
-                while d.weights[expected] == 0.0 && expected + 1 < n {
+                while d.probs[expected] == 0.0 && expected + 1 < n {
                     expected += 1;
                 }
                 let (i, p, r) = d.sample(u);

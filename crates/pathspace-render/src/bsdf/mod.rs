@@ -18,7 +18,7 @@ mod tests;
 
 use microfacet::Microfacet;
 use pathspace_math::{Rgb, Vec2, Vec3};
-use pathspace_scene::{LobeKind, Material};
+use pathspace_scene::{LobeKind, Material, Texture};
 use plastic::{Plastic, PlasticSample};
 use principled::PrincipledBsdf;
 
@@ -149,6 +149,52 @@ pub struct MaterialParams {
     two_sided: bool,
     fdr_int: f32,
     specular_weight: f32,
+    /// The BSDF itself when no parameter is textured: the same at every point, so hits copy
+    /// it instead of rebuilding it from the material.
+    uniform: Option<Bsdf>,
+}
+
+/// Whether every parameter of `m` is a constant (a principled material is treated as textured:
+/// it has more parameters than the others, and they are rarely all constant).
+fn untextured(m: &Material) -> bool {
+    let c = |t: &Texture| matches!(t, Texture::Constant(_));
+    match m {
+        Material::Diffuse { reflectance } => c(reflectance),
+        Material::Conductor {
+            specular_reflectance,
+            ..
+        }
+        | Material::RoughConductor {
+            specular_reflectance,
+            ..
+        } => c(specular_reflectance),
+        Material::Dielectric {
+            specular_reflectance: r,
+            specular_transmittance: t,
+            ..
+        }
+        | Material::ThinDielectric {
+            specular_reflectance: r,
+            specular_transmittance: t,
+            ..
+        }
+        | Material::RoughDielectric {
+            specular_reflectance: r,
+            specular_transmittance: t,
+            ..
+        } => c(r) && c(t),
+        Material::Plastic {
+            diffuse_reflectance: d,
+            specular_reflectance: s,
+            ..
+        }
+        | Material::RoughPlastic {
+            diffuse_reflectance: d,
+            specular_reflectance: s,
+            ..
+        } => c(d) && c(s),
+        Material::Principled(_) | Material::TwoSided(_) => false,
+    }
 }
 
 impl MaterialParams {
@@ -182,12 +228,17 @@ impl MaterialParams {
             }
             _ => (0.0, 0.0),
         };
-        Self {
+        let mut params = Self {
             material,
             two_sided,
             fdr_int,
             specular_weight,
+            uniform: None,
+        };
+        if untextured(&params.material) {
+            params.uniform = Some(params.build(Vec2::ZERO));
         }
+        params
     }
 
     /// The material model (two-sided wrappers removed).
@@ -196,7 +247,16 @@ impl MaterialParams {
     }
 
     /// The BSDF at texture coordinates `uv`.
+    #[inline]
     pub fn bsdf(&self, uv: Vec2) -> Bsdf {
+        match &self.uniform {
+            Some(b) => *b,
+            None => self.build(uv),
+        }
+    }
+
+    /// The BSDF built from the material's parameters at `uv`.
+    fn build(&self, uv: Vec2) -> Bsdf {
         let model = match &self.material {
             Material::Diffuse { reflectance } => BsdfModel::Diffuse(reflectance.eval(uv)),
             Material::Conductor {

@@ -213,6 +213,29 @@ impl RenderLight {
             RenderLight::Area {
                 radiance, sampler, ..
             } => {
+                // Triangles, the common emitter: the direction and the solid-angle density
+                // from one distance (the shape-generic sample below computes it twice).
+                if let ShapeSampler::Mesh { area, .. } = sampler {
+                    let (p, n) = sampler.sample_area(u)?;
+                    let d = p - reference;
+                    let dist2 = d.length_squared();
+                    let dist = dist2.sqrt();
+                    let wi = d / dist;
+                    let cos = -n.dot(wi);
+                    // Back faces do not emit; NaN fails both tests.
+                    if !(cos > 0.0 && dist > 0.0) {
+                        return None;
+                    }
+                    return Some(LightSample {
+                        wi,
+                        li: *radiance,
+                        pdf: dist2 / (area * cos),
+                        p,
+                        n,
+                        delta: false,
+                        infinite: false,
+                    });
+                }
                 let ps = sampler.sample(reference, u)?;
                 let d = ps.p - reference;
                 let dist = d.length();
