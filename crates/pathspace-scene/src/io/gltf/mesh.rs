@@ -1,5 +1,6 @@
-//! Mesh primitives as triangle meshes in node space: positions, normals (computed when
-//! absent), the first texture coordinate set (flipped to pathspace's bottom-left origin), and
+//! Mesh primitives as triangle meshes in node space: positions, normals (none when absent:
+//! glTF 2.0 asks for flat normals then, which the renderer's geometric normal is), the first
+//! texture coordinate set (flipped to pathspace's bottom-left origin), and
 //! indices of triangle lists, strips and fans.
 
 use super::Loader;
@@ -116,9 +117,6 @@ pub fn primitive_mesh(
         indices,
     };
     m.remove_degenerate();
-    if m.normals.is_none() {
-        m.compute_vertex_normals();
-    }
     m.drop_flat_normals();
     Ok(Some(m))
 }

@@ -401,6 +401,37 @@ fn points_and_lines_are_skipped() {
     assert_eq!(s.objects.len(), 7);
 }
 
+/// A primitive without normals is flat-shaded, as glTF 2.0 requires ("client implementations
+/// MUST calculate flat normals"), not given smoothed vertex normals; one with them keeps them.
+#[test]
+fn a_primitive_without_normals_is_flat() {
+    let gallery = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/gallery");
+    let s = load_gltf(&gallery.join("mug.gltf"), &LoadOptions::default(), 0.0).unwrap();
+    assert!(mesh(&s, "glass_ball").normals.is_some());
+    let mut j: Value =
+        serde_json::from_slice(&std::fs::read(gallery.join("mug.gltf")).unwrap()).unwrap();
+    let ball = j["meshes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|m| m["name"] == "glass_ball")
+        .unwrap();
+    j["meshes"][ball]["primitives"][0]["attributes"]
+        .as_object_mut()
+        .unwrap()
+        .remove("NORMAL");
+    let bin = std::fs::read(gallery.join("mug.bin")).unwrap();
+    let dir = scratch(
+        "no-normals",
+        &[
+            ("mug.bin", &bin),
+            ("s.gltf", &serde_json::to_vec(&j).unwrap()),
+        ],
+    );
+    let s = load_gltf(&dir.join("s.gltf"), &LoadOptions::default(), 0.0).unwrap();
+    assert!(mesh(&s, "glass_ball").normals.is_none());
+}
+
 /// Smooth, fully transmissive glass is a delta interface (its vertices are S, as `L S+ D E`
 /// expects); the mug's glaze (roughness 0.25) stays principled and glossy.
 #[test]
