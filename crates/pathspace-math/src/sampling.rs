@@ -10,12 +10,26 @@ pub fn square_to_uniform_disk_concentric(u: Vec2) -> Vec2 {
     if o.x == 0.0 && o.y == 0.0 {
         return Vec2::ZERO;
     }
-    let (r, theta) = if o.x.abs() > o.y.abs() {
-        (o.x, (PI / 4.0) * (o.y / o.x))
+    // θ = π/4 · (y/x) in the left and right quarters, π/2 − π/4 · (x/y) in the others, whose
+    // cosine and sine are the sine and cosine of π/4 · (x/y).
+    if o.x.abs() > o.y.abs() {
+        let (s, c) = sin_cos_quarter((PI / 4.0) * (o.y / o.x));
+        Vec2::new(o.x * c, o.x * s)
     } else {
-        (o.y, PI / 2.0 - (PI / 4.0) * (o.x / o.y))
-    };
-    Vec2::new(r * theta.cos(), r * theta.sin())
+        let (s, c) = sin_cos_quarter((PI / 4.0) * (o.x / o.y));
+        Vec2::new(o.y * s, o.y * c)
+    }
+}
+
+/// Sine and cosine of `x` in [−π/4, π/4], within 1 ulp: Cephes' `sinf` and `cosf`
+/// polynomials for that range (Moshier 1989), without the range reduction a general
+/// `sin_cos` makes.
+#[inline]
+pub fn sin_cos_quarter(x: f32) -> (f32, f32) {
+    let z = x * x;
+    let s = ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1) * z * x + x;
+    let c = ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2) * z * z - 0.5 * z + 1.0;
+    (s, c)
 }
 
 /// Cosine-weighted hemisphere around +z (Malley's method).
@@ -108,6 +122,58 @@ pub fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
 mod tests {
     use super::*;
     use crate::rng::Pcg32;
+
+    /// The quarter-range sine and cosine are within 1 ulp of the f64 functions over all of
+    /// [−π/4, π/4] (every 97th float there, and the ends).
+    #[test]
+    fn sin_cos_quarter_is_within_one_ulp() {
+        let ulps = |a: f32, b: f64| {
+            let b = b as f32;
+            (a.to_bits() as i64 - b.to_bits() as i64).abs()
+        };
+        let end = PI / 4.0;
+        let mut worst = (0, 0);
+        let mut check = |x: f32| {
+            let (s, c) = sin_cos_quarter(x);
+            let (es, ec) = (x as f64).sin_cos();
+            worst.0 = worst.0.max(if x == 0.0 { 0 } else { ulps(s, es) });
+            worst.1 = worst.1.max(ulps(c, ec));
+        };
+        let mut bits = 0u32;
+        while f32::from_bits(bits) < end {
+            check(f32::from_bits(bits));
+            check(-f32::from_bits(bits));
+            bits += 97;
+        }
+        check(end);
+        check(-end);
+        assert!(
+            worst.0 <= 1 && worst.1 <= 1,
+            "worst sin, cos ulps {worst:?}"
+        );
+    }
+
+    /// The concentric map lands on the disk where the trigonometric form puts it, in every
+    /// quarter of the square.
+    #[test]
+    fn concentric_map_matches_its_trigonometric_form() {
+        let mut rng = Pcg32::new(7, 3);
+        for _ in 0..10_000 {
+            let u = rng.next_2d();
+            let o = 2.0 * u.as_dvec2() - glam::DVec2::ONE;
+            let (r, theta) = if o.x.abs() > o.y.abs() {
+                (o.x, std::f64::consts::FRAC_PI_4 * (o.y / o.x))
+            } else {
+                (
+                    o.y,
+                    std::f64::consts::FRAC_PI_2 - std::f64::consts::FRAC_PI_4 * (o.x / o.y),
+                )
+            };
+            let d = square_to_uniform_disk_concentric(u);
+            assert!((d.x as f64 - r * theta.cos()).abs() < 1e-6, "{u} {d}");
+            assert!((d.y as f64 - r * theta.sin()).abs() < 1e-6, "{u} {d}");
+        }
+    }
 
     /// Monte Carlo estimate of ∫ pdf over the sphere from uniform sphere samples (should be 1).
     fn integrate_pdf(pdf: impl Fn(Vec3) -> f32) -> f64 {

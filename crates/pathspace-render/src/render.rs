@@ -72,6 +72,8 @@ fn render_tile(
     let mut splats = TileSplats::default();
     // One sample's splats, kept only if the whole sample is finite.
     let mut pending = TileSplats::default();
+    // Only integrators with layers write to `out`: without them it stays zero.
+    let mut out = [Rgb::ZERO; MAX_LAYERS];
     for y in 0..tile.h {
         for x in 0..tile.w {
             let (px, py) = (tile.x0 + x, tile.y0 + y);
@@ -83,7 +85,9 @@ fn render_tile(
             for s in tile.spp..tile.spp + n {
                 let mut rng = Pcg32::for_sample(job.seed, key, s as u64);
                 let p = Vec2::new(px as f32, py as f32) + job.filter.offset(rng.next_2d());
-                let mut out = [Rgb::ZERO; MAX_LAYERS];
+                if job.layers.is_some() {
+                    out = [Rgb::ZERO; MAX_LAYERS];
+                }
                 pending.pixels.clear();
                 pending.values.clear();
                 let mut finite = true;

@@ -235,6 +235,22 @@ impl PathTracer<'_> {
         }
         let skip = scene.links.shadowless(object);
         let linked = walk.proxies();
+        // Nothing reads the lobes one by one (no retargets, proxies, layers or shadow links):
+        // the contribution is their sum behind one shadow ray.
+        if self.edits.light.is_none() && linked.is_none() && walk.class.is_none() && skip.is_empty()
+        {
+            if scene.occluded(&shadow) {
+                return Rgb::ZERO;
+            }
+            // Summed as below, lobe by lobe, so that the image is the same either way.
+            let mut result = Rgb::ZERO;
+            for (lobe, f) in &d.f.values {
+                if lobe.is_some() {
+                    result += walk.beta * *f * d.li;
+                }
+            }
+            return result;
+        }
         let owned = self.edits.owned_shadows && linked.is_some();
         // The shadow ray is a segment of the path: it picks like the path, in a copy of its
         // choices — or, owned, tests what the full path owns (per lobe, below).
