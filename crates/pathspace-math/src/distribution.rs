@@ -82,7 +82,7 @@ impl Distribution1D {
     }
 
     /// Sample an item with `u` in [0,1); returns (index, probability, `u` remapped to [0,1)).
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, u: f32) -> (usize, f32, f32) {
         let n = self.probs.len();
         // One item (a scene's only light): what the search below gives, without it. Its

@@ -196,6 +196,22 @@ impl<'a> SubPath<'a> {
     #[inline(always)]
     pub fn next(&mut self, scene: &RenderScene, ray: &Ray, rng: &mut Pcg32) -> Next {
         let first = self.bounces == 0;
+        // Without edits, and past a light path's linked first segment, the vertex is the
+        // closest hit as it is: its geometry is built where the vertex is returned.
+        if self.edits.is_none() && (self.mode == Mode::Radiance || !first || self.light.is_none())
+        {
+            let Some(hit) = scene.accel.intersect(ray) else {
+                return Next::Miss;
+            };
+            let si = scene.interaction(ray, &hit);
+            let bsdf = scene.bsdf(&si);
+            return Next::Hit(Vertex {
+                si,
+                bsdf,
+                moved: false,
+                touched: false,
+            });
+        }
         let found = match (self.mode, first) {
             (Mode::Radiance, true) => scene.intersect(ray),
             (Mode::Importance, true) if !scene.links.is_empty() => {

@@ -170,6 +170,7 @@ impl ShapeSampler {
     }
 
     /// A point uniformly distributed by area, with its normal.
+    #[inline(always)]
     pub fn sample_area(&self, u: Vec2) -> Option<(Vec3, Vec3)> {
         match self {
             ShapeSampler::Mesh {

@@ -207,35 +207,47 @@ impl RenderLight {
     }
 
     /// Sample incident radiance at `reference` (point with the scene's `scene_radius`).
+    #[inline(always)]
     pub fn sample_li(&self, reference: Vec3, u: Vec2, scene_radius: f32) -> Option<LightSample> {
+        // Triangles, the common emitter, inline: the direction and the solid-angle density
+        // from one distance (the shape-generic sample computes it twice).
+        if let RenderLight::Area {
+            radiance,
+            sampler: sampler @ ShapeSampler::Mesh { area, .. },
+            ..
+        } = self
+        {
+            let (p, n) = sampler.sample_area(u)?;
+            let d = p - reference;
+            let dist2 = d.length_squared();
+            let dist = dist2.sqrt();
+            let wi = d / dist;
+            let cos = -n.dot(wi);
+            // Back faces do not emit; NaN fails both tests.
+            if !(cos > 0.0 && dist > 0.0) {
+                return None;
+            }
+            return Some(LightSample {
+                wi,
+                li: *radiance,
+                pdf: dist2 / (area * cos),
+                p,
+                n,
+                delta: false,
+                infinite: false,
+            });
+        }
+        self.sample_li_other(reference, u, scene_radius)
+    }
+
+    /// [`Self::sample_li`] for every light but triangle emitters.
+    #[inline(never)]
+    fn sample_li_other(&self, reference: Vec3, u: Vec2, scene_radius: f32) -> Option<LightSample> {
         let far = 2.0 * scene_radius.max(1.0);
         match self {
             RenderLight::Area {
                 radiance, sampler, ..
             } => {
-                // Triangles, the common emitter: the direction and the solid-angle density
-                // from one distance (the shape-generic sample below computes it twice).
-                if let ShapeSampler::Mesh { area, .. } = sampler {
-                    let (p, n) = sampler.sample_area(u)?;
-                    let d = p - reference;
-                    let dist2 = d.length_squared();
-                    let dist = dist2.sqrt();
-                    let wi = d / dist;
-                    let cos = -n.dot(wi);
-                    // Back faces do not emit; NaN fails both tests.
-                    if !(cos > 0.0 && dist > 0.0) {
-                        return None;
-                    }
-                    return Some(LightSample {
-                        wi,
-                        li: *radiance,
-                        pdf: dist2 / (area * cos),
-                        p,
-                        n,
-                        delta: false,
-                        infinite: false,
-                    });
-                }
                 let ps = sampler.sample(reference, u)?;
                 let d = ps.p - reference;
                 let dist = d.length();
