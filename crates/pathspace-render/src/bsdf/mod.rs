@@ -388,13 +388,27 @@ impl Bsdf {
     }
 
     /// Per-lobe f · |cos θi|.
+    #[inline(always)]
     pub fn eval_lobes(&self, wo: Vec3, wi: Vec3, mode: Mode) -> LobeValues {
-        if self.two_sided && wo.z < 0.0 {
-            return self.eval_front(flip_z(wo), flip_z(wi), mode);
+        let (wo, wi) = self.front(wo, wi);
+        // Lambertian, the common model, inline; the others are called.
+        match &self.model {
+            BsdfModel::Diffuse(r) => LobeValues::one(Lobe::DR, diffuse::eval(*r, wo, wi)),
+            _ => self.eval_front(wo, wi, mode),
         }
-        self.eval_front(wo, wi, mode)
     }
 
+    /// `wo` and `wi` mirrored to the front when a two-sided BSDF is seen from the back.
+    #[inline(always)]
+    fn front(&self, wo: Vec3, wi: Vec3) -> (Vec3, Vec3) {
+        if self.two_sided && wo.z < 0.0 {
+            (flip_z(wo), flip_z(wi))
+        } else {
+            (wo, wi)
+        }
+    }
+
+    #[inline(never)]
     fn eval_front(&self, wo: Vec3, wi: Vec3, mode: Mode) -> LobeValues {
         match &self.model {
             BsdfModel::Diffuse(r) => LobeValues::one(Lobe::DR, diffuse::eval(*r, wo, wi)),
@@ -445,12 +459,17 @@ impl Bsdf {
     }
 
     /// Solid-angle pdf of sampling `wi` (zero for delta lobes).
+    #[inline(always)]
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        let (wo, wi) = if self.two_sided && wo.z < 0.0 {
-            (flip_z(wo), flip_z(wi))
-        } else {
-            (wo, wi)
-        };
+        let (wo, wi) = self.front(wo, wi);
+        match &self.model {
+            BsdfModel::Diffuse(_) => diffuse::pdf(wo, wi),
+            _ => self.pdf_front(wo, wi),
+        }
+    }
+
+    #[inline(never)]
+    fn pdf_front(&self, wo: Vec3, wi: Vec3) -> f32 {
         match &self.model {
             BsdfModel::Diffuse(_) => diffuse::pdf(wo, wi),
             BsdfModel::RoughConductor { mf, .. } => conductor::pdf_rough(mf, wo, wi),
@@ -464,13 +483,18 @@ impl Bsdf {
     }
 
     /// Sample a direction with `u1` (lobe choice) and `u2` (direction).
+    #[inline(always)]
     pub fn sample(&self, wo: Vec3, u1: f32, u2: Vec2, mode: Mode) -> Option<BsdfSample> {
-        if self.two_sided && wo.z < 0.0 {
-            let mut s = self.sample_front(flip_z(wo), u1, u2, mode)?;
+        let flip = self.two_sided && wo.z < 0.0;
+        let wo = if flip { flip_z(wo) } else { wo };
+        let mut s = match &self.model {
+            BsdfModel::Diffuse(r) => diffuse_sample(*r, wo, u2),
+            _ => self.sample_front(wo, u1, u2, mode),
+        }?;
+        if flip {
             s.wi = flip_z(s.wi);
-            return Some(s);
         }
-        self.sample_front(wo, u1, u2, mode)
+        Some(s)
     }
 
     /// Continuous lobes: weight from eval / pdf, so sampling and evaluation cannot disagree.
@@ -493,17 +517,10 @@ impl Bsdf {
         })
     }
 
+    #[inline(never)]
     fn sample_front(&self, wo: Vec3, u1: f32, u2: Vec2, mode: Mode) -> Option<BsdfSample> {
         match &self.model {
-            BsdfModel::Diffuse(r) => {
-                diffuse::sample(*r, wo, u2).map(|(wi, weight, pdf)| BsdfSample {
-                    wi,
-                    weight,
-                    pdf,
-                    lobe: Lobe::DR,
-                    eta: 1.0,
-                })
-            }
+            BsdfModel::Diffuse(r) => diffuse_sample(*r, wo, u2),
             BsdfModel::Conductor { eta, k, spec } => conductor::sample_smooth(*eta, *k, *spec, wo)
                 .map(|(wi, weight)| BsdfSample {
                     wi,
@@ -558,4 +575,16 @@ impl Bsdf {
             }
         }
     }
+}
+
+/// A Lambertian sample as a [`BsdfSample`].
+#[inline(always)]
+fn diffuse_sample(r: Rgb, wo: Vec3, u: Vec2) -> Option<BsdfSample> {
+    diffuse::sample(r, wo, u).map(|(wi, weight, pdf)| BsdfSample {
+        wi,
+        weight,
+        pdf,
+        lobe: Lobe::DR,
+        eta: 1.0,
+    })
 }
