@@ -164,14 +164,14 @@ impl Accel {
     }
 
     /// Closest hit, testing only original representations.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         self.intersect_with(ray, &mut |_, _| Some(0))
     }
 
     /// Closest hit, asking `choose(group, representations)` which representation to test when the
     /// ray reaches a group's joint box.
-    #[inline]
+    #[inline(always)]
     pub fn intersect_with(
         &self,
         ray: &Ray,

@@ -85,7 +85,7 @@ impl RenderScene {
     }
 
     /// Surface geometry at a hit.
-    #[inline]
+    #[inline(always)]
     pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
         let rep = self.accel.representation(hit);
         let shape = &self.scene.shapes[rep.shape as usize];
