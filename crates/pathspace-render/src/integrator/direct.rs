@@ -36,7 +36,7 @@ impl DirectLight {
 /// Sample one light at `si`: the unoccluded light sample and its shadow ray (the caller tests
 /// visibility: proxies and shadow links decide what blocks it); `mis` weights against BSDF
 /// sampling (off when nothing else estimates direct light, as in SPPM's eye pass).
-#[inline]
+#[inline(always)]
 pub fn sample_light_ray(
     scene: &RenderScene,
     si: &SurfaceInteraction,
