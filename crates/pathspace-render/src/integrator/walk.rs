@@ -198,8 +198,7 @@ impl<'a> SubPath<'a> {
         let first = self.bounces == 0;
         // Without edits, and past a light path's linked first segment, the vertex is the
         // closest hit as it is: its geometry is built where the vertex is returned.
-        if self.edits.is_none() && (self.mode == Mode::Radiance || !first || self.light.is_none())
-        {
+        if self.edits.is_none() && (self.mode == Mode::Radiance || !first || self.light.is_none()) {
             let Some(hit) = scene.accel.intersect(ray) else {
                 return Next::Miss;
             };
