@@ -7,6 +7,7 @@ use crate::blas::LeafVisitor;
 use crate::bvh2::{Bvh2, ROBUST_EXIT};
 use crate::stack::{self, Entry};
 use arrayvec::ArrayVec;
+use pathspace_math::glam::Vec3A;
 use pathspace_math::{Bounds3, Ray};
 use std::arch::x86_64::*;
 
@@ -157,12 +158,11 @@ impl Bvh8 {
         // plane·(1/d) − o·(1/d) cancels catastrophically for grazing rays far from the origin:
         // it disagreed with the 4-wide tree on 0.4% of the shadow rays along the ceiling of
         // Mitsuba's Cornell box.)
-        let safe = |d: f32| {
-            let tiny = f32::MIN_POSITIVE;
-            let d = if d.abs() < tiny { tiny.copysign(d) } else { d };
-            1.0 / d
-        };
-        let inv = [safe(ray.d.x), safe(ray.d.y), safe(ray.d.z)];
+        // On one SSE register: the three divisions are one.
+        let d = Vec3A::from(ray.d);
+        let tiny = Vec3A::splat(f32::MIN_POSITIVE);
+        let d = Vec3A::select(d.abs().cmplt(tiny), tiny.copysign(d), d);
+        let inv = d.recip().to_array();
         let o = [ray.o.x, ray.o.y, ray.o.z];
         let inv8 = inv.map(|v| _mm256_set1_ps(v));
         let o8 = o.map(|v| _mm256_set1_ps(v));

@@ -32,6 +32,8 @@ impl ShearedRay {
             2
         };
         let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
+        // An array, indexed without the panicking match of `Vec3`'s `Index`.
+        let d = d.to_array();
         if d[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
