@@ -186,13 +186,13 @@ impl Accel {
     }
 
     /// Whether anything blocks the ray before `ray.t_max` (originals only).
-    #[inline]
+    #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.occluded_with(ray, &mut |_, _| Some(0))
     }
 
     /// Whether anything blocks the ray, choosing representations like [`Self::intersect_with`].
-    #[inline]
+    #[inline(always)]
     pub fn occluded_with(
         &self,
         ray: &Ray,
