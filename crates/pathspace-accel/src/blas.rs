@@ -293,7 +293,7 @@ pub fn build_triangle_bvh_with(tris: Vec<TriAccel>, width: Width) -> (TriangleBv
 }
 
 /// Closest triangle hit: (t, triangle, b1, b2).
-#[inline]
+#[inline(always)]
 pub fn intersect_triangle_bvh<'a>(
     bvh: &TriangleBvh,
     tris: &'a [TriAccel],
@@ -311,7 +311,7 @@ pub fn intersect_triangle_bvh<'a>(
 }
 
 /// Whether any triangle lies in (0, ray.t_max).
-#[inline]
+#[inline(always)]
 pub fn occluded_triangle_bvh(bvh: &TriangleBvh, ray: &Ray) -> bool {
     let mut visit = Any {
         packets: &bvh.packets,
