@@ -48,3 +48,24 @@ pub fn safe_sqrt(x: f32) -> f32 {
 pub fn lerp(t: f32, a: f32, b: f32) -> f32 {
     a + t * (b - a)
 }
+
+/// Ask the CPU to bring every cache line of `x` into its caches ahead of a read (a hint: no
+/// effect on results, none on targets without a prefetch instruction).
+#[inline(always)]
+pub fn prefetch<T>(x: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p = (x as *const T).cast::<i8>();
+        let lines = size_of::<T>().div_ceil(64) + 1;
+        for k in 0..lines {
+            let at = p.wrapping_add((64 * k).min(size_of::<T>().saturating_sub(1)));
+            // SAFETY: `prefetch` is part of SSE, which every x86-64 CPU has (the target's
+            // baseline), and it is a hint that reads nothing into the program and never faults,
+            // whatever the address; `at` stays within `x` besides (its last byte at most).
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(at) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
+}

@@ -178,6 +178,23 @@ impl Choices {
             .any(|(g, r)| r > 0 && alive >> table.owners[g as usize][r as usize - 1] & 1 == 0)
     }
 
+    /// Whether two independently sampled sub-paths join: they picked alike in every group
+    /// both picked in, in at most `MAX_CHOICES` groups between them (where
+    /// [`Choices::join`] gives their union).
+    #[inline]
+    pub fn joins(&self, other: &Choices) -> bool {
+        let mut n = self.len as usize;
+        for (g, r) in other.iter() {
+            match self.pick(g) {
+                Some(s) if s != r => return false,
+                Some(_) => {}
+                None if n < MAX_CHOICES => n += 1,
+                None => return false,
+            }
+        }
+        true
+    }
+
     /// Join two independently sampled sub-paths (SPPM's photon and eye paths): `None` where
     /// they picked differently in a group, else the union with the product of the weights.
     pub fn join(&self, other: &Choices) -> Option<Choices> {
@@ -263,5 +280,64 @@ impl RenderScene {
             out.accel.make_dynamic(GroupId(g as u32));
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Choices, MAX_CHOICES, ProxyTable};
+    use pathspace_math::Pcg32;
+
+    /// Random picks in up to `n` of 12 groups, each among an original and two proxies.
+    fn random_choices(rng: &mut Pcg32, n: usize) -> Choices {
+        let mut c = Choices::new();
+        for _ in 0..(rng.next_f32() * (n + 1) as f32) as usize {
+            let g = (rng.next_f32() * 12.0) as u32;
+            if c.pick(g).is_none() {
+                c.groups[c.len as usize] = g;
+                c.reps[c.len as usize] = (rng.next_f32() * 3.0) as u16;
+                c.len += 1;
+                c.weight *= 3.0;
+            }
+        }
+        c
+    }
+
+    /// `joins` accepts exactly the pairs `join` joins, and the join is valid exactly where both
+    /// sides are: what the deposits read without building the join.
+    #[test]
+    fn joins_and_split_validity_agree_with_the_join() {
+        let table = ProxyTable {
+            owners: (0..12u8).map(|g| vec![g % 5, (g + 2) % 5]).collect(),
+            mask: 0b11111,
+        };
+        let mut rng = Pcg32::new(7, 1);
+        let (mut joined, mut refused, mut valid) = (0, 0, 0);
+        for _ in 0..20_000 {
+            let (a, b) = (
+                random_choices(&mut rng, MAX_CHOICES),
+                random_choices(&mut rng, MAX_CHOICES),
+            );
+            let matched = (rng.next_f32() * 32.0) as u64;
+            match a.join(&b) {
+                Some(j) => {
+                    joined += 1;
+                    assert!(a.joins(&b));
+                    assert_eq!(j.weight, a.weight * b.weight);
+                    let split = a.valid(&table, matched) && b.valid(&table, matched);
+                    assert_eq!(j.valid(&table, matched), split);
+                    valid += split as u32;
+                }
+                None => {
+                    refused += 1;
+                    assert!(!a.joins(&b));
+                }
+            }
+        }
+        // Every case occurs often, so the test can fail.
+        assert!(
+            joined > 1000 && refused > 1000 && valid > 100,
+            "{joined} {refused} {valid}"
+        );
     }
 }

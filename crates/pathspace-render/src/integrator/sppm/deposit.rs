@@ -13,7 +13,7 @@ use crate::bsdf::Mode;
 use crate::edit_state::EditState;
 use crate::layers::{Layers, scatter_token};
 use crate::proxy::Choices;
-use pathspace_math::{Rgb, Vec3};
+use pathspace_math::{Rgb, Vec3, prefetch};
 use pathspace_paths::{Direction, Token};
 use rayon::prelude::*;
 
@@ -111,14 +111,42 @@ pub(super) fn deposit_sorted(
     let (total, parts) = (sorted.len(), out.len().max(1));
     out.par_iter_mut().enumerate().for_each(|(k, dst)| {
         dst.clear();
-        let (begin, end) = (total * k / parts, total * (k + 1) / parts);
-        for ph in &sorted[begin..end] {
+        let landings = &sorted[(total * k / parts)..(total * (k + 1) / parts)];
+        // Software pipelining: a landing's visible points are found, and their memory
+        // prefetched, one landing before its deposits are made, and its grid entries one
+        // landing before that (the loads of grid entries, visible points and edit states
+        // missed the cache and stalled the deposits). The order is unchanged.
+        let mut found: [Vec<u32>; 2] = Default::default();
+        for i in 0..=landings.len() {
+            if let Some(ph) = landings.get(i + 2) {
+                grid.prefetch_start(ph.bucket);
+            }
+            if let Some(ph) = landings.get(i + 1) {
+                grid.prefetch_entries(ph.bucket);
+            }
+            if let Some(ph) = landings.get(i) {
+                if let Some(l) = linked[ph.chunk as usize].get(ph.linked as usize) {
+                    prefetch(l);
+                }
+                let next = &mut found[i % 2];
+                next.clear();
+                grid.for_each_within(ph.bucket, ph.hit.p, |index| {
+                    prefetch(&cx.vps[index as usize]);
+                    if ph.linked != u32::MAX {
+                        prefetch(&cx.vp_choices[index as usize]);
+                    }
+                    next.push(index);
+                });
+            }
+            let Some(ph) = i.checked_sub(1).map(|j| &landings[j]) else {
+                continue;
+            };
             let linked = linked[ph.chunk as usize].get(ph.linked as usize);
             let mut memo: Option<ClassMemo> = None;
             let mut matches = [None, None];
-            grid.for_each_within(ph.bucket, ph.hit.p, |index| {
+            for &index in &found[(i + 1) % 2] {
                 deposit_at(cx, &ph.hit, linked, index, &mut memo, &mut matches, dst);
-            });
+            }
         }
     });
 }
@@ -309,12 +337,18 @@ fn deposit_at<'s>(
     let mut f = lobes.total() * inv_cos;
     // Proxies: each lobe's joined path is valid or not.
     let mut wlobe = [1.0f32; 2];
+    // The two sub-paths' picks and the point's regions serve both lobes.
     if let Some(l) = linked {
+        let eye = &vp_choices[pixel as usize];
+        if !l.choices.joins(eye) {
+            return;
+        }
+        let regions = l.regions(vp.p);
         f = Rgb::ZERO;
         for ((w, (lobe, fl)), memo) in wlobe.iter_mut().zip(lobes.values).zip(&mut *matches) {
             *w = lobe.map_or(0.0, |lobe| {
                 let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
-                vp.proxy_weight(&vp_choices[pixel as usize], l, t, memo)
+                vp.proxy_weight(eye, l, t, regions, memo)
             });
             f += fl * inv_cos * *w;
         }

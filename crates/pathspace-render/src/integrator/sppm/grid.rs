@@ -8,7 +8,7 @@
 use super::counting::{KeyRanges, split_mut};
 use arrayvec::ArrayVec;
 use pathspace_math::glam::{Mat4, Vec4};
-use pathspace_math::{Bounds3, Vec3};
+use pathspace_math::{Bounds3, Vec3, prefetch};
 use rayon::prelude::*;
 
 /// Cells → visible points, in compressed rows. Its storage is kept from build to build.
@@ -152,6 +152,21 @@ impl HashGrid {
     pub fn bucket(&self, p: Vec3) -> Option<u32> {
         let h = hash(self.cell_of(p), self.size);
         (self.starts[h] < self.starts[h + 1]).then_some(h as u32)
+    }
+
+    /// Prefetch bucket `b`'s range in the row starts (for a lookup two steps ahead).
+    #[inline(always)]
+    pub fn prefetch_start(&self, b: u32) {
+        prefetch(&self.starts[b as usize]);
+    }
+
+    /// Prefetch the first entries of bucket `b` (for a lookup one step ahead; reads its row
+    /// start, which [`HashGrid::prefetch_start`] brought into the cache).
+    #[inline(always)]
+    pub fn prefetch_entries(&self, b: u32) {
+        let start = self.starts[b as usize] as usize;
+        prefetch(&self.points[start]);
+        prefetch(&self.index[start]);
     }
 
     /// Call `f` with the pixel index of every visible point entered in bucket `b` whose

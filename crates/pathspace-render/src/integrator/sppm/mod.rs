@@ -109,8 +109,9 @@ struct VisiblePoint {
 }
 
 impl VisiblePoint {
-    /// The weight of a photon's light sub-path `light` joined here through vertex token `t`:
-    /// 0 where the two sub-paths picked differently or the joined path is invalid. `memo`
+    /// The weight of a photon's light sub-path `light` joined here through vertex token `t`,
+    /// where the eye sub-path picked `eye` (which [`Choices::joins`] accepts) and this point
+    /// lies in the light side's regions `regions`: 0 where the joined path is invalid. `memo`
     /// keeps the last joined path's filter matches for the same photon.
     #[inline]
     fn proxy_weight<'s>(
@@ -118,12 +119,10 @@ impl VisiblePoint {
         eye: &Choices,
         light: &EditState,
         t: Token,
+        regions: RegionBits,
         memo: &mut Option<MatchMemo<'s>>,
     ) -> f32 {
-        let Some(joined) = light.choices.join(eye) else {
-            return 0.0;
-        };
-        let (regions, suffix) = (light.regions(self.p), self.suffix());
+        let suffix = self.suffix();
         let matched = match &*memo {
             Some(m) if m.token == t && m.regions == regions && m.suffix == suffix => m.matched,
             _ => {
@@ -137,7 +136,7 @@ impl VisiblePoint {
                 matched
             }
         };
-        light.weight_matched(&joined, matched)
+        light.weight_joined(eye, matched)
     }
 
     /// The eye-side tokens, eye first.
