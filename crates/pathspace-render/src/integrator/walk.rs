@@ -196,11 +196,12 @@ impl<'a> SubPath<'a> {
     #[inline(always)]
     pub fn next(&mut self, scene: &RenderScene, ray: &Ray, rng: &mut Pcg32) -> Next {
         let first = self.bounces == 0;
-        // Without edits, and past a light path's linked first segment, the vertex is the
-        // closest hit as it is: its geometry is built where the vertex is returned. (The
+        // Without edits, and past a light path's first segment where links apply, the vertex
+        // is the closest hit as it is: its geometry is built where the vertex is returned. (The
         // general path below gives the same vertex through an `Option` it copies out of:
         // without this branch the path tracer took 3% more instructions and 9% more time.)
-        if self.edits.is_none() && (self.mode == Mode::Radiance || !first || self.light.is_none()) {
+        let unlinked = !first || self.light.is_none() || scene.links.is_empty();
+        if self.edits.is_none() && (self.mode == Mode::Radiance || unlinked) {
             let Some(hit) = scene.accel.intersect(ray) else {
                 return Next::Miss;
             };
