@@ -185,6 +185,11 @@ impl Accel {
         self.top.intersect(&self.blas, &limited, choose).or(near)
     }
 
+    /// Closest hit on representation `rep` of group `g` alone, whatever else lies in front.
+    pub fn intersect_representation(&self, ray: &Ray, g: GroupId, rep: u16) -> Option<Hit> {
+        self.top.intersect_representation(&self.blas, ray, g, rep)
+    }
+
     /// Whether anything blocks the ray before `ray.t_max` (originals only).
     #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {

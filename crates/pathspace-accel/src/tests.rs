@@ -213,6 +213,22 @@ fn representations_are_chosen_by_the_caller() {
     assert!((h.t - 1.0).abs() < 1e-6);
     assert!(accel.occluded_with(&ray, &mut |_, _| Some(1)));
     assert!(!accel.occluded_with(&ray, &mut |_, _| None));
+    // One representation alone: the same hit, and none from the other one or out of range.
+    let g = GroupId(0);
+    let alone = accel.intersect_representation(&ray, g, 1).unwrap();
+    assert_eq!((alone.t, alone.prim, alone.rep), (h.t, h.prim, 1));
+    assert!(accel.intersect_representation(&ray, g, 0).is_none());
+    assert!(
+        accel
+            .intersect_representation(&Ray { t_max: 0.5, ..ray }, g, 1)
+            .is_none()
+    );
+    assert!(accel.intersect_representation(&ray, g, 2).is_none());
+    assert!(
+        accel
+            .intersect_representation(&ray, GroupId(9), 0)
+            .is_none()
+    );
 }
 
 #[test]

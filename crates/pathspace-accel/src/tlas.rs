@@ -208,6 +208,25 @@ impl TopLevel {
         best
     }
 
+    /// Closest hit on representation `ri` of group `g` alone.
+    pub(crate) fn intersect_representation(
+        &self,
+        blas: &Bottoms,
+        ray: &Ray,
+        g: GroupId,
+        ri: u16,
+    ) -> Option<Hit> {
+        let rep = self.groups.get(g.0 as usize)?.get(ri as usize)?;
+        let (t, prim, u, v) = blas.get(rep.blas).intersect(&Self::local_ray(ray, rep))?;
+        Some(Hit {
+            t,
+            prim,
+            uv: (u, v),
+            group: g,
+            rep: ri,
+        })
+    }
+
     /// Any hit before `ray.t_max`.
     pub(crate) fn occluded(
         &self,

@@ -164,14 +164,19 @@ impl<'a> EditState<'a> {
         }
         let mut candidates = [0u16; crate::proxy::MAX_CHOICES];
         let mut n = 1;
+        // Each proxy is tested alone (not traced through the scene), up to just past the
+        // vertex: whether it has a surface there is all that is asked of it.
+        let eps = 1e-4 * si.t.max(1.0);
+        let window = Ray {
+            t_max: ray.t_max.min(si.t + eps),
+            ..*ray
+        };
         for k in 1..reps.len() as u16 {
             if n == candidates.len() {
                 break;
             }
-            let hit = scene
-                .accel
-                .intersect_with(ray, &mut |h, _| (h == g).then_some(k));
-            if hit.is_some_and(|h| h.group == g && (h.t - si.t).abs() <= 1e-4 * si.t.max(1.0)) {
+            let hit = scene.accel.intersect_representation(&window, g, k);
+            if hit.is_some_and(|h| (h.t - si.t).abs() <= eps) {
                 candidates[n] = k;
                 n += 1;
             }
