@@ -306,20 +306,6 @@ impl<'a> EditState<'a> {
         }
     }
 
-    /// [`EditState::weight_matched`] for the join of this sub-path and an independently
-    /// sampled one that picked `other` (which [`Choices::joins`] accepts), without building
-    /// the join: its picks are both sides' picks, its weight their product.
-    #[inline]
-    pub fn weight_joined(&self, other: &Choices, matched: u64) -> f32 {
-        if self.table.is_empty() {
-            1.0
-        } else if self.choices.valid(self.table, matched) && other.valid(self.table, matched) {
-            self.choices.weight * other.weight
-        } else {
-            0.0
-        }
-    }
-
     /// [`EditState::weight`] with the path's own choices.
     #[inline]
     pub fn own_weight(&self, tail: &[(Token, Option<Vec3>)]) -> f32 {

@@ -178,21 +178,30 @@ impl Choices {
             .any(|(g, r)| r > 0 && alive >> table.owners[g as usize][r as usize - 1] & 1 == 0)
     }
 
-    /// Whether two independently sampled sub-paths join: they picked alike in every group
-    /// both picked in, in at most `MAX_CHOICES` groups between them (where
-    /// [`Choices::join`] gives their union).
-    #[inline]
-    pub fn joins(&self, other: &Choices) -> bool {
-        let mut n = self.len as usize;
-        for (g, r) in other.iter() {
-            match self.pick(g) {
-                Some(s) if s != r => return false,
-                Some(_) => {}
-                None if n < MAX_CHOICES => n += 1,
-                None => return false,
+    /// What [`Choices::valid`] asks of a full path's filter matches, as two masks over the
+    /// edits: in every group picked in, the picked proxy's owner matched and no proxy before
+    /// it, or, for the original, no proxy's owner.
+    pub fn needs(&self, table: &ProxyTable) -> Needs {
+        let mut n = Needs {
+            forbid: 0,
+            require: 0,
+            len: self.len,
+            weight: self.weight,
+        };
+        for (g, r) in self.iter() {
+            let owners = &table.owners[g as usize];
+            let before = owners.len().min((r as usize).saturating_sub(1));
+            n.forbid |= owners[..before].iter().fold(0, |m, &e| m | 1 << e);
+            match r {
+                0 => n.forbid |= owners.iter().fold(0, |m, &e| m | 1 << e),
+                _ => match owners.get(r as usize - 1) {
+                    Some(&e) => n.require |= 1 << e,
+                    // No edit owns it: never valid.
+                    None => (n.forbid, n.require) = (n.forbid | 1, n.require | 1),
+                },
             }
         }
-        true
+        n
     }
 
     /// Join two independently sampled sub-paths (SPPM's photon and eye paths): `None` where
@@ -213,6 +222,43 @@ impl Choices {
         }
         out.weight = self.weight * other.weight;
         Some(out)
+    }
+}
+
+/// A path's representation choices as what they need of its filter matches
+/// ([`Choices::needs`]), with their weight.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Needs {
+    /// Edits whose filters must not have matched.
+    forbid: u64,
+    /// Edits whose filters must have matched.
+    require: u64,
+    /// Groups picked in.
+    len: u8,
+    /// The choices' weight.
+    pub weight: f32,
+}
+
+impl Needs {
+    /// Whether the choices are valid for a full path whose filters matched `matched`.
+    #[inline]
+    pub fn valid(&self, matched: u64) -> bool {
+        matched & self.forbid == 0 && matched & self.require == self.require
+    }
+
+    /// The needs of the join of two independently sampled sub-paths' choices (`self` the
+    /// light side's): both sides' needs, the product of their weights. Picks that differ in
+    /// a group need contradictory matches, so such a join is never valid, as
+    /// [`Choices::join`] refuses it. `None` where the two may pick in more than
+    /// `MAX_CHOICES` groups together (the join then decides).
+    #[inline]
+    pub fn join(&self, other: &Needs) -> Option<Needs> {
+        ((self.len + other.len) as usize <= MAX_CHOICES).then(|| Needs {
+            forbid: self.forbid | other.forbid,
+            require: self.require | other.require,
+            len: self.len + other.len,
+            weight: self.weight * other.weight,
+        })
     }
 }
 
@@ -303,10 +349,10 @@ mod tests {
         c
     }
 
-    /// `joins` accepts exactly the pairs `join` joins, and the join is valid exactly where both
-    /// sides are: what the deposits read without building the join.
+    /// A join's needs say what its validity says, for every match: for the picks of one path,
+    /// of two that join, and of two that pick differently in a group (never valid).
     #[test]
-    fn joins_and_split_validity_agree_with_the_join() {
+    fn needs_agree_with_validity_and_the_join() {
         let table = ProxyTable {
             owners: (0..12u8).map(|g| vec![g % 5, (g + 2) % 5]).collect(),
             mask: 0b11111,
@@ -315,29 +361,48 @@ mod tests {
         let (mut joined, mut refused, mut valid) = (0, 0, 0);
         for _ in 0..20_000 {
             let (a, b) = (
-                random_choices(&mut rng, MAX_CHOICES),
-                random_choices(&mut rng, MAX_CHOICES),
+                random_choices(&mut rng, MAX_CHOICES / 2),
+                random_choices(&mut rng, MAX_CHOICES / 2),
             );
-            let matched = (rng.next_f32() * 32.0) as u64;
+            let (na, nb) = (a.needs(&table), b.needs(&table));
+            let both = na.join(&nb).expect("at most MAX_CHOICES groups");
+            for matched in 0..32u64 {
+                assert_eq!(na.valid(matched), a.valid(&table, matched));
+                match a.join(&b) {
+                    Some(j) => {
+                        assert_eq!(both.valid(matched), j.valid(&table, matched));
+                        assert_eq!(both.weight, j.weight);
+                        valid += both.valid(matched) as u32;
+                    }
+                    None => assert!(!both.valid(matched)),
+                }
+            }
             match a.join(&b) {
-                Some(j) => {
-                    joined += 1;
-                    assert!(a.joins(&b));
-                    assert_eq!(j.weight, a.weight * b.weight);
-                    let split = a.valid(&table, matched) && b.valid(&table, matched);
-                    assert_eq!(j.valid(&table, matched), split);
-                    valid += split as u32;
-                }
-                None => {
-                    refused += 1;
-                    assert!(!a.joins(&b));
-                }
+                Some(_) => joined += 1,
+                None => refused += 1,
             }
         }
         // Every case occurs often, so the test can fail.
         assert!(
-            joined > 1000 && refused > 1000 && valid > 100,
+            joined > 1000 && refused > 1000 && valid > 1000,
             "{joined} {refused} {valid}"
         );
+        // Too many groups together: the join decides.
+        let full = random_choices(&mut rng, 0);
+        let mut many = full;
+        for g in 0..MAX_CHOICES as u32 {
+            many.groups[g as usize] = g;
+        }
+        many.len = MAX_CHOICES as u8;
+        assert!(many.needs(&table).join(&b_one(&table)).is_none());
+        assert!(full.needs(&table).join(&many.needs(&table)).is_some());
+    }
+
+    /// The needs of one pick of the original in group 11.
+    fn b_one(table: &ProxyTable) -> super::Needs {
+        let mut c = Choices::new();
+        c.groups[0] = 11;
+        c.len = 1;
+        c.needs(table)
     }
 }

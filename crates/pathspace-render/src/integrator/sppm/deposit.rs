@@ -12,7 +12,7 @@ use super::{MatchMemo, SppmSettings, VisiblePoint};
 use crate::bsdf::Mode;
 use crate::edit_state::EditState;
 use crate::layers::{Layers, scatter_token};
-use crate::proxy::Choices;
+use crate::proxy::{Choices, Needs, ProxyTable};
 use pathspace_math::{Rgb, Vec3, prefetch};
 use pathspace_paths::{Direction, Token};
 use rayon::prelude::*;
@@ -133,7 +133,7 @@ pub(super) fn deposit_sorted(
                 grid.for_each_within(ph.bucket, ph.hit.p, |index| {
                     prefetch(&cx.vps[index as usize]);
                     if ph.linked != u32::MAX {
-                        prefetch(&cx.vp_choices[index as usize]);
+                        prefetch(&cx.vp_needs[index as usize]);
                     }
                     next.push(index);
                 });
@@ -141,7 +141,9 @@ pub(super) fn deposit_sorted(
             let Some(ph) = i.checked_sub(1).map(|j| &landings[j]) else {
                 continue;
             };
-            let linked = linked[ph.chunk as usize].get(ph.linked as usize);
+            let linked = linked[ph.chunk as usize]
+                .get(ph.linked as usize)
+                .map(|l| (l, l.choices.needs(cx.table)));
             let mut memo: Option<ClassMemo> = None;
             let mut matches = [None, None];
             for &index in &found[(i + 1) % 2] {
@@ -290,18 +292,22 @@ struct ClassMemo<'a> {
 /// What a deposit needs besides the photon: the iteration's visible points and settings.
 pub(super) struct DepositContext<'s> {
     pub vps: &'s [Option<VisiblePoint>],
+    /// The camera paths' proxy choices (with proxies), and what they need of a full path's
+    /// filter matches.
     pub vp_choices: &'s [Choices],
+    pub vp_needs: &'s [Needs],
+    pub table: &'s ProxyTable,
     pub settings: &'s SppmSettings,
     pub layers: Option<&'s Layers>,
 }
 
-/// Offer photon landing `ph` (with its light sub-path's edit state `linked`, with proxies)
-/// to the visible point of `pixel`, whose search sphere holds it.
+/// Offer photon landing `ph` (with its light sub-path's edit state `linked` and what its
+/// choices need, with proxies) to the visible point of `pixel`, whose search sphere holds it.
 #[inline]
 fn deposit_at<'s>(
     cx: &DepositContext<'s>,
     ph: &PhotonHit,
-    linked: Option<&EditState>,
+    linked: Option<(&EditState, Needs)>,
     pixel: u32,
     memo: &mut Option<ClassMemo<'s>>,
     matches: &mut [Option<MatchMemo<'s>>; 2],
@@ -337,18 +343,21 @@ fn deposit_at<'s>(
     let mut f = lobes.total() * inv_cos;
     // Proxies: each lobe's joined path is valid or not.
     let mut wlobe = [1.0f32; 2];
-    // The two sub-paths' picks and the point's regions serve both lobes.
-    if let Some(l) = linked {
-        let eye = &vp_choices[pixel as usize];
-        if !l.choices.joins(eye) {
-            return;
-        }
+    // The two sub-paths' joined picks and the point's regions serve both lobes.
+    if let Some((l, light_needs)) = linked {
+        let needs = match light_needs.join(&cx.vp_needs[pixel as usize]) {
+            Some(n) => n,
+            None => match l.choices.join(&vp_choices[pixel as usize]) {
+                Some(j) => j.needs(cx.table),
+                None => return,
+            },
+        };
         let regions = l.regions(vp.p);
         f = Rgb::ZERO;
         for ((w, (lobe, fl)), memo) in wlobe.iter_mut().zip(lobes.values).zip(&mut *matches) {
             *w = lobe.map_or(0.0, |lobe| {
                 let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
-                vp.proxy_weight(eye, l, t, regions, memo)
+                vp.proxy_weight(&needs, l, t, regions, memo)
             });
             f += fl * inv_cos * *w;
         }

@@ -26,7 +26,7 @@ use crate::camera::PerspectiveCamera;
 use crate::edit_state::EditState;
 use crate::image_io::RgbImage;
 use crate::layers::{Layers, MAX_LAYERS};
-use crate::proxy::Choices;
+use crate::proxy::{Choices, Needs};
 use crate::scene::RenderScene;
 pub use eye_cache::EyeCache;
 use pathspace_edit::FrameEdits;
@@ -110,13 +110,13 @@ struct VisiblePoint {
 
 impl VisiblePoint {
     /// The weight of a photon's light sub-path `light` joined here through vertex token `t`,
-    /// where the eye sub-path picked `eye` (which [`Choices::joins`] accepts) and this point
-    /// lies in the light side's regions `regions`: 0 where the joined path is invalid. `memo`
-    /// keeps the last joined path's filter matches for the same photon.
+    /// where the joined picks need `needs` and this point lies in the light side's regions
+    /// `regions`: 0 where the joined path is invalid. `memo` keeps the last joined path's
+    /// filter matches for the same photon.
     #[inline]
     fn proxy_weight<'s>(
         &'s self,
-        eye: &Choices,
+        needs: &Needs,
         light: &EditState,
         t: Token,
         regions: RegionBits,
@@ -136,7 +136,11 @@ impl VisiblePoint {
                 matched
             }
         };
-        light.weight_joined(eye, matched)
+        if needs.valid(matched) {
+            needs.weight
+        } else {
+            0.0
+        }
     }
 
     /// The eye-side tokens, eye first.

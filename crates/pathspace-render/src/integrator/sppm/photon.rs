@@ -200,9 +200,17 @@ impl Sppm {
         let mut grid = std::mem::take(&mut pool.grid);
         grid.rebuild(&points);
         let grid_s = t0.elapsed().as_secs_f64();
+        let table = &scene.proxies;
+        let vp_needs: Vec<_> = if table.is_empty() {
+            vec![]
+        } else {
+            self.vp_choices.par_iter().map(|c| c.needs(table)).collect()
+        };
         let cx = DepositContext {
             vps: &self.vps,
             vp_choices: &self.vp_choices,
+            vp_needs: &vp_needs,
+            table,
             settings,
             layers,
         };
