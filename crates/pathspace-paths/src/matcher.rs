@@ -25,8 +25,8 @@ pub enum Status {
 pub struct MatchState(u32);
 
 /// The named regions that contain one vertex, as one direction's automaton numbers them:
-/// found once per vertex, they serve every token stepped there.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// found once per vertex, they serve every token stepped there. The default is none.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RegionBits(u32);
 
 /// Several patterns compiled to step together, in both directions.

@@ -14,7 +14,7 @@ use crate::edit_state::EditState;
 use crate::layers::{Layers, scatter_token};
 use crate::proxy::{Choices, Needs, ProxyTable};
 use pathspace_math::{Rgb, Vec3, prefetch};
-use pathspace_paths::{Direction, Token};
+use pathspace_paths::{Direction, RegionBits, Token};
 use rayon::prelude::*;
 
 /// A photon at a diffuse or glossy vertex, kept until the deposit phase.
@@ -133,7 +133,7 @@ pub(super) fn deposit_sorted(
                 grid.for_each_within(ph.bucket, ph.hit.p, |index| {
                     prefetch(&cx.vps[index as usize]);
                     if ph.linked != u32::MAX {
-                        prefetch(&cx.vp_needs[index as usize]);
+                        prefetch(&cx.vp_proxies[index as usize]);
                     }
                     next.push(index);
                 });
@@ -289,13 +289,22 @@ struct ClassMemo<'a> {
     mask: u16,
 }
 
+/// A visible point's side of a deposit with proxies, found once per eye pass: what its camera
+/// path's choices need of the full path's filter matches, and the light side's filter
+/// regions at the point.
+#[derive(Clone, Copy, Default)]
+pub(super) struct EyeProxies {
+    pub needs: Needs,
+    pub regions: RegionBits,
+}
+
 /// What a deposit needs besides the photon: the iteration's visible points and settings.
 pub(super) struct DepositContext<'s> {
     pub vps: &'s [Option<VisiblePoint>],
     /// The camera paths' proxy choices (with proxies), and what they need of a full path's
     /// filter matches.
     pub vp_choices: &'s [Choices],
-    pub vp_needs: &'s [Needs],
+    pub vp_proxies: &'s [EyeProxies],
     pub table: &'s ProxyTable,
     pub settings: &'s SppmSettings,
     pub layers: Option<&'s Layers>,
@@ -345,14 +354,15 @@ fn deposit_at<'s>(
     let mut wlobe = [1.0f32; 2];
     // The two sub-paths' joined picks and the point's regions serve both lobes.
     if let Some((l, light_needs)) = linked {
-        let needs = match light_needs.join(&cx.vp_needs[pixel as usize]) {
+        let eye = &cx.vp_proxies[pixel as usize];
+        let needs = match light_needs.join(&eye.needs) {
             Some(n) => n,
             None => match l.choices.join(&vp_choices[pixel as usize]) {
                 Some(j) => j.needs(cx.table),
                 None => return,
             },
         };
-        let regions = l.regions(vp.p);
+        let regions = eye.regions;
         f = Rgb::ZERO;
         for ((w, (lobe, fl)), memo) in wlobe.iter_mut().zip(lobes.values).zip(&mut *matches) {
             *w = lobe.map_or(0.0, |lobe| {

@@ -2,7 +2,9 @@
 //! prefix and the layers' automaton state; every diffuse or glossy vertex is kept as a landing,
 //! and a round's landings are then offered to the visible points around them (`deposit`).
 
-use super::deposit::{DepositChunk, DepositContext, Deposits, Landings, SpaceKey, deposit_sorted};
+use super::deposit::{
+    DepositChunk, DepositContext, Deposits, EyeProxies, Landings, SpaceKey, deposit_sorted,
+};
 use super::records::RecordBlock;
 use super::{Sppm, SppmSettings};
 use crate::edit_state::EditState;
@@ -12,7 +14,9 @@ use crate::scene::RenderScene;
 use pathspace_edit::FrameEdits;
 use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Pcg32, Ray, Rgb, Vec3};
-use pathspace_paths::{Event, Kind, MAX_PATH, MatchState, PathPrefix, Token};
+use pathspace_paths::{
+    Direction, Event, Kind, MAX_PATH, MatchState, PathPrefix, RegionBits, Token,
+};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
@@ -201,15 +205,21 @@ impl Sppm {
         grid.rebuild(&points);
         let grid_s = t0.elapsed().as_secs_f64();
         let table = &scene.proxies;
-        let vp_needs: Vec<_> = if table.is_empty() {
-            vec![]
-        } else {
-            self.vp_choices.par_iter().map(|c| c.needs(table)).collect()
+        let vp_proxies: Vec<_> = match edits.filter(|_| !table.is_empty()) {
+            None => vec![],
+            Some(frame) => (self.vps.par_iter().zip(&self.vp_choices))
+                .map(|(vp, c)| EyeProxies {
+                    needs: c.needs(table),
+                    regions: vp.map_or(RegionBits::default(), |v| {
+                        frame.regions_at(Direction::FromLight, v.p)
+                    }),
+                })
+                .collect(),
         };
         let cx = DepositContext {
             vps: &self.vps,
             vp_choices: &self.vp_choices,
-            vp_needs: &vp_needs,
+            vp_proxies: &vp_proxies,
             table,
             settings,
             layers,
