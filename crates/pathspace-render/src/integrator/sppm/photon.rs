@@ -14,9 +14,7 @@ use crate::scene::RenderScene;
 use pathspace_edit::FrameEdits;
 use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Pcg32, Ray, Rgb, Vec3};
-use pathspace_paths::{
-    Direction, Event, Kind, MAX_PATH, MatchState, PathPrefix, RegionBits, Token,
-};
+use pathspace_paths::{Direction, Event, Kind, MAX_PATH, MatchState, PathPrefix, Token};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
@@ -207,12 +205,11 @@ impl Sppm {
         let table = &scene.proxies;
         let vp_proxies: Vec<_> = match edits.filter(|_| !table.is_empty()) {
             None => vec![],
-            Some(frame) => (self.vps.par_iter().zip(&self.vp_choices))
-                .map(|(vp, c)| EyeProxies {
+            // The points' positions, not the visible points (16 MB), are read here.
+            Some(frame) => (points.par_iter().zip(&self.vp_choices))
+                .map(|(&(p, _), c)| EyeProxies {
                     needs: c.needs(table),
-                    regions: vp.map_or(RegionBits::default(), |v| {
-                        frame.regions_at(Direction::FromLight, v.p)
-                    }),
+                    regions: frame.regions_at(Direction::FromLight, p),
                 })
                 .collect(),
         };
