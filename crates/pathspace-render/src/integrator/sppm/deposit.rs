@@ -289,22 +289,25 @@ struct ClassMemo<'a> {
     mask: u16,
 }
 
-/// A visible point's side of a deposit with proxies, found once per eye pass: what its camera
-/// path's choices need of the full path's filter matches, and the light side's filter
-/// regions at the point.
+/// A visible point's side of a deposit with proxies, found once per iteration (not per
+/// deposit): what its camera path's choices need of the full path's filter matches, and the
+/// light side's filter regions at the point.
 #[derive(Clone, Copy, Default)]
 pub(super) struct EyeProxies {
+    /// What the camera path's choices need.
     pub needs: Needs,
+    /// The light side's filter regions that contain the point.
     pub regions: RegionBits,
 }
 
 /// What a deposit needs besides the photon: the iteration's visible points and settings.
 pub(super) struct DepositContext<'s> {
     pub vps: &'s [Option<VisiblePoint>],
-    /// The camera paths' proxy choices (with proxies), and what they need of a full path's
-    /// filter matches.
+    /// The camera paths' proxy choices (with proxies).
     pub vp_choices: &'s [Choices],
+    /// The visible points' sides of deposits (with proxies; empty without).
     pub vp_proxies: &'s [EyeProxies],
+    /// The scene's proxies.
     pub table: &'s ProxyTable,
     pub settings: &'s SppmSettings,
     pub layers: Option<&'s Layers>,
