@@ -266,12 +266,6 @@ impl<'a> EditState<'a> {
         }
     }
 
-    /// The filters' regions that contain `p` (for [`EditState::matched_after`]).
-    #[inline]
-    pub fn regions(&self, p: Vec3) -> RegionBits {
-        self.frame.regions_at(self.dir, p)
-    }
-
     /// The filters matched by the full path that ends with a vertex `t` in the regions `rb`
     /// and then the tokens `rest` (no regions apply to them): what [`EditState::weight`]
     /// reads, for callers that reuse it across paths with the same ending.
