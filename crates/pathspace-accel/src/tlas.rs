@@ -148,7 +148,7 @@ impl TopLevel {
 
     /// Walk the tree, calling `leaf(group, ray_t_max)` for each group whose joint box the ray
     /// reaches; `leaf` returns a new t_max (closest hit) or `None` to stop (any hit).
-    #[inline]
+    #[inline(always)]
     fn traverse(&self, ray: &Ray, mut leaf: impl FnMut(GroupId, f32) -> Option<f32>) {
         match &self.tree {
             GroupTree::Empty => {}
@@ -158,10 +158,23 @@ impl TopLevel {
                     leaf(GroupId(*g), ray.t_max);
                 }
             }
-            GroupTree::Wide(bvh) => bvh.traverse(ray, |k, t_max| {
-                leaf(GroupId(self.traced[k as usize]), t_max)
-            }),
+            GroupTree::Wide(bvh) => self.traverse_wide(bvh, ray, leaf),
         }
+    }
+
+    /// [`Self::traverse`] through the wide tree, out of line: its traversal stack takes a
+    /// large frame, which the one-group case (every ray of a scene without proxies, where an
+    /// analytic shape is the only traced group) would otherwise set up on each ray.
+    #[inline(never)]
+    fn traverse_wide(
+        &self,
+        bvh: &Bvh4,
+        ray: &Ray,
+        mut leaf: impl FnMut(GroupId, f32) -> Option<f32>,
+    ) {
+        bvh.traverse(ray, |k, t_max| {
+            leaf(GroupId(self.traced[k as usize]), t_max)
+        })
     }
 
     fn local_ray(ray: &Ray, rep: &Representation) -> Ray {
