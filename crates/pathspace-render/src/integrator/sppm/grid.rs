@@ -18,6 +18,9 @@ pub struct HashGrid {
     inv_cell: f32,
     size: usize,
     starts: Vec<u32>,
+    /// Bit b: bucket b has entries. A photon's landing test reads this (16 KB for 65k
+    /// points, which stays in the first-level cache) rather than the row starts (512 KB).
+    occupied: Vec<u64>,
     /// Entry positions and squared radii (x, y, z, r²), in bucket order, followed by `PAD`
     /// entries, so that the four entries from any one are in bounds (lanes past a bucket's
     /// end are masked out; the padding also lies beyond every search radius). (By
@@ -123,6 +126,17 @@ impl HashGrid {
         let sort = KeyRanges::new(size);
         sort.count(|| all().map(|(h, _)| h), &mut self.starts);
         let n = self.starts[size] as usize;
+        let starts = &self.starts;
+        self.occupied.clear();
+        self.occupied.resize(size.div_ceil(64), 0);
+        self.occupied
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(w, bits)| {
+                for b in 64 * w..(64 * w + 64).min(size) {
+                    *bits |= u64::from(starts[b] < starts[b + 1]) << (b % 64);
+                }
+            });
         // Padding, read only by masked lanes: far away, with a negative squared radius.
         self.points.clear();
         self.points
@@ -151,7 +165,7 @@ impl HashGrid {
     #[inline]
     pub fn bucket(&self, p: Vec3) -> Option<u32> {
         let h = hash(self.cell_of(p), self.size);
-        (self.starts[h] < self.starts[h + 1]).then_some(h as u32)
+        (self.occupied[h / 64] >> (h % 64) & 1 != 0).then_some(h as u32)
     }
 
     /// Prefetch bucket `b`'s range in the row starts (for a lookup two steps ahead).
@@ -200,7 +214,7 @@ impl HashGrid {
 
 #[cfg(test)]
 mod tests {
-    use super::{HashGrid, floor};
+    use super::{HashGrid, floor, hash};
     use pathspace_math::{Pcg32, Vec3};
 
     /// Points of all sizes (none, tiny, one larger than the rest), some sharing positions.
@@ -244,6 +258,10 @@ mod tests {
                     r > 0.0 && (p - q).length_squared() <= r * r
                 })
                 .collect();
+            // The occupancy bits say exactly which buckets have entries.
+            let h = hash(grid.cell_of(q), grid.size);
+            let has_entries = grid.starts[h] < grid.starts[h + 1];
+            assert_eq!(grid.bucket(q), has_entries.then_some(h as u32), "query {q}");
             let mut found = vec![];
             if let Some(b) = grid.bucket(q) {
                 grid.for_each_within(b, q, |i| found.push(i));
