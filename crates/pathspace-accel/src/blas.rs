@@ -12,20 +12,20 @@ const LINEAR_LIMIT: usize = 8;
 
 /// The geometry of one shape, ready for ray queries in its object space.
 pub enum Blas {
-    /// Triangles in a BVH; `tris` is in the BVH's leaf order.
+    /// Triangles in a BVH.
     Bvh {
-        /// The hierarchy.
+        /// The hierarchy (its leaves' packets hold the triangles).
         bvh: TriangleBvh,
-        /// Triangles in leaf order.
-        tris: Vec<TriAccel>,
+        /// Number of triangles.
+        triangles: usize,
         /// Object-space bounds.
         bounds: Bounds3,
     },
     /// A handful of triangles tested without a hierarchy, four at a time.
     List {
-        /// The triangles.
-        tris: Vec<TriAccel>,
-        /// The same, in SIMD packets of four.
+        /// Number of triangles.
+        triangles: usize,
+        /// The triangles, in SIMD packets of four.
         packets: Vec<TriPacket>,
         /// Object-space bounds.
         bounds: Bounds3,
@@ -99,17 +99,19 @@ impl Blas {
                 if tris.len() <= LINEAR_LIMIT {
                     let packets = tris
                         .chunks(MAX_LEAF_TRIANGLES)
-                        .enumerate()
-                        .map(|(k, c)| TriPacket::new(c, (k * MAX_LEAF_TRIANGLES) as u32))
+                        .map(TriPacket::new)
                         .collect();
                     return Blas::List {
-                        tris,
+                        triangles: tris.len(),
                         packets,
                         bounds,
                     };
                 }
-                let (bvh, tris) = build_triangle_bvh_with(tris, width);
-                Blas::Bvh { bvh, tris, bounds }
+                Blas::Bvh {
+                    triangles: tris.len(),
+                    bvh: build_triangle_bvh_with(tris, width),
+                    bounds,
+                }
             }
             Shape::Sphere { center, radius, .. } => Blas::Sphere {
                 center: *center,
@@ -137,8 +139,7 @@ impl Blas {
     /// Number of triangles (0 for analytic shapes).
     pub fn triangle_count(&self) -> usize {
         match self {
-            Blas::Bvh { tris, .. } => tris.len(),
-            Blas::List { tris, .. } => tris.len(),
+            Blas::Bvh { triangles, .. } | Blas::List { triangles, .. } => *triangles,
             _ => 0,
         }
     }
@@ -147,10 +148,10 @@ impl Blas {
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<LocalHit> {
         match self {
-            Blas::Bvh { bvh, tris, .. } => {
-                intersect_triangle_bvh(bvh, tris, ray).map(|(t, tri, u, v)| (t, tri.prim, u, v))
+            Blas::Bvh { bvh, .. } => {
+                intersect_triangle_bvh(bvh, ray).map(|h| (h.t, h.prim, h.u, h.v))
             }
-            Blas::List { tris, packets, .. } => {
+            Blas::List { packets, .. } => {
                 let mut visit = Closest {
                     packets,
                     ray: ShearedRay::of(ray),
@@ -160,9 +161,7 @@ impl Blas {
                 for k in 0..packets.len() as u32 {
                     t_max = visit.visit(k, 0, t_max).unwrap_or(t_max);
                 }
-                visit
-                    .best
-                    .map(|(t, first, lane, u, v)| (t, tris[first as usize + lane].prim, u, v))
+                visit.best.map(|h| (h.t, h.prim, h.u, h.v))
             }
             Blas::Sphere { center, radius } => {
                 intersect_sphere(*center, *radius, ray).map(|t| (t, 0, 0.0, 0.0))
@@ -264,9 +263,8 @@ pub enum Width {
     Four,
 }
 
-/// Build a BVH of the given width over triangles; returns it with the triangles in leaf order,
-/// so that a packet's lanes are consecutive entries of the triangle array.
-pub fn build_triangle_bvh_with(tris: Vec<TriAccel>, width: Width) -> (TriangleBvh, Vec<TriAccel>) {
+/// Build a BVH of the given width over triangles.
+pub fn build_triangle_bvh_with(tris: Vec<TriAccel>, width: Width) -> TriangleBvh {
     let bounds: Vec<Bounds3> = tris.iter().map(|t| Bounds3::from_points(t.p)).collect();
     let binary = Bvh2::build(&bounds, MAX_LEAF_TRIANGLES);
     let wide = |b: &Bvh2| -> Wide {
@@ -285,29 +283,37 @@ pub fn build_triangle_bvh_with(tris: Vec<TriAccel>, width: Width) -> (TriangleBv
     tree.remap_leaves(|first, count| {
         packets.push(TriPacket::new(
             &ordered[first as usize..(first + count) as usize],
-            first,
         ));
         (packets.len() - 1) as u32
     });
-    (TriangleBvh { tree, packets }, ordered)
+    TriangleBvh { tree, packets }
 }
 
-/// Closest triangle hit: (t, triangle, b1, b2).
+/// The closest triangle hit of a ray.
+#[derive(Clone, Copy, Debug)]
+pub struct TriangleHit {
+    /// Ray parameter.
+    pub t: f32,
+    /// Triangle index in its mesh.
+    pub prim: u32,
+    /// The triangle's group (shape).
+    pub group: u32,
+    /// Barycentric coordinates (b1, b2).
+    pub u: f32,
+    /// See `u`.
+    pub v: f32,
+}
+
+/// Closest triangle hit.
 #[inline(always)]
-pub fn intersect_triangle_bvh<'a>(
-    bvh: &TriangleBvh,
-    tris: &'a [TriAccel],
-    ray: &Ray,
-) -> Option<(f32, &'a TriAccel, f32, f32)> {
+pub fn intersect_triangle_bvh(bvh: &TriangleBvh, ray: &Ray) -> Option<TriangleHit> {
     let mut visit = Closest {
         packets: &bvh.packets,
         ray: ShearedRay::of(ray),
         best: None,
     };
     bvh.tree.traverse_leaves(ray, &mut visit);
-    visit
-        .best
-        .map(|(t, first, lane, u, v)| (t, &tris[first as usize + lane], u, v))
+    visit.best
 }
 
 /// Whether any triangle lies in (0, ray.t_max).
@@ -335,11 +341,11 @@ pub trait LeafVisitor {
     fn visit(&mut self, reference: u32, count: u32, t_max: f32) -> Option<f32>;
 }
 
-/// Closest hit among packets: (t, first triangle of the packet, lane, b1, b2).
+/// Closest hit among packets.
 struct Closest<'a> {
     packets: &'a [TriPacket],
     ray: ShearedRay,
-    best: Option<(f32, u32, usize, f32, f32)>,
+    best: Option<TriangleHit>,
 }
 
 impl LeafVisitor for Closest<'_> {
@@ -347,7 +353,13 @@ impl LeafVisitor for Closest<'_> {
     fn visit(&mut self, packet: u32, _: u32, t_max: f32) -> Option<f32> {
         let p = &self.packets[packet as usize];
         if let Some((lane, t, u, v)) = p.intersect(&self.ray, t_max) {
-            self.best = Some((t, p.first, lane, u, v));
+            self.best = Some(TriangleHit {
+                t,
+                prim: p.prim[lane],
+                group: p.group[lane],
+                u,
+                v,
+            });
             return Some(t);
         }
         Some(t_max)

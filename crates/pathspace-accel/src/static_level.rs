@@ -17,7 +17,7 @@ pub struct StaticLevel {
     /// Which groups are currently merged.
     members: Vec<bool>,
     width: Width,
-    bvh: Option<(TriangleBvh, Vec<TriAccel>)>,
+    bvh: Option<TriangleBvh>,
 }
 
 impl StaticLevel {
@@ -62,12 +62,11 @@ impl StaticLevel {
     /// Closest hit among merged triangles.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        let (bvh, tris) = self.bvh.as_ref()?;
-        intersect_triangle_bvh(bvh, tris, ray).map(|(t, tri, u, v)| Hit {
-            t,
-            prim: tri.prim,
-            uv: (u, v),
-            group: GroupId(tri.group),
+        intersect_triangle_bvh(self.bvh.as_ref()?, ray).map(|h| Hit {
+            t: h.t,
+            prim: h.prim,
+            uv: (h.u, h.v),
+            group: GroupId(h.group),
             rep: 0,
         })
     }
@@ -77,6 +76,6 @@ impl StaticLevel {
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.bvh
             .as_ref()
-            .is_some_and(|(bvh, _)| occluded_triangle_bvh(bvh, ray))
+            .is_some_and(|bvh| occluded_triangle_bvh(bvh, ray))
     }
 }

@@ -98,23 +98,29 @@ impl TriAccel {
 }
 
 /// Up to four triangles in structure-of-arrays layout, intersected with one set of SIMD
-/// operations (the same watertight test on four lanes).
+/// operations (the same watertight test on four lanes). Three cache lines: the corners, then
+/// each lane's triangle index and group, which a hit reads from the line the test has
+/// just loaded (read from the triangle array, they cost a cache miss per hit).
 #[derive(Clone, Copy, Debug)]
+#[repr(align(64))]
 pub struct TriPacket {
     /// Corner, then axis.
     p: [[Vec4; 3]; 3],
-    /// Index of lane 0's triangle in the triangle array.
-    pub first: u32,
+    /// Each lane's triangle index in its mesh.
+    pub prim: [u32; 4],
+    /// Each lane's group (shape).
+    pub group: [u32; 4],
     /// Lanes in use.
     valid: u32,
 }
 
 impl TriPacket {
-    /// Pack `tris` (1 to 4 of them), the first of which has index `first`.
-    pub fn new(tris: &[TriAccel], first: u32) -> Self {
+    /// Pack `tris` (1 to 4 of them).
+    pub fn new(tris: &[TriAccel]) -> Self {
         let mut p = TriPacket {
             p: [[Vec4::ZERO; 3]; 3],
-            first,
+            prim: [0; 4],
+            group: [0; 4],
             valid: 0,
         };
         for (lane, t) in tris.iter().take(4).enumerate() {
@@ -123,6 +129,7 @@ impl TriPacket {
                     p.p[corner][axis][lane] = t.p[corner][axis];
                 }
             }
+            (p.prim[lane], p.group[lane]) = (t.prim, t.group);
             p.valid |= 1 << lane;
         }
         p
