@@ -73,22 +73,42 @@ impl BsdfSample {
     }
 }
 
-/// Up to two lobe values of one evaluation.
+/// Up to two lobe values of one evaluation. (The values and the lobes in two arrays, not as
+/// pairs: a pair's padding made the compiler build an evaluation through a stack temporary
+/// whose copy, overlapping loads of narrower stores, missed store-to-load forwarding; perf put
+/// a tenth of SPPM's deposits on that one load.)
 #[derive(Clone, Copy, Debug, Default)]
 pub struct LobeValues {
-    /// (lobe, f · |cos θi|) pairs; unused entries are zero.
-    pub values: [(Option<Lobe>, Rgb); 2],
+    /// f · |cos θi| of each entry; unused entries are zero.
+    pub f: [Rgb; 2],
+    /// Each entry's lobe (`None`: unused).
+    pub lobes: [Option<Lobe>; 2],
 }
 
 impl LobeValues {
+    #[inline(always)]
     fn one(lobe: Lobe, v: Rgb) -> Self {
+        Self::two((lobe, v), None)
+    }
+
+    #[inline(always)]
+    fn two(a: (Lobe, Rgb), b: Option<(Lobe, Rgb)>) -> Self {
         Self {
-            values: [(Some(lobe), v), (None, Rgb::ZERO)],
+            f: [a.1, b.map_or(Rgb::ZERO, |b| b.1)],
+            lobes: [Some(a.0), b.map(|b| b.0)],
         }
     }
+
+    /// (lobe, f · |cos θi|) pairs; unused entries are (`None`, zero).
+    #[inline(always)]
+    pub fn pairs(&self) -> [(Option<Lobe>, Rgb); 2] {
+        [(self.lobes[0], self.f[0]), (self.lobes[1], self.f[1])]
+    }
+
     /// Sum over lobes.
+    #[inline(always)]
     pub fn total(&self) -> Rgb {
-        self.values[0].1 + self.values[1].1
+        self.f[0] + self.f[1]
     }
 }
 
@@ -429,21 +449,14 @@ impl Bsdf {
                 } else {
                     Lobe::SR
                 };
-                LobeValues {
-                    values: [(Some(Lobe::DR), base), (Some(coat_lobe), coat)],
-                }
+                LobeValues::two((Lobe::DR, base), Some((coat_lobe, coat)))
             }
             BsdfModel::Principled(p) => {
                 let v = p.eval(wo, wi, mode);
                 if wo.z * wi.z < 0.0 {
                     LobeValues::one(Lobe::GT, v.transmission)
                 } else {
-                    LobeValues {
-                        values: [
-                            (Some(Lobe::DR), v.diffuse),
-                            (Some(Lobe::GR), v.glossy_reflection),
-                        ],
-                    }
+                    LobeValues::two((Lobe::DR, v.diffuse), Some((Lobe::GR, v.glossy_reflection)))
                 }
             }
             BsdfModel::Conductor { .. }

@@ -10,7 +10,7 @@ use pathspace_math::sampling::power_heuristic;
 use pathspace_math::{Pcg32, Rgb, Vec3};
 
 /// An unoccluded light sample: per-lobe BSDF values and the MIS-weighted incident radiance
-/// over the pdf; the contribution of lobe k is `f.values[k].1 * li`.
+/// over the pdf; the contribution of lobe k is `f.f[k] * li`.
 #[derive(Clone, Copy, Debug)]
 pub struct DirectLight {
     /// f · |cos θi| per lobe.

@@ -106,7 +106,11 @@ impl LightTracer {
                 {
                     let mut out = [Rgb::ZERO; MAX_LAYERS];
                     let mut total = Rgb::ZERO;
-                    for (lobe, f) in lobes.values.iter().filter_map(|(l, f)| l.map(|l| (l, *f))) {
+                    for (lobe, f) in lobes
+                        .pairs()
+                        .into_iter()
+                        .filter_map(|(l, f)| l.map(|l| (l, f)))
+                    {
                         let token = scatter_token(lobe, si.wo, c.wi, si.ng, si.object);
                         let w = walk.proxy_weight(&[(token, Some(si.p)), (EYE, None)]);
                         if w == 0.0 {

@@ -244,9 +244,9 @@ impl PathTracer<'_> {
             }
             // Summed as below, lobe by lobe, so that the image is the same either way.
             let mut result = Rgb::ZERO;
-            for (lobe, f) in &d.f.values {
+            for (lobe, f) in d.f.pairs() {
                 if lobe.is_some() {
-                    result += walk.beta * *f * d.li;
+                    result += walk.beta * f * d.li;
                 }
             }
             return result;
@@ -271,7 +271,11 @@ impl PathTracer<'_> {
         };
         let light = light_token(object);
         let mut result = Rgb::ZERO;
-        for (lobe, f) in d.f.values.iter().filter_map(|(l, f)| l.map(|l| (l, *f))) {
+        for (lobe, f) in
+            d.f.pairs()
+                .into_iter()
+                .filter_map(|(l, f)| l.map(|l| (l, f)))
+        {
             // Only edits and layers read the vertex's token.
             let token = || scatter_token(lobe, si.wo, d.wi, si.ng, si.object);
             if let Some(r) = &self.edits.light {

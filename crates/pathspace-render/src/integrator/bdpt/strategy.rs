@@ -673,9 +673,9 @@ impl<'s, 'a> Sample<'s, 'a> {
             match v {
                 None => [(None, Rgb::ONE)].into_iter().collect(),
                 Some((si, w, f)) => f
-                    .values
-                    .iter()
-                    .filter_map(|(l, v)| l.map(|l: Lobe| (Some(scatter_token(l, si.wo, w, si.ng, si.object)), *v)))
+                    .pairs()
+                    .into_iter()
+                    .filter_map(|(l, v)| l.map(|l: Lobe| (Some(scatter_token(l, si.wo, w, si.ng, si.object)), v)))
                     .filter(|(_, v)| *v != Rgb::ZERO)
                     .collect(),
             }

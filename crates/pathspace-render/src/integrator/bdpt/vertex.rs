@@ -356,8 +356,8 @@ pub fn eval_lobes(
     let mut f = bsdf.eval_lobes(si.to_local(wo), si.to_local(wi), mode);
     if mode == Mode::Importance {
         let c = super::super::walk::shading_correction(wo, wi, si.frame.n, si.ng);
-        for v in &mut f.values {
-            v.1 *= c;
+        for v in &mut f.f {
+            *v *= c;
         }
     }
     f

@@ -367,7 +367,7 @@ fn deposit_at<'s>(
         };
         let regions = eye.regions;
         f = Rgb::ZERO;
-        for ((w, (lobe, fl)), memo) in wlobe.iter_mut().zip(lobes.values).zip(&mut *matches) {
+        for ((w, (lobe, fl)), memo) in wlobe.iter_mut().zip(lobes.pairs()).zip(&mut *matches) {
             *w = lobe.map_or(0.0, |lobe| {
                 let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
                 vp.proxy_weight(&needs, l, t, regions, memo)
@@ -384,7 +384,7 @@ fn deposit_at<'s>(
         return;
     };
     let mut per_lobe = [(0u16, Rgb::ZERO); 2];
-    for ((slot, (lobe, fl)), w) in per_lobe.iter_mut().zip(lobes.values).zip(wlobe) {
+    for ((slot, (lobe, fl)), w) in per_lobe.iter_mut().zip(lobes.pairs()).zip(wlobe) {
         let Some(lobe) = lobe else { continue };
         let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
         let suffix = vp.suffix();

@@ -250,9 +250,9 @@ fn direct_light(
     }
     let light = light_token(object);
     for (lobe, f) in
-        d.f.values
-            .iter()
-            .filter_map(|(lb, f)| lb.map(|lb| (lb, *f)))
+        d.f.pairs()
+            .into_iter()
+            .filter_map(|(lb, f)| lb.map(|lb| (lb, f)))
     {
         let at = scatter_token(lobe, d.wi, si.wo, si.ng, si.object);
         let here = (Probe::new(si.object, bsdf), at, si.p);
