@@ -149,7 +149,7 @@ impl Blas {
     pub fn intersect(&self, ray: &Ray) -> Option<LocalHit> {
         match self {
             Blas::Bvh { bvh, .. } => {
-                intersect_triangle_bvh(bvh, ray).map(|h| (h.t, h.prim, h.u, h.v))
+                intersect_triangle_bvh(bvh, ray).map(|h| (h.t, h.prim(), h.uv().0, h.uv().1))
             }
             Blas::List { packets, .. } => {
                 let mut visit = Closest {
@@ -161,7 +161,7 @@ impl Blas {
                 for k in 0..packets.len() as u32 {
                     t_max = visit.visit(k, 0, t_max).unwrap_or(t_max);
                 }
-                visit.best.map(|h| (h.t, h.prim, h.u, h.v))
+                visit.best.map(|h| (h.t, h.prim(), h.uv().0, h.uv().1))
             }
             Blas::Sphere { center, radius } => {
                 intersect_sphere(*center, *radius, ray).map(|t| (t, 0, 0.0, 0.0))
@@ -290,18 +290,57 @@ pub fn build_triangle_bvh_with(tris: Vec<TriAccel>, width: Width) -> TriangleBvh
 }
 
 /// The closest triangle hit of a ray.
+///
+/// Its fields are packed in pairs, each written with one store: written as four 4-byte
+/// fields, the hit's copy out of the traversal read adjacent pairs with 8-byte loads, which
+/// miss store-to-load forwarding when the hit was found late in the traversal (perf put a
+/// quarter of the static level's own time on such a load).
 #[derive(Clone, Copy, Debug)]
 pub struct TriangleHit {
     /// Ray parameter.
     pub t: f32,
+    /// Triangle index in its mesh (low half) and group (high half).
+    ids: u64,
+    /// The barycentrics' bits, b1 in the low half.
+    uv: u64,
+}
+
+/// Two 32-bit values in one word, `lo` in the low half.
+#[inline(always)]
+fn pack(lo: u32, hi: u32) -> u64 {
+    u64::from(lo) | (u64::from(hi) << 32)
+}
+
+impl TriangleHit {
+    #[inline(always)]
+    fn new(t: f32, prim: u32, group: u32, (u, v): (f32, f32)) -> Self {
+        Self {
+            t,
+            ids: pack(prim, group),
+            uv: pack(u.to_bits(), v.to_bits()),
+        }
+    }
+
     /// Triangle index in its mesh.
-    pub prim: u32,
+    #[inline(always)]
+    pub fn prim(&self) -> u32 {
+        self.ids as u32
+    }
+
     /// The triangle's group (shape).
-    pub group: u32,
+    #[inline(always)]
+    pub fn group(&self) -> u32 {
+        (self.ids >> 32) as u32
+    }
+
     /// Barycentric coordinates (b1, b2).
-    pub u: f32,
-    /// See `u`.
-    pub v: f32,
+    #[inline(always)]
+    pub fn uv(&self) -> (f32, f32) {
+        (
+            f32::from_bits(self.uv as u32),
+            f32::from_bits((self.uv >> 32) as u32),
+        )
+    }
 }
 
 /// Closest triangle hit.
@@ -353,13 +392,7 @@ impl LeafVisitor for Closest<'_> {
     fn visit(&mut self, packet: u32, _: u32, t_max: f32) -> Option<f32> {
         let p = &self.packets[packet as usize];
         if let Some((lane, t, u, v)) = p.intersect(&self.ray, t_max) {
-            self.best = Some(TriangleHit {
-                t,
-                prim: p.prim[lane],
-                group: p.group[lane],
-                u,
-                v,
-            });
+            self.best = Some(TriangleHit::new(t, p.prim[lane], p.group[lane], (u, v)));
             return Some(t);
         }
         Some(t_max)

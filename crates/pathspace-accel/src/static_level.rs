@@ -64,9 +64,9 @@ impl StaticLevel {
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         intersect_triangle_bvh(self.bvh.as_ref()?, ray).map(|h| Hit {
             t: h.t,
-            prim: h.prim,
-            uv: (h.u, h.v),
-            group: GroupId(h.group),
+            prim: h.prim(),
+            uv: h.uv(),
+            group: GroupId(h.group()),
             rep: 0,
         })
     }
