@@ -61,7 +61,17 @@ fn brute(scene: &Scene, ray: &Ray) -> Option<f32> {
 }
 
 fn check_against_brute(scene: &Scene, accel: &Accel, ray: &Ray) -> Option<f32> {
-    let a = accel.intersect(ray).map(|h| h.t);
+    let hit = accel.intersect(ray);
+    // The hit names its triangle (group and index): that triangle alone is hit at its t.
+    if let Some(h) = &hit {
+        let Shape::Mesh(m) = &scene.shapes[h.group.0 as usize].shape else {
+            panic!("hit on a non-mesh {h:?}")
+        };
+        let alone = crate::triangle::TriAccel::new(m.triangle(h.prim as usize), 0, 0)
+            .intersect(&crate::triangle::ShearedRay::of(ray), f32::INFINITY);
+        assert_eq!(alone.map(|(t, ..)| t), Some(h.t), "{h:?} for {ray:?}");
+    }
+    let a = hit.map(|h| h.t);
     let b = brute(scene, ray);
     match (a, b) {
         (Some(x), Some(y)) => assert!((x - y).abs() < 1e-4, "{x} vs {y} for {ray:?}"),
