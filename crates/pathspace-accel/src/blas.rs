@@ -247,11 +247,19 @@ impl Wide {
     #[inline(always)]
     fn traverse_leaves<V: LeafVisitor>(&self, ray: &Ray, leaf: &mut V) {
         match self {
-            Wide::Four(b) => b.traverse_leaves(ray, leaf),
+            Wide::Four(b) => traverse_four(b, ray, leaf),
             #[cfg(target_arch = "x86_64")]
             Wide::Eight(b) => b.traverse_leaves(ray, leaf),
         }
     }
+}
+
+/// The four-wide traversal, out of line (as the eight-wide one is), so that the queries
+/// around it stay small enough to inline into their callers and hand their hits over in
+/// registers.
+#[inline(never)]
+fn traverse_four<V: LeafVisitor>(b: &Bvh4, ray: &Ray, leaf: &mut V) {
+    b.traverse_leaves(ray, leaf)
 }
 
 /// Tree widths a triangle BVH can be built with.

@@ -60,7 +60,7 @@ impl StaticLevel {
     }
 
     /// Closest hit among merged triangles.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         intersect_triangle_bvh(self.bvh.as_ref()?, ray).map(|h| Hit {
             t: h.t,
