@@ -148,9 +148,7 @@ impl Blas {
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<LocalHit> {
         match self {
-            Blas::Bvh { bvh, .. } => {
-                intersect_triangle_bvh(bvh, ray).map(|h| (h.t, h.prim(), h.uv().0, h.uv().1))
-            }
+            Blas::Bvh { bvh, .. } => intersect_triangle_bvh(bvh, ray).map(|h| h.local()),
             Blas::List { packets, .. } => {
                 let mut visit = Closest {
                     packets,
@@ -161,7 +159,7 @@ impl Blas {
                 for k in 0..packets.len() as u32 {
                     t_max = visit.visit(k, 0, t_max).unwrap_or(t_max);
                 }
-                visit.best.map(|h| (h.t, h.prim(), h.uv().0, h.uv().1))
+                visit.best.map(|h| h.local())
             }
             Blas::Sphere { center, radius } => {
                 intersect_sphere(*center, *radius, ray).map(|t| (t, 0, 0.0, 0.0))
@@ -348,6 +346,13 @@ impl TriangleHit {
             f32::from_bits(self.uv as u32),
             f32::from_bits((self.uv >> 32) as u32),
         )
+    }
+
+    /// As a bottom level's hit.
+    #[inline(always)]
+    fn local(&self) -> LocalHit {
+        let (u, v) = self.uv();
+        (self.t, self.prim(), u, v)
     }
 }
 
