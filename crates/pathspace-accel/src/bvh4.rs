@@ -129,9 +129,8 @@ impl Bvh4 {
     /// [`Self::remap_leaves`] made of it) and returns the new t_max, or `None` to stop.
     #[inline(always)]
     pub fn traverse_leaves<V: LeafVisitor>(&self, ray: &Ray, leaf: &mut V) {
-        let mut t_max = ray.t_max;
         if let Some((first, count)) = self.root_leaf {
-            leaf.visit(first, count, t_max);
+            leaf.visit(first, count, ray.t_max);
             return;
         }
         if self.nodes.is_empty() {
@@ -147,6 +146,21 @@ impl Bvh4 {
             Vec4::splat(1.0 / ray.d.y),
             Vec4::splat(1.0 / ray.d.z),
         ];
+        match &self.nodes[..] {
+            [node] => single_node(node, &o, &inv, ray.t_max, leaf),
+            _ => self.traverse_stack(&o, &inv, ray.t_max, leaf),
+        }
+    }
+
+    /// Visit leaves with a traversal stack (any tree with nodes).
+    #[inline(always)]
+    fn traverse_stack<V: LeafVisitor>(
+        &self,
+        o: &[Vec4; 3],
+        inv: &[Vec4; 3],
+        mut t_max: f32,
+        leaf: &mut V,
+    ) {
         let mut stack: ArrayVec<Entry, STACK> = ArrayVec::new();
         let mut current = Some((0u32, 0u32, 0.0f32));
         while let Some((child, count, t_enter)) = current {
@@ -163,19 +177,130 @@ impl Bvh4 {
                 continue;
             }
             let node = &self.nodes[child as usize];
-            let mut tmin = Vec4::ZERO;
-            let mut tmax = Vec4::splat(t_max);
-            for axis in 0..3 {
-                let t0 = (node.min[axis] - o[axis]) * inv[axis];
-                let t1 = (node.max[axis] - o[axis]) * inv[axis];
-                tmin = tmin.max(t0.min(t1));
-                tmax = tmax.min(t0.max(t1));
-            }
-            let hit: BVec4A = tmin.cmple(tmax * ROBUST_EXIT);
-            let mask = hit.bitmask() & node.valid;
+            let (mask, tmin) = node.hit(o, inv, t_max);
             current = stack::next(&mut stack, mask, V::ORDERED, |lane| {
                 (node.child[lane], node.count[lane], tmin[lane])
             });
         }
+    }
+}
+
+impl Node4 {
+    /// The lanes whose boxes the ray (origin `o`, reciprocal direction `inv`, splat) enters
+    /// before `t_max`, and each lane's entry distance.
+    #[inline(always)]
+    fn hit(&self, o: &[Vec4; 3], inv: &[Vec4; 3], t_max: f32) -> (u32, Vec4) {
+        let mut tmin = Vec4::ZERO;
+        let mut tmax = Vec4::splat(t_max);
+        for axis in 0..3 {
+            let t0 = (self.min[axis] - o[axis]) * inv[axis];
+            let t1 = (self.max[axis] - o[axis]) * inv[axis];
+            tmin = tmin.max(t0.min(t1));
+            tmax = tmax.min(t0.max(t1));
+        }
+        let hit: BVec4A = tmin.cmple(tmax * ROBUST_EXIT);
+        (hit.bitmask() & self.valid, tmin)
+    }
+}
+
+/// A tree of one node, whose children are all leaves (a top level over a few groups, a mesh
+/// of a few packets): its hit leaves visited in the stack traversal's order (the same
+/// [`stack::next`], on a stack of four), without the full stack's frame and loop.
+#[inline(always)]
+fn single_node<V: LeafVisitor>(
+    node: &Node4,
+    o: &[Vec4; 3],
+    inv: &[Vec4; 3],
+    mut t_max: f32,
+    leaf: &mut V,
+) {
+    let (mask, tmin) = node.hit(o, inv, t_max);
+    let mut stack: ArrayVec<Entry, 4> = ArrayVec::new();
+    let mut current = stack::next(&mut stack, mask, V::ORDERED, |lane| {
+        (node.child[lane], node.count[lane], tmin[lane])
+    });
+    while let Some((child, count, t_enter)) = current {
+        current = stack.pop();
+        if t_enter > t_max {
+            continue;
+        }
+        match leaf.visit(child, count, t_max) {
+            Some(t) => t_max = t,
+            None => return,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pathspace_math::{Pcg32, Vec3};
+
+    /// Records the leaves visited and shortens t_max as a closest-hit query would.
+    struct Record<const ORDERED: bool>(Vec<u32>, Vec<f32>);
+    impl<const O: bool> LeafVisitor for Record<O> {
+        const ORDERED: bool = O;
+        fn visit(&mut self, reference: u32, _: u32, t_max: f32) -> Option<f32> {
+            self.0.push(reference);
+            // Some leaves end the query, some shorten it, some leave it.
+            match reference % 5 {
+                0 if !O => None,
+                1 | 2 => Some(t_max.min(self.1[reference as usize])),
+                _ => Some(t_max),
+            }
+        }
+    }
+
+    /// A tree of one node visits its leaves in the stack traversal's order, for closest-hit
+    /// and any-hit visitors, with ties in entry distance (equal boxes), rays from inside boxes,
+    /// axis-parallel rays and t_max cut short by the leaves themselves.
+    #[test]
+    fn one_node_visits_leaves_as_the_stack_traversal_does() {
+        let mut rng = Pcg32::new(11, 3);
+        let mut cases = 0;
+        for trial in 0..3000 {
+            let n = 2 + trial % 3;
+            let boxes: Vec<Bounds3> = (0..n)
+                .map(|k| {
+                    if k > 0 && rng.next_f32() < 0.3 {
+                        // An equal box: the same entry distance as another lane's.
+                        return Bounds3::new(Vec3::ZERO, Vec3::ONE);
+                    }
+                    let c = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0;
+                    let h = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) + 0.5;
+                    Bounds3::new(c - h, c + h)
+                })
+                .collect();
+            let tree = Bvh4::from_bvh2(&Bvh2::build(&boxes, 1));
+            assert_eq!(tree.nodes.len(), 1, "{n} boxes make one node");
+            // Towards a point among the boxes, from outside or inside them.
+            let o = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32() - 1.0) * 4.0;
+            let at = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0;
+            let mut d = at - o;
+            if trial % 7 == 0 {
+                d = Vec3::new(0.0, 0.0, d.z);
+            }
+            let ray = Ray::new(o, d.normalize());
+            let o = [ray.o.x, ray.o.y, ray.o.z].map(Vec4::splat);
+            let inv = [ray.d.x, ray.d.y, ray.d.z].map(|v| Vec4::splat(1.0 / v));
+            let t: Vec<f32> = (0..n).map(|_| rng.next_f32() * 12.0).collect();
+            let (mut a, mut b) = (
+                Record::<true>(vec![], t.clone()),
+                Record::<true>(vec![], t.clone()),
+            );
+            single_node(&tree.nodes[0], &o, &inv, ray.t_max, &mut a);
+            tree.traverse_stack(&o, &inv, ray.t_max, &mut b);
+            assert_eq!(a.0, b.0, "closest hit, trial {trial}");
+            cases += (b.0.len() > 1) as u32;
+            let (mut a, mut b) = (
+                Record::<false>(vec![], t.clone()),
+                Record::<false>(vec![], t),
+            );
+            single_node(&tree.nodes[0], &o, &inv, ray.t_max, &mut a);
+            tree.traverse_stack(&o, &inv, ray.t_max, &mut b);
+            assert_eq!(a.0, b.0, "any hit, trial {trial}");
+        }
+        // Many rays visit several leaves, so the order is tested.
+        assert!(cases > 1000, "{cases}");
     }
 }
