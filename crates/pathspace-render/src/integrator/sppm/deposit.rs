@@ -367,12 +367,12 @@ fn deposit_at<'s>(
         };
         let regions = eye.regions;
         f = Rgb::ZERO;
-        for ((w, (lobe, fl)), memo) in wlobe.iter_mut().zip(lobes.pairs()).zip(&mut *matches) {
-            *w = lobe.map_or(0.0, |lobe| {
-                let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
-                vp.proxy_weight(&needs, l, t, regions, memo)
-            });
-            f += fl * inv_cos * *w;
+        // An unused lobe's value is zero and adds nothing.
+        for k in 0..2 {
+            let Some(lobe) = lobes.lobes[k] else { continue };
+            let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
+            wlobe[k] = vp.proxy_weight(&needs, l, t, regions, &mut matches[k]);
+            f += lobes.f[k] * inv_cos * wlobe[k];
         }
     }
     if f == Rgb::ZERO {
