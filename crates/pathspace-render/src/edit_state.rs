@@ -83,7 +83,7 @@ impl<'a> EditState<'a> {
         self.state = self.advance(self.state, t, Some(p));
     }
 
-    #[inline]
+    #[inline(always)]
     fn advance(&self, s: MatchState, t: Token, p: Option<Vec3>) -> MatchState {
         let f = self.frame;
         // The dead state stays dead whatever comes next.

@@ -92,7 +92,7 @@ impl Choices {
     /// or a new uniform one among those the path can still be valid with — the original, and
     /// each proxy whose filter is still alive (`alive`, bit per edit) — weighted by their
     /// number (appendix A: a representation known not to match is not selected).
-    #[inline]
+    #[inline(always)]
     pub fn choose(
         &mut self,
         g: GroupId,
