@@ -236,6 +236,13 @@ impl<'a> EditState<'a> {
         })
     }
 
+    /// The filters (bit per edit) that some completion of the sub-path may still match: a
+    /// full path through it matches none of the others.
+    #[inline]
+    pub fn alive(&self) -> u64 {
+        self.frame.filters.alive(self.dir, self.state)
+    }
+
     /// Whether no completion of the sub-path can be valid any more.
     #[inline]
     pub fn doomed(&self) -> bool {

@@ -246,6 +246,20 @@ impl Needs {
         matched & self.forbid == 0 && matched & self.require == self.require
     }
 
+    /// [`Needs::valid`] where the filters the full path can still match (`alive`, a
+    /// superset of those it will have matched) decide it alone: invalid where a required
+    /// filter cannot match, valid where none is required and no forbidden one can match.
+    #[inline]
+    pub fn decided(&self, alive: u64) -> Option<bool> {
+        if self.require & !alive != 0 {
+            Some(false)
+        } else if self.require == 0 && self.forbid & alive == 0 {
+            Some(true)
+        } else {
+            None
+        }
+    }
+
     /// The needs of the join of two independently sampled sub-paths' choices (`self` the
     /// light side's): both sides' needs, the product of their weights. Picks that differ in
     /// a group need contradictory matches, so such a join is never valid, as
@@ -396,6 +410,43 @@ mod tests {
         many.len = MAX_CHOICES as u8;
         assert!(many.needs(&table).join(&b_one(&table)).is_none());
         assert!(full.needs(&table).join(&many.needs(&table)).is_some());
+    }
+
+    /// Where `decided` answers, validity is the same for every match within the filters
+    /// still alive; it answers both ways often, and often leaves it undecided.
+    #[test]
+    fn decided_agrees_with_every_match_within_alive() {
+        let table = ProxyTable {
+            owners: (0..12u8).map(|g| vec![g % 5, (g + 2) % 5]).collect(),
+            mask: 0b11111,
+        };
+        let mut rng = Pcg32::new(11, 3);
+        let mut seen = [0u32; 3];
+        for _ in 0..5_000 {
+            let needs = random_choices(&mut rng, MAX_CHOICES).needs(&table);
+            let alive = (rng.next_f32() * 32.0) as u64;
+            let answer = needs.decided(alive);
+            seen[answer.map_or(2, |b| b as usize)] += 1;
+            // Every subset of `alive`, the empty match included.
+            let mut matched = alive;
+            loop {
+                if let Some(b) = answer {
+                    assert_eq!(b, needs.valid(matched), "{needs:?} {alive:b} {matched:b}");
+                }
+                if matched == 0 {
+                    break;
+                }
+                matched = (matched - 1) & alive;
+            }
+            if answer.is_none() {
+                // Undecided: the empty match is invalid, or a forbidden filter is alive.
+                assert!(
+                    !needs.valid(0) || alive & needs.forbid != 0,
+                    "{needs:?} {alive:b}"
+                );
+            }
+        }
+        assert!(seen.iter().all(|&n| n > 200), "{seen:?}");
     }
 
     /// The needs of one pick of the original in group 11.

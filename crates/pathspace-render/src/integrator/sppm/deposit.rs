@@ -9,7 +9,7 @@ use super::counting::{KeyRanges, split_mut};
 use super::grid::HashGrid;
 use super::photon::PhotonHit;
 use super::{MatchMemo, SppmSettings, VisiblePoint};
-use crate::bsdf::Mode;
+use crate::bsdf::{LobeValues, Mode};
 use crate::edit_state::EditState;
 use crate::layers::{Layers, scatter_token};
 use crate::proxy::{Choices, Needs, ProxyTable};
@@ -143,11 +143,19 @@ pub(super) fn deposit_sorted(
             };
             let linked = linked[ph.chunk as usize]
                 .get(ph.linked as usize)
-                .map(|l| (l, l.choices.needs(cx.table)));
+                .map(|l| (l, l.choices.needs(cx.table), l.alive()));
             let mut memo: Option<ClassMemo> = None;
             let mut matches = [None, None];
             for &index in &found[(i + 1) % 2] {
-                deposit_at(cx, &ph.hit, linked, index, &mut memo, &mut matches, dst);
+                deposit_at(
+                    cx,
+                    &ph.hit,
+                    linked.as_ref(),
+                    index,
+                    &mut memo,
+                    &mut matches,
+                    dst,
+                );
             }
         }
     });
@@ -319,13 +327,13 @@ pub(super) struct DepositContext<'s> {
 fn deposit_at<'s>(
     cx: &DepositContext<'s>,
     ph: &PhotonHit,
-    linked: Option<(&EditState, Needs)>,
+    linked: Option<&(&EditState, Needs, u64)>,
     pixel: u32,
     memo: &mut Option<ClassMemo<'s>>,
     matches: &mut [Option<MatchMemo<'s>>; 2],
     out: &mut DepositChunk,
 ) {
-    let (settings, layers, vp_choices) = (cx.settings, cx.layers, cx.vp_choices);
+    let (settings, layers) = (cx.settings, cx.layers);
     let Some(vp) = &cx.vps[pixel as usize] else {
         return;
     };
@@ -355,24 +363,17 @@ fn deposit_at<'s>(
     let mut f = lobes.total() * inv_cos;
     // Proxies: each lobe's joined path is valid or not.
     let mut wlobe = [1.0f32; 2];
-    // The two sub-paths' joined picks and the point's regions serve both lobes.
-    if let Some((l, light_needs)) = linked {
-        let eye = &cx.vp_proxies[pixel as usize];
-        let needs = match light_needs.join(&eye.needs) {
-            Some(n) => n,
-            None => match l.choices.join(&vp_choices[pixel as usize]) {
-                Some(j) => j.needs(cx.table),
-                None => return,
-            },
+    if let Some(linked) = linked {
+        let Some(w) = proxy_weights(cx, ph, linked, pixel, vp, &lobes, matches) else {
+            return;
         };
-        let regions = eye.regions;
+        wlobe = w;
         f = Rgb::ZERO;
         // An unused lobe's value is zero and adds nothing.
-        for k in 0..2 {
-            let Some(lobe) = lobes.lobes[k] else { continue };
-            let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
-            wlobe[k] = vp.proxy_weight(&needs, l, t, regions, &mut matches[k]);
-            f += lobes.f[k] * inv_cos * wlobe[k];
+        for ((lobe, &fk), &w) in lobes.lobes.iter().zip(&lobes.f).zip(&wlobe) {
+            if lobe.is_some() {
+                f += fk * inv_cos * w;
+            }
         }
     }
     if f == Rgb::ZERO {
@@ -404,6 +405,43 @@ fn deposit_at<'s>(
         *slot = (mask, ph.power * fl * (inv_cos * w));
     }
     out.lobes.push(per_lobe);
+}
+
+/// Each lobe's weight of the path joined at a deposit with proxies (`None`: neither is
+/// valid). Out of line: the deposits without proxies keep their registers.
+#[inline(never)]
+fn proxy_weights<'s>(
+    cx: &DepositContext<'s>,
+    ph: &PhotonHit,
+    &(l, ref light_needs, alive): &(&EditState, Needs, u64),
+    pixel: u32,
+    vp: &'s VisiblePoint,
+    lobes: &LobeValues,
+    matches: &mut [Option<MatchMemo<'s>>; 2],
+) -> Option<[f32; 2]> {
+    // The two sub-paths' joined picks and the point's regions serve both lobes.
+    let eye = &cx.vp_proxies[pixel as usize];
+    let needs = match light_needs.join(&eye.needs) {
+        Some(n) => n,
+        None => l
+            .choices
+            .join(&cx.vp_choices[pixel as usize])?
+            .needs(cx.table),
+    };
+    // Where the filters the light sub-path can still match settle validity, neither
+    // lobe's full path needs matching.
+    match needs.decided(alive) {
+        Some(false) => return None,
+        Some(true) => return Some([needs.weight; 2]),
+        None => {}
+    }
+    let mut w = [1.0; 2];
+    for k in 0..2 {
+        let Some(lobe) = lobes.lobes[k] else { continue };
+        let t = scatter_token(lobe, ph.wi, vp.wo_world, vp.ng, vp.object);
+        w[k] = vp.proxy_weight(&needs, l, t, eye.regions, &mut matches[k]);
+    }
+    Some(w)
 }
 
 #[cfg(test)]
