@@ -363,14 +363,19 @@ mod tests {
         c
     }
 
+    /// Twelve groups, each with two proxies owned by two of five proxy edits.
+    fn twelve_groups() -> ProxyTable {
+        ProxyTable {
+            owners: (0..12u8).map(|g| vec![g % 5, (g + 2) % 5]).collect(),
+            mask: 0b11111,
+        }
+    }
+
     /// A join's needs say what its validity says, for every match: for the picks of one path,
     /// of two that join, and of two that pick differently in a group (never valid).
     #[test]
     fn needs_agree_with_validity_and_the_join() {
-        let table = ProxyTable {
-            owners: (0..12u8).map(|g| vec![g % 5, (g + 2) % 5]).collect(),
-            mask: 0b11111,
-        };
+        let table = twelve_groups();
         let mut rng = Pcg32::new(7, 1);
         let (mut joined, mut refused, mut valid) = (0, 0, 0);
         for _ in 0..20_000 {
@@ -416,10 +421,7 @@ mod tests {
     /// still alive; it answers both ways often, and often leaves it undecided.
     #[test]
     fn decided_agrees_with_every_match_within_alive() {
-        let table = ProxyTable {
-            owners: (0..12u8).map(|g| vec![g % 5, (g + 2) % 5]).collect(),
-            mask: 0b11111,
-        };
+        let table = twelve_groups();
         let mut rng = Pcg32::new(11, 3);
         let mut seen = [0u32; 3];
         for _ in 0..5_000 {
