@@ -133,7 +133,7 @@ impl<'a> EditState<'a> {
         if self.table.is_empty() {
             return scene.intersect_skipping(ray, skip);
         }
-        let alive = self.frame.filters.alive(self.dir, self.state);
+        let alive = self.alive();
         let (table, choices) = (self.table, &mut self.choices);
         let hit = scene.accel.intersect_with(ray, &mut |g, reps| {
             skip_or(reps, skip, 0)?;
@@ -181,7 +181,7 @@ impl<'a> EditState<'a> {
                 n += 1;
             }
         }
-        let alive = self.frame.filters.alive(self.dir, self.state);
+        let alive = self.alive();
         self.choices
             .choose_among(g, &candidates[..n], rng, self.table, alive);
     }
@@ -200,7 +200,7 @@ impl<'a> EditState<'a> {
         if self.table.is_empty() {
             return scene.occluded_skipping(ray, skip);
         }
-        let alive = self.frame.filters.alive(self.dir, self.state);
+        let alive = self.alive();
         scene.accel.occluded_with(ray, &mut |g, reps| {
             skip_or(reps, skip, 0)?;
             Some(choices.choose(g, reps, rng, self.table, alive))
@@ -249,7 +249,7 @@ impl<'a> EditState<'a> {
         if self.table.is_empty() {
             return false;
         }
-        let alive = self.frame.filters.alive(self.dir, self.state);
+        let alive = self.alive();
         self.choices.doomed(self.table, alive)
     }
 
