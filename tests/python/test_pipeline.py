@@ -15,7 +15,7 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 # Absolute, since the Slurm and OpenJD tests run it from another working directory.
 BIN = pathlib.Path(
-    os.environ.get("PATHSPACE_BIN", ROOT / "target" / "release" / "pathspace")).resolve()
+    os.environ.get("PATHSPACE_BIN", ROOT / "target" / "debug" / "pathspace")).resolve()
 OPENJD = pathlib.Path(sys.executable).with_name("openjd")
 SCENE = ROOT / "scenes" / "cornell-box.xml"
 EDITS = ROOT / "docs" / "examples" / "cornell-box.edits.json"

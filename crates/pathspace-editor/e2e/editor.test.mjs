@@ -4,8 +4,9 @@
 // then makes the spot's pool of light a retarget, drags its target across the floor on the
 // preview, undoes (the whole drag is one step), redoes, saves, and renders the saved document
 // with `pathspace render --edits`: the same image as the editor's frame at the same iterations.
-// PATHSPACE_BIN: the binary (default target/release/pathspace); CHROMIUM: the browser
-// (default /usr/bin/chromium); PATHSPACE_SCREENSHOTS=1 rewrites docs/editor*.png.
+// PATHSPACE_BIN: the binary (default target/debug/pathspace, which `cargo test --workspace`
+// builds); CHROMIUM: the browser (default /usr/bin/chromium); PATHSPACE_SCREENSHOTS=1 rewrites
+// docs/editor*.png.
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
@@ -19,7 +20,7 @@ import { chromium } from 'playwright-core';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '../../..');
-const bin = process.env.PATHSPACE_BIN ?? path.join(root, 'target/release/pathspace');
+const bin = process.env.PATHSPACE_BIN ?? path.join(root, 'target/debug/pathspace');
 const W = 256, H = 192;
 
 // The caustic box's camera (scenes/caustic-box.xml: lookat, fov 50 along x), projecting a

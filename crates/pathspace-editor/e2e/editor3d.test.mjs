@@ -19,7 +19,7 @@ import { chromium } from 'playwright-core';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '../../..');
-const bin = process.env.PATHSPACE_BIN ?? path.join(root, 'target/release/pathspace');
+const bin = process.env.PATHSPACE_BIN ?? path.join(root, 'target/debug/pathspace');
 const shots = Boolean(process.env.PATHSPACE_SCREENSHOTS);
 
 // A lookat camera's projection of a world point to preview pixels (fov along `axis`).

@@ -14,11 +14,11 @@ EDITS = ROOT / "docs" / "examples" / "caustic-box.edits.json"
 
 
 def cli_path():
-    """The release CLI that `cargo test --workspace --release` builds (PATHSPACE_CLI overrides)."""
-    if "PATHSPACE_CLI" in os.environ:
-        return pathlib.Path(os.environ["PATHSPACE_CLI"])
+    """The CLI that `cargo test --workspace` builds (PATHSPACE_BIN overrides)."""
+    if "PATHSPACE_BIN" in os.environ:
+        return pathlib.Path(os.environ["PATHSPACE_BIN"])
     target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-    return target / "release" / "pathspace"
+    return target / "debug" / "pathspace"
 
 
 @pytest.fixture(scope="session")
@@ -26,7 +26,7 @@ def cli():
     """Run `pathspace ARGS...`; its stdout."""
     exe = cli_path()
     if not exe.is_file():
-        pytest.fail(f"{exe}: no CLI to compare with (run `cargo build --release` first)")
+        pytest.fail(f"{exe}: no CLI to compare with (run `cargo test --workspace` or `cargo build --profile test` first)")
 
     def run(*args):
         done = subprocess.run([str(exe), *map(str, args), "--quiet"], capture_output=True, text=True)

@@ -123,6 +123,28 @@ fn every_edit_kind_renders_alike_in_pt_lt_and_sppm_on_the_cornell_box() {
     let scene = scene("cornell-box.xml");
     let size = (48, 36);
     let all = vec![true; (size.0 * size.1) as usize];
+    let estimators = [
+        (Estimator::Path, 16),
+        (Estimator::Light, 16),
+        (Estimator::Sppm, 16),
+        (Estimator::Bdpt, 8),
+    ];
+    // SPPM's kernel bias at the floor's edges (light blurred onto the walls and boxes that
+    // meet it) is proportional to its radius: at two pixel footprints it is 1.6% of the
+    // floor's direct light here, at 2 cm (a third of a footprint) 0.3%, below the noise of 8
+    // seeds.
+    let setups = estimators.map(|(estimator, iterations)| match estimator {
+        Estimator::Sppm => Setup {
+            photons: 40_000,
+            radius: Some(0.02),
+            ..Setup::new(estimator, iterations, size)
+        },
+        _ => Setup::new(estimator, iterations, size),
+    });
+    // The unedited box is the same for every case (it is static, and the beauty does not
+    // depend on the layers a session classifies into): one set of runs per estimator, paired
+    // by seed with each case's edited runs.
+    let plain = setups.map(|setup| renders(&scene, None, setup, SEEDS));
     for case in CORNELL_CASES {
         let doc = format!(
             r#"{{"version": 1,
@@ -132,39 +154,15 @@ fn every_edit_kind_renders_alike_in_pt_lt_and_sppm_on_the_cornell_box() {
         );
         let edited = edits(&scene, &doc, case.time);
         let mut effects = vec![];
-        let estimators: &[(Estimator, u32)] = if case.lt {
-            &[
-                (Estimator::Path, 16),
-                (Estimator::Light, 16),
-                (Estimator::Sppm, 16),
-                (Estimator::Bdpt, 8),
-            ]
-        } else {
-            &[
-                (Estimator::Path, 16),
-                (Estimator::Sppm, 16),
-                (Estimator::Bdpt, 8),
-            ]
-        };
-        for &(estimator, iterations) in estimators {
-            // SPPM's kernel bias at the floor's edges (light blurred onto the walls and boxes
-            // that meet it) is proportional to its radius: at two pixel footprints it is 1.6%
-            // of the floor's direct light here, at 2 cm (a third of a footprint) 0.3%, below
-            // the noise of 8 seeds.
-            let setup = match estimator {
-                Estimator::Sppm => Setup {
-                    photons: 40_000,
-                    radius: Some(0.02),
-                    ..Setup::new(estimator, iterations, size)
-                },
-                _ => Setup::new(estimator, iterations, size),
-            };
-            let (b0, _) = renders_with_layer(&scene, None, setup, SEEDS, case.layer);
+        for (setup, b0) in setups.iter().zip(&plain) {
+            if setup.estimator == Estimator::Light && !case.lt {
+                continue;
+            }
             let (b1, l1) =
-                renders_with_layer(&scene, Some(edited.clone()), setup, SEEDS, case.layer);
+                renders_with_layer(&scene, Some(edited.clone()), *setup, SEEDS, case.layer);
             effects.push((
-                estimator,
-                Estimate::paired(&b1, &b0, &all),
+                setup.estimator,
+                Estimate::paired(&b1, b0, &all),
                 Estimate::window(&l1, &all),
             ));
         }
@@ -179,6 +177,28 @@ fn every_edit_kind_renders_alike_in_pt_lt_and_sppm_on_the_cornell_box() {
         }
         let pairs: Vec<_> = pairs.iter().map(|(n, a, b)| (n.as_str(), *a, *b)).collect();
         assert_agree(case.name, &pairs);
+    }
+}
+
+/// Asking for layers leaves every estimator's beauty bit-identical (what the test above
+/// relies on to share its unedited runs between cases).
+#[test]
+fn layers_leave_the_beauty_unchanged_in_every_estimator() {
+    let scene = scene("cornell-box.xml");
+    for estimator in [
+        Estimator::Path,
+        Estimator::Light,
+        Estimator::Sppm,
+        Estimator::Bdpt,
+    ] {
+        let setup = Setup::new(estimator, 2, (24, 18));
+        let plain = renders(&scene, None, setup, 0..2);
+        let (beauty, layer) = renders_with_layer(&scene, None, setup, 0..2, "L D_floor E");
+        assert!(plain == beauty, "{estimator:?}: layers changed the beauty");
+        assert!(
+            layer[0].iter().sum::<f64>() > 0.0,
+            "{estimator:?}: empty layer"
+        );
     }
 }
 
