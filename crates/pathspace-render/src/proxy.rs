@@ -116,6 +116,14 @@ impl Choices {
         let owners = &table.owners[g.0 as usize];
         let live = |k: usize| k == 0 || alive >> owners[k - 1] & 1 == 1;
         let n = (0..reps.len()).filter(|&k| live(k)).count();
+        // The original alone: it owns every full path through this one (none of the group's
+        // proxies can match any more), so the path is valid there whatever comes next, and
+        // nothing needs recording, drawing or weighting. (Not so in `choose_among`, where a
+        // proxy still alive but away from the vertex is left out of the candidates: the pick
+        // of the original recorded there makes the paths that proxy owns invalid.)
+        if n == 1 {
+            return 0;
+        }
         let pick = ((rng.next_f32() * n as f32) as usize).min(n - 1);
         let r = (0..reps.len()).filter(|&k| live(k)).nth(pick).unwrap_or(0) as u16;
         self.groups[self.len as usize] = g.0;
@@ -369,6 +377,40 @@ mod tests {
             owners: (0..12u8).map(|g| vec![g % 5, (g + 2) % 5]).collect(),
             mask: 0b11111,
         }
+    }
+
+    /// Where every proxy of a group has a filter the path can no longer match, the original
+    /// is chosen without a pick (none recorded, no number drawn, no weight); with one proxy
+    /// still possible the pick is drawn among the two and recorded.
+    #[test]
+    fn the_original_alone_left_is_chosen_without_a_pick() {
+        let table = twelve_groups();
+        let rep = pathspace_accel::Representation {
+            blas: 0,
+            to_world: None,
+            object: pathspace_scene::ObjectId(0),
+            shape: 0,
+        };
+        let reps = vec![rep; 3];
+        let g = pathspace_accel::GroupId(0);
+        // Group 0's proxies belong to edits 0 and 2.
+        let mut rng = Pcg32::new(3, 5);
+        let mut c = Choices::new();
+        assert_eq!(c.choose(g, &reps, &mut rng, &table, 0b11010), 0);
+        assert_eq!((c.len, c.weight), (0, 1.0));
+        assert_eq!(rng.next_f32(), Pcg32::new(3, 5).next_f32());
+        let mut picked = [0; 3];
+        for seed in 0..200 {
+            let mut c = Choices::new();
+            let r = c.choose(g, &reps, &mut Pcg32::new(seed, 5), &table, 0b00100);
+            assert_eq!((c.len, c.weight, c.pick(0)), (1, 2.0, Some(r)));
+            picked[r as usize] += 1;
+        }
+        // The original and the proxy of edit 2 (representation 2), never that of edit 0.
+        assert!(
+            picked[0] > 60 && picked[1] == 0 && picked[2] > 60,
+            "{picked:?}"
+        );
     }
 
     /// A join's needs say what its validity says, for every match: for the picks of one path,
