@@ -5,7 +5,7 @@
 //! order depends only on the landings, so the image depends neither on the thread count nor,
 //! pixel by pixel, on other pixels' visible points.
 
-use super::counting::{KeyRanges, split_mut};
+use super::counting::{KeyRanges, SortScratch, split_mut};
 use super::grid::HashGrid;
 use super::photon::PhotonHit;
 use super::{MatchMemo, SppmSettings, VisiblePoint};
@@ -94,7 +94,7 @@ impl Landings {
 
 /// Deposit the landings of `batch` (chunks in photon order, with the edit states `linked`
 /// of each chunk) into `out` (one chunk per part, cleared first), sorting them in `sorted`
-/// (storage kept between passes). The landings are put in space order ([`SpaceKey`], then
+/// (storage kept between passes, like the sort's `scratch`). The landings are put in space order ([`SpaceKey`], then
 /// photon order), split into `out.len()` equal parts, and each part deposits in parallel. A
 /// pixel's deposits thus come in an order fixed by the landings alone, whatever the other
 /// visible points (an eye-side edit leaves the sums of the pixels it does not touch
@@ -104,10 +104,10 @@ pub(super) fn deposit_sorted(
     cx: &DepositContext,
     batch: &[Landings],
     linked: &[Vec<EditState>],
-    sorted: &mut Vec<Landing>,
+    (scratch, sorted): (&mut SortScratch, &mut Vec<Landing>),
     out: &mut [DepositChunk],
 ) {
-    sort_spatially(batch, sorted);
+    sort_spatially(batch, scratch, sorted);
     let (total, parts) = (sorted.len(), out.len().max(1));
     out.par_iter_mut().enumerate().for_each(|(k, dst)| {
         dst.clear();
@@ -164,30 +164,17 @@ pub(super) fn deposit_sorted(
 /// The landings of `batch` copied into `sorted` in space order, stable in photon order (so
 /// that the deposits read them in sequence and neighbours share grid entries and visible
 /// points in cache), each marked with its chunk.
-fn sort_spatially(batch: &[Landings], sorted: &mut Vec<Landing>) {
+fn sort_spatially(batch: &[Landings], scratch: &mut SortScratch, sorted: &mut Vec<Landing>) {
     let sort = KeyRanges::new(SpaceKey::KEYS as usize);
-    let mut starts = vec![];
-    sort.count(
-        || batch.iter().flat_map(|c| c.keys.iter().copied()),
-        &mut starts,
-    );
-    let starts = &starts;
+    let plan = sort.plan(scratch, batch.iter().map(|c| &c.keys[..]).collect());
     sorted.clear();
-    sorted.resize(starts[SpaceKey::KEYS as usize] as usize, Landing::EMPTY);
-    let parts = split_mut(sorted, &sort.slots(starts));
-    let items = || {
-        batch.iter().enumerate().flat_map(|(c, chunk)| {
-            chunk
-                .keys
-                .iter()
-                .copied()
-                .zip(chunk.landings.iter().map(move |l| (c, l)))
-        })
-    };
-    sort.place(starts, parts, items, |part, slot, (c, l)| {
+    sorted.resize(plan.total, Landing::EMPTY);
+    let parts = split_mut(sorted, &plan.slots);
+    let mut starts = vec![];
+    sort.place(&plan, &mut starts, parts, |part, slot, (c, i)| {
         part[slot] = Landing {
             chunk: c as u16,
-            ..*l
+            ..batch[c].landings[i]
         };
     });
 }
@@ -257,6 +244,8 @@ pub struct Deposits {
     pub landings: Vec<Landings>,
     /// The landings in space order.
     pub sorted: Vec<Landing>,
+    /// The space-order sort's storage.
+    pub sort: SortScratch,
     /// The visible points' hash grid.
     pub grid: HashGrid,
     /// How many light sub-path edit states (with proxies) each tracing chunk held.

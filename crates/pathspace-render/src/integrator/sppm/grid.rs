@@ -5,7 +5,7 @@
 //! only the cell's own contiguous memory; a photon tests four of them with one set of SIMD
 //! operations.
 
-use super::counting::{KeyRanges, split_mut};
+use super::counting::{KeyRanges, SortScratch, split_mut};
 use arrayvec::ArrayVec;
 use pathspace_math::glam::{Mat4, Vec4};
 use pathspace_math::{Bounds3, Vec3, prefetch};
@@ -29,9 +29,11 @@ pub struct HashGrid {
     points: Vec<Vec4>,
     /// The entries' pixel indices.
     index: Vec<u32>,
-    /// Per part of the points, in point order: (bucket, point) for each bucket a point's
-    /// search sphere overlaps.
-    pairs: Vec<Vec<(u32, u32)>>,
+    /// Per part of the points, in point order: the buckets each point's search sphere
+    /// overlaps, and parallel to them the point.
+    pairs: Vec<(Vec<u32>, Vec<u32>)>,
+    /// The sort's storage.
+    scratch: SortScratch,
 }
 
 /// Entries past the last one: a 4-wide load from the last entry reads three more.
@@ -98,34 +100,53 @@ impl HashGrid {
         // (bucket, point) pairs, part by part in point order. A point's cells that hash alike
         // are entered once (else a photon there would count twice for it).
         let mut pairs = std::mem::take(&mut self.pairs);
-        pairs.resize_with(PARTS, Vec::new);
-        pairs.par_iter_mut().enumerate().for_each(|(k, out)| {
-            out.clear();
-            for (i, (p, r)) in part(k).filter_map(|i| Some(i).zip(live(i))) {
-                let (lo, hi) = (
-                    self.cell_of(p - Vec3::splat(r)),
-                    self.cell_of(p + Vec3::splat(r)),
-                );
-                // A ball no wider than a cell overlaps at most 3 cells per axis.
-                let mut cells: ArrayVec<u32, 27> = ArrayVec::new();
-                'all: for z in lo[2]..=hi[2] {
-                    for y in lo[1]..=hi[1] {
-                        for x in lo[0]..=hi[0] {
-                            let h = hash([x, y, z], size) as u32;
-                            if !cells.contains(&h) && cells.try_push(h).is_err() {
-                                break 'all;
+        pairs.resize_with(PARTS, Default::default);
+        pairs
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(k, (buckets, owners))| {
+                buckets.clear();
+                owners.clear();
+                for (i, (p, r)) in part(k).filter_map(|i| Some(i).zip(live(i))) {
+                    let (lo, hi) = (
+                        self.cell_of(p - Vec3::splat(r)),
+                        self.cell_of(p + Vec3::splat(r)),
+                    );
+                    // A ball no wider than a cell overlaps at most 3 cells per axis.
+                    let mut cells: ArrayVec<u32, 27> = ArrayVec::new();
+                    'all: for z in lo[2]..=hi[2] {
+                        for y in lo[1]..=hi[1] {
+                            for x in lo[0]..=hi[0] {
+                                let h = hash([x, y, z], size) as u32;
+                                if !cells.contains(&h) && cells.try_push(h).is_err() {
+                                    break 'all;
+                                }
                             }
                         }
                     }
+                    buckets.extend_from_slice(&cells);
+                    owners.extend(cells.iter().map(|_| i as u32));
                 }
-                out.extend(cells.iter().map(|&h| (h, i as u32)));
-            }
-        });
+            });
         // A counting sort of the pairs by bucket, in point order.
-        let all = || pairs.iter().flatten().copied();
         let sort = KeyRanges::new(size);
-        sort.count(|| all().map(|(h, _)| h), &mut self.starts);
-        let n = self.starts[size] as usize;
+        let plan = sort.plan(&mut self.scratch, pairs.iter().map(|p| &p.0[..]).collect());
+        let n = plan.total;
+        // Padding, read only by masked lanes: far away, with a negative squared radius.
+        self.points.clear();
+        self.points
+            .resize(n + PAD, Vec4::new(f32::MAX, f32::MAX, f32::MAX, -1.0));
+        self.index.clear();
+        self.index.resize(n + PAD, 0);
+        let parts = split_mut(&mut self.points[..n], &plan.slots)
+            .into_iter()
+            .zip(split_mut(&mut self.index[..n], &plan.slots))
+            .collect();
+        sort.place(&plan, &mut self.starts, parts, |(pts, idx), e, (s, i)| {
+            let point = pairs[s].1[i];
+            let (p, r) = points[point as usize];
+            (pts[e], idx[e]) = (p.extend(r * r), point);
+        });
         let starts = &self.starts;
         self.occupied.clear();
         self.occupied.resize(size.div_ceil(64), 0);
@@ -137,21 +158,6 @@ impl HashGrid {
                     *bits |= u64::from(starts[b] < starts[b + 1]) << (b % 64);
                 }
             });
-        // Padding, read only by masked lanes: far away, with a negative squared radius.
-        self.points.clear();
-        self.points
-            .resize(n + PAD, Vec4::new(f32::MAX, f32::MAX, f32::MAX, -1.0));
-        self.index.clear();
-        self.index.resize(n + PAD, 0);
-        let slots = sort.slots(&self.starts);
-        let parts = split_mut(&mut self.points[..n], &slots)
-            .into_iter()
-            .zip(split_mut(&mut self.index[..n], &slots))
-            .collect();
-        sort.place(&self.starts, parts, all, |(pts, idx), e, i| {
-            let (p, r) = points[i as usize];
-            (pts[e], idx[e]) = (p.extend(r * r), i);
-        });
         self.pairs = pairs;
     }
 

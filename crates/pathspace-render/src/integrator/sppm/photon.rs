@@ -236,6 +236,7 @@ impl Sppm {
             chunks: mut pool,
             landings: mut batch,
             mut sorted,
+            mut sort,
             linked_capacity,
             ..
         } = pool;
@@ -312,13 +313,14 @@ impl Sppm {
             }
             let parts = &mut pool[(r * CHUNKS) as usize..((r + 1) * CHUNKS) as usize];
             let t = Instant::now();
-            deposit_sorted(&grid, &cx, &batch, &linked, &mut sorted, parts);
+            deposit_sorted(&grid, &cx, &batch, &linked, (&mut sort, &mut sorted), parts);
             deposit_s += t.elapsed().as_secs_f64();
         }
         let deposits = Deposits {
             chunks: pool,
             landings: batch,
             sorted,
+            sort,
             grid,
             linked_capacity: linked.iter().map(Vec::capacity).collect(),
         };
