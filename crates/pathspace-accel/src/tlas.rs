@@ -44,6 +44,8 @@ enum GroupTree {
 #[derive(Clone)]
 pub struct TopLevel {
     groups: Vec<Vec<Representation>>,
+    /// Each group's representations' world boxes.
+    rep_bounds: Vec<Vec<Bounds3>>,
     group_bounds: Vec<Bounds3>,
     /// Tree over the traced groups; its primitive `k` is group `traced[k]`.
     tree: GroupTree,
@@ -75,6 +77,7 @@ impl TopLevel {
     ) -> Self {
         let mut t = Self {
             groups,
+            rep_bounds: vec![],
             group_bounds: vec![],
             tree: GroupTree::Empty,
             traced: vec![],
@@ -92,6 +95,14 @@ impl TopLevel {
     /// Number of groups.
     pub fn group_count(&self) -> usize {
         self.groups.len()
+    }
+
+    /// World box of representation `ri` of group `g` (empty when there is none).
+    pub fn representation_bounds(&self, g: GroupId, ri: u16) -> Bounds3 {
+        (self.rep_bounds.get(g.0 as usize))
+            .and_then(|b| b.get(ri as usize))
+            .copied()
+            .unwrap_or(Bounds3::EMPTY)
     }
 
     /// Joint world box of a group.
@@ -118,13 +129,11 @@ impl TopLevel {
 
     /// Recompute joint boxes and rebuild the tree (cheap: one entry per object).
     pub(crate) fn rebuild(&mut self, blas: &Bottoms, merged: &dyn Fn(GroupId) -> bool) {
-        self.group_bounds = self
-            .groups
-            .iter()
-            .map(|reps| {
-                reps.iter()
-                    .fold(Bounds3::EMPTY, |b, r| b.union(rep_bounds(blas, r)))
-            })
+        self.rep_bounds = (self.groups.iter())
+            .map(|reps| reps.iter().map(|r| rep_bounds(blas, r)).collect())
+            .collect();
+        self.group_bounds = (self.rep_bounds.iter())
+            .map(|b| b.iter().fold(Bounds3::EMPTY, |a, b| a.union(*b)))
             .collect();
         self.world = self
             .group_bounds

@@ -52,6 +52,13 @@ impl Bounds3 {
         }
     }
 
+    /// True when `p` lies in the box grown by `margin` on every side.
+    #[inline]
+    pub fn near(&self, p: Vec3, margin: f32) -> bool {
+        let m = Vec3::splat(margin);
+        p.cmpge(self.min - m).all() && p.cmple(self.max + m).all()
+    }
+
     /// Smallest box holding both boxes.
     #[inline]
     pub fn union(self, o: Bounds3) -> Self {

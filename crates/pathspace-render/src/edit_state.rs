@@ -171,9 +171,16 @@ impl<'a> EditState<'a> {
             t_max: ray.t_max.min(si.t + eps),
             ..*ray
         };
+        // A hit within eps of the vertex lies within eps·|d| of it (twice that, and a
+        // relative slack for rounding, to be safe): a proxy whose box is farther has none.
+        let margin = 2.0 * eps * ray.d.length() + 1e-4 * (1.0 + si.p.abs().max_element());
+        let top = scene.accel.top_level();
         for k in 1..reps.len() as u16 {
             if n == candidates.len() {
                 break;
+            }
+            if !top.representation_bounds(g, k).near(si.p, margin) {
+                continue;
             }
             let hit = scene.accel.intersect_representation(&window, g, k);
             if hit.is_some_and(|h| (h.t - si.t).abs() <= eps) {
