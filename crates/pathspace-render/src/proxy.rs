@@ -26,11 +26,35 @@ pub const MAX_CHOICES: usize = 8;
 pub struct ProxyTable {
     /// Per group: the edit index of its representations 1, 2, … (empty: no proxies).
     owners: Vec<Vec<u8>>,
+    /// Per group and representation: what picking it needs of a full path's filter matches,
+    /// (forbid, require) as in [`Needs`].
+    needs: Vec<Vec<(u64, u64)>>,
     /// Bit i: edit i is a proxy edit.
     mask: u64,
 }
 
 impl ProxyTable {
+    /// The table of `owners` (per group, the edit owning each proxy), proxy edits `mask`.
+    fn new(owners: Vec<Vec<u8>>, mask: u64) -> Self {
+        let needs = (owners.iter())
+            .map(|owners| {
+                let all = owners.iter().fold(0, |m, &e| m | 1u64 << e);
+                // The original: no proxy's owner matched. Proxy r: its owner matched and
+                // none before it.
+                let proxies = (0..owners.len()).map(|k| {
+                    let before = owners[..k].iter().fold(0, |m, &e| m | 1u64 << e);
+                    (before, 1u64 << owners[k])
+                });
+                std::iter::once((all, 0)).chain(proxies).collect()
+            })
+            .collect();
+        Self {
+            owners,
+            needs,
+            mask,
+        }
+    }
+
     /// True when the scene has no proxies.
     #[inline]
     pub fn is_empty(&self) -> bool {
@@ -189,6 +213,7 @@ impl Choices {
     /// What [`Choices::valid`] asks of a full path's filter matches, as two masks over the
     /// edits: in every group picked in, the picked proxy's owner matched and no proxy before
     /// it, or, for the original, no proxy's owner.
+    #[inline]
     pub fn needs(&self, table: &ProxyTable) -> Needs {
         let mut n = Needs {
             forbid: 0,
@@ -197,17 +222,13 @@ impl Choices {
             weight: self.weight,
         };
         for (g, r) in self.iter() {
-            let owners = &table.owners[g as usize];
-            let before = owners.len().min((r as usize).saturating_sub(1));
-            n.forbid |= owners[..before].iter().fold(0, |m, &e| m | 1 << e);
-            match r {
-                0 => n.forbid |= owners.iter().fold(0, |m, &e| m | 1 << e),
-                _ => match owners.get(r as usize - 1) {
-                    Some(&e) => n.require |= 1 << e,
-                    // No edit owns it: never valid.
-                    None => (n.forbid, n.require) = (n.forbid | 1, n.require | 1),
-                },
-            }
+            // A representation no edit owns is never valid.
+            let (forbid, require) = (table.needs[g as usize])
+                .get(r as usize)
+                .copied()
+                .unwrap_or((1, 1));
+            n.forbid |= forbid;
+            n.require |= require;
         }
         n
     }
@@ -293,10 +314,7 @@ impl RenderScene {
         let mut out = self.clone();
         let shapes = &self.scene.shapes;
         let mut reps: Vec<Option<Vec<Representation>>> = vec![None; shapes.len()];
-        let mut table = ProxyTable {
-            owners: vec![vec![]; shapes.len()],
-            mask: 0,
-        };
+        let (mut owners, mut mask) = (vec![vec![]; shapes.len()], 0u64);
         for (i, (name, e)) in edits.edits.iter().enumerate() {
             let FrameEdit::Proxy { object, transform } = e else {
                 continue;
@@ -324,14 +342,15 @@ impl RenderScene {
                     to_world: Some(to_world),
                     ..original.clone()
                 });
-                table.owners[g].push(i as u8);
+                owners[g].push(i as u8);
                 any = true;
             }
             if !any {
                 return Err(format!("proxy '{name}': '{object}' has no geometry"));
             }
-            table.mask |= 1 << i;
+            mask |= 1 << i;
         }
+        let table = ProxyTable::new(owners, mask);
         for (g, r) in reps.into_iter().enumerate() {
             if let Some(r) = r {
                 out.accel.set_representations(GroupId(g as u32), r);
@@ -373,10 +392,10 @@ mod tests {
 
     /// Twelve groups, each with two proxies owned by two of five proxy edits.
     fn twelve_groups() -> ProxyTable {
-        ProxyTable {
-            owners: (0..12u8).map(|g| vec![g % 5, (g + 2) % 5]).collect(),
-            mask: 0b11111,
-        }
+        ProxyTable::new(
+            (0..12u8).map(|g| vec![g % 5, (g + 2) % 5]).collect(),
+            0b11111,
+        )
     }
 
     /// Where every proxy of a group has a filter the path can no longer match, the original
