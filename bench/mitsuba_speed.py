@@ -22,8 +22,6 @@ def llvm_target(dr, width):
     lanes = getattr(lib, "_Z21jit_llvm_vector_widthv")
     lanes.restype = ctypes.c_uint32
     if width:
-        if width != 8:
-            sys.exit("--llvm-width: only 8 (AVX2) is supported")
         dr.eval(dr.llvm.Float(1.0))  # initialise the backend before retargeting it
         set_target = getattr(lib, "_Z19jit_llvm_set_targetPKcS0_j")
         set_target.argtypes = [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_uint32]
@@ -61,6 +59,8 @@ if __name__ == "__main__":
     ap.add_argument("--llvm-width", type=int, default=0, help="8: compile for AVX2 (default: the host)")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.llvm_width not in (0, 8):
+        ap.error(f"--llvm-width {a.llvm_width}: expected 8 (AVX2), or 0 for the host's own")
     if a.one:
         print(json.dumps(run_variant(a.scene, a.one, a.spp, a.threads, a.max_depth, a.llvm_width)))
         sys.exit(0)
