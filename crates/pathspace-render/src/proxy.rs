@@ -38,14 +38,18 @@ impl ProxyTable {
     fn new(owners: Vec<Vec<u8>>, mask: u64) -> Self {
         let needs = (owners.iter())
             .map(|owners| {
-                let all = owners.iter().fold(0, |m, &e| m | 1u64 << e);
-                // The original: no proxy's owner matched. Proxy r: its owner matched and
-                // none before it.
-                let proxies = (0..owners.len()).map(|k| {
-                    let before = owners[..k].iter().fold(0, |m, &e| m | 1u64 << e);
-                    (before, 1u64 << owners[k])
-                });
-                std::iter::once((all, 0)).chain(proxies).collect()
+                // Proxy r: its owner matched and none before it. The original: no proxy's
+                // owner matched.
+                let mut before = 0u64;
+                let mut needs: Vec<(u64, u64)> = (owners.iter())
+                    .map(|&e| {
+                        let n = (before, 1u64 << e);
+                        before |= 1 << e;
+                        n
+                    })
+                    .collect();
+                needs.insert(0, (before, 0));
+                needs
             })
             .collect();
         Self {

@@ -94,11 +94,11 @@ impl Landings {
 
 /// Deposit the landings of `batch` (chunks in photon order, with the edit states `linked`
 /// of each chunk) into `out` (one chunk per part, cleared first), sorting them in `sorted`
-/// (storage kept between passes, like the sort's `scratch`). The landings are put in space order ([`SpaceKey`], then
-/// photon order), split into `out.len()` equal parts, and each part deposits in parallel. A
-/// pixel's deposits thus come in an order fixed by the landings alone, whatever the other
-/// visible points (an eye-side edit leaves the sums of the pixels it does not touch
-/// bit-identical).
+/// with the sort's `scratch` (both kept between passes). The landings are put in space order
+/// ([`SpaceKey`], then photon order), split into `out.len()` equal parts, and each part
+/// deposits in parallel. A pixel's deposits thus come in an order fixed by the landings
+/// alone, whatever the other visible points (an eye-side edit leaves the sums of the pixels
+/// it does not touch bit-identical).
 pub(super) fn deposit_sorted(
     grid: &HashGrid,
     cx: &DepositContext,

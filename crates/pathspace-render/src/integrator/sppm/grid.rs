@@ -125,7 +125,7 @@ impl HashGrid {
                         }
                     }
                     buckets.extend_from_slice(&cells);
-                    owners.extend(cells.iter().map(|_| i as u32));
+                    owners.resize(owners.len() + cells.len(), i as u32);
                 }
             });
         // A counting sort of the pairs by bucket, in point order.
