@@ -215,6 +215,19 @@ enum Wide {
 }
 
 impl TriangleBvh {
+    /// Give the group leaves (of [`build_level`]) the boxes `boxes[slot]`, and refit the nodes
+    /// above them: the tree stays as it was built.
+    pub(crate) fn refit_groups(&mut self, boxes: &[Bounds3]) {
+        let f = |reference: u32, _| {
+            (reference & GROUP_LEAF != 0).then(|| boxes[(reference & !GROUP_LEAF) as usize])
+        };
+        match &mut self.tree {
+            Wide::Four(b) => b.refit_leaves(&f),
+            #[cfg(target_arch = "x86_64")]
+            Wide::Eight(b) => b.refit_leaves(&f),
+        }
+    }
+
     /// Children per node: 8 or 4.
     pub fn width(&self) -> usize {
         match self.tree {
@@ -271,8 +284,25 @@ pub enum Width {
 
 /// Build a BVH of the given width over triangles.
 pub fn build_triangle_bvh_with(tris: Vec<TriAccel>, width: Width) -> TriangleBvh {
+    build_level(tris, &[], width)
+}
+
+/// A leaf reference with this bit set is a level's group (the rest of the bits its slot), not
+/// a packet of triangles.
+pub(crate) const GROUP_LEAF: u32 = 1 << 31;
+
+/// Build a BVH of the given width over triangles and boxes: the triangles in packets, each
+/// box a leaf of its own whose reference is its slot in `groups` with [`GROUP_LEAF`] set. The
+/// two are built apart and joined under one root, so that no leaf mixes them (the
+/// triangles' tree is the one they get without boxes).
+pub(crate) fn build_level(tris: Vec<TriAccel>, groups: &[Bounds3], width: Width) -> TriangleBvh {
     let bounds: Vec<Bounds3> = tris.iter().map(|t| Bounds3::from_points(t.p)).collect();
-    let binary = Bvh2::build(&bounds, MAX_LEAF_TRIANGLES);
+    let n = tris.len() as u32;
+    let binary = Bvh2::join(
+        Bvh2::build(&bounds, MAX_LEAF_TRIANGLES),
+        Bvh2::build(groups, 1),
+        n,
+    );
     let wide = |b: &Bvh2| -> Wide {
         #[cfg(target_arch = "x86_64")]
         if width == Width::Best
@@ -284,12 +314,15 @@ pub fn build_triangle_bvh_with(tris: Vec<TriAccel>, width: Width) -> TriangleBvh
         Wide::Four(Bvh4::from_bvh2(b))
     };
     let mut tree = wide(&binary);
-    let ordered: Vec<TriAccel> = tree.indices().iter().map(|&i| tris[i as usize]).collect();
+    let indices = tree.indices().to_vec();
     let mut packets = vec![];
     tree.remap_leaves(|first, count| {
-        packets.push(TriPacket::new(
-            &ordered[first as usize..(first + count) as usize],
-        ));
+        let prims = &indices[first as usize..(first + count) as usize];
+        if prims[0] >= n {
+            return GROUP_LEAF | (prims[0] - n);
+        }
+        let leaf: Vec<TriAccel> = prims.iter().map(|&i| tris[i as usize]).collect();
+        packets.push(TriPacket::new(&leaf));
         (packets.len() - 1) as u32
     });
     TriangleBvh { tree, packets }
@@ -378,6 +411,77 @@ pub fn occluded_triangle_bvh(bvh: &TriangleBvh, ray: &Ray) -> bool {
     };
     bvh.tree.traverse_leaves(ray, &mut visit);
     visit.hit
+}
+
+/// Closest hit in a level: among its triangles, and among its groups' own hits, which
+/// `group(slot, t_max)` finds (returning the new t_max) when the ray reaches a group's box.
+/// Returns the closest triangle hit; a group hit closer than it is the group's to keep.
+#[inline(always)]
+pub(crate) fn intersect_level(
+    bvh: &TriangleBvh,
+    ray: &Ray,
+    group: impl FnMut(u32, f32) -> Option<f32>,
+) -> Option<TriangleHit> {
+    let mut visit = WithGroups {
+        inner: Closest {
+            packets: &bvh.packets,
+            ray: ShearedRay::of(ray),
+            best: None,
+        },
+        group,
+        stopped: false,
+    };
+    bvh.tree.traverse_leaves(ray, &mut visit);
+    visit.inner.best
+}
+
+/// Whether a level's triangles, or its groups (`group(slot, t_max)` returns `None` where
+/// the group blocks the ray), block the ray.
+#[inline(always)]
+pub(crate) fn occluded_level(
+    bvh: &TriangleBvh,
+    ray: &Ray,
+    group: impl FnMut(u32, f32) -> Option<f32>,
+) -> bool {
+    let mut visit = WithGroups {
+        inner: Any {
+            packets: &bvh.packets,
+            ray: ShearedRay::of(ray),
+            hit: false,
+        },
+        group,
+        stopped: false,
+    };
+    bvh.tree.traverse_leaves(ray, &mut visit);
+    visit.inner.hit || visit.stopped
+}
+
+/// A leaf visitor over triangles that hands the group leaves to `group`.
+struct WithGroups<V, F> {
+    inner: V,
+    group: F,
+    /// A group ended the query (any hit).
+    stopped: bool,
+}
+
+/// A group leaf's query, out of line: its representation's traversal would otherwise be
+/// inlined into the level's traversal loop, whose registers it would spill on every node.
+#[inline(never)]
+fn visit_group<F: FnMut(u32, f32) -> Option<f32>>(f: &mut F, slot: u32, t_max: f32) -> Option<f32> {
+    f(slot, t_max)
+}
+
+impl<V: LeafVisitor, F: FnMut(u32, f32) -> Option<f32>> LeafVisitor for WithGroups<V, F> {
+    const ORDERED: bool = V::ORDERED;
+    #[inline(always)]
+    fn visit(&mut self, reference: u32, count: u32, t_max: f32) -> Option<f32> {
+        if reference & GROUP_LEAF != 0 {
+            let t = visit_group(&mut self.group, reference & !GROUP_LEAF, t_max);
+            self.stopped |= t.is_none();
+            return t;
+        }
+        self.inner.visit(reference, count, t_max)
+    }
 }
 
 /// What a traversal does at a leaf: gets the leaf's reference, primitive count and the current

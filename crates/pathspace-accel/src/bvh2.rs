@@ -143,6 +143,38 @@ impl Bvh2 {
         Bvh2 { nodes, indices }
     }
 
+    /// One tree over two: `a`'s primitives, then `b`'s (its primitive indices moved past
+    /// `a_prims`, the size of `a`'s input), each tree kept as it is under a new root.
+    pub(crate) fn join(a: Bvh2, b: Bvh2, a_prims: u32) -> Bvh2 {
+        let shift = |mut t: Bvh2, node_base: u32, index_base: u32, prim_base: u32| {
+            for n in &mut t.nodes {
+                n.offset += if n.count > 0 { index_base } else { node_base };
+            }
+            t.indices.iter_mut().for_each(|i| *i += prim_base);
+            t
+        };
+        if a.is_empty() {
+            return shift(b, 0, 0, a_prims);
+        }
+        if b.is_empty() {
+            return a;
+        }
+        let (na, ia) = (a.nodes.len() as u32, a.indices.len() as u32);
+        let bounds = a.nodes[0].bounds.union(&b.nodes[0].bounds);
+        let (a, b) = (shift(a, 1, 0, 0), shift(b, 1 + na, ia, a_prims));
+        let mut nodes = Vec::with_capacity(1 + a.nodes.len() + b.nodes.len());
+        nodes.push(Node {
+            bounds,
+            offset: 1 + na,
+            count: 0,
+        });
+        nodes.extend(a.nodes);
+        nodes.extend(b.nodes);
+        let mut indices = a.indices;
+        indices.extend(b.indices);
+        Bvh2 { nodes, indices }
+    }
+
     /// True when there is nothing to trace.
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()

@@ -7,7 +7,7 @@ use crate::bvh2::{Bvh2, ROBUST_EXIT};
 use crate::stack::{self, Entry};
 use arrayvec::ArrayVec;
 use pathspace_math::glam::{BVec4A, Vec4};
-use pathspace_math::{Bounds3, Ray};
+use pathspace_math::{Bounds3, Ray, Vec3};
 
 /// Four child boxes in structure-of-arrays layout plus their references.
 #[derive(Clone, Copy, Debug)]
@@ -122,6 +122,45 @@ impl Bvh4 {
                 }
             }
         }
+    }
+
+    /// Recompute the boxes of the leaves for which `f(reference, count)` gives a new one, and
+    /// of every node above them (a refit: the tree's shape stays).
+    pub fn refit_leaves(&mut self, f: &impl Fn(u32, u32) -> Option<Bounds3>) {
+        match self.root_leaf {
+            Some((first, count)) => {
+                if let Some(b) = f(first, count) {
+                    self.bounds = Some(b);
+                }
+            }
+            None if !self.nodes.is_empty() => self.bounds = Some(self.refit_node(0, f)),
+            None => {}
+        }
+    }
+
+    fn refit_node(&mut self, n: usize, f: &impl Fn(u32, u32) -> Option<Bounds3>) -> Bounds3 {
+        let node = self.nodes[n];
+        let mut total = Bounds3::EMPTY;
+        for lane in 0..4 {
+            if node.valid & (1 << lane) == 0 {
+                continue;
+            }
+            let old = || Bounds3 {
+                min: Vec3::new(node.min[0][lane], node.min[1][lane], node.min[2][lane]),
+                max: Vec3::new(node.max[0][lane], node.max[1][lane], node.max[2][lane]),
+            };
+            let b = match node.count[lane] {
+                0 => self.refit_node(node.child[lane] as usize, f),
+                c => f(node.child[lane], c).unwrap_or_else(old),
+            };
+            let nd = &mut self.nodes[n];
+            for axis in 0..3 {
+                nd.min[axis][lane] = b.min[axis];
+                nd.max[axis][lane] = b.max[axis];
+            }
+            total = total.union(b);
+        }
+        total
     }
 
     /// Visit leaves (front to back where `V::ORDERED`): `leaf.visit(reference, count, t_max)`

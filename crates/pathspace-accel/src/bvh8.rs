@@ -52,6 +52,11 @@ fn lanes(v: [f32; 8]) -> __m256 {
     unsafe { std::mem::transmute::<[f32; 8], __m256>(v) }
 }
 
+fn array(v: __m256) -> [f32; 8] {
+    // SAFETY: as in `lanes`, the other way.
+    unsafe { std::mem::transmute::<__m256, [f32; 8]>(v) }
+}
+
 impl Bvh8 {
     /// Collapse a binary BVH; `None` when the CPU lacks AVX2.
     pub fn from_bvh2(b: &Bvh2) -> Option<Self> {
@@ -129,6 +134,48 @@ impl Bvh8 {
                 }
             }
         }
+    }
+
+    /// Recompute the boxes of the leaves for which `f(reference, count)` gives a new one, and
+    /// of every node above them (a refit: the tree's shape stays).
+    pub fn refit_leaves(&mut self, f: &impl Fn(u32, u32) -> Option<Bounds3>) {
+        match self.root_leaf {
+            Some((first, count)) => {
+                if let Some(b) = f(first, count) {
+                    self.bounds = Some(b);
+                }
+            }
+            None if !self.nodes.is_empty() => self.bounds = Some(self.refit_node(0, f)),
+            None => {}
+        }
+    }
+
+    fn refit_node(&mut self, n: usize, f: &impl Fn(u32, u32) -> Option<Bounds3>) -> Bounds3 {
+        let node = self.nodes[n];
+        let (mut min, mut max) = (node.min.map(array), node.max.map(array));
+        let mut total = Bounds3::EMPTY;
+        for lane in 0..8 {
+            // Empty lanes keep their inverted box.
+            if min[0][lane] > max[0][lane] {
+                continue;
+            }
+            let old = || Bounds3 {
+                min: pathspace_math::Vec3::new(min[0][lane], min[1][lane], min[2][lane]),
+                max: pathspace_math::Vec3::new(max[0][lane], max[1][lane], max[2][lane]),
+            };
+            let b = match node.count[lane] {
+                0 => self.refit_node(node.child[lane] as usize, f),
+                c => f(node.child[lane], c as u32).unwrap_or_else(old),
+            };
+            for axis in 0..3 {
+                min[axis][lane] = b.min[axis];
+                max[axis][lane] = b.max[axis];
+            }
+            total = total.union(b);
+        }
+        let nd = &mut self.nodes[n];
+        (nd.min, nd.max) = (min.map(lanes), max.map(lanes));
+        total
     }
 
     /// Visit leaves front to back: `leaf.visit(reference, count, t_max)` returns the new

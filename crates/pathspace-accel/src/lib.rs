@@ -1,11 +1,11 @@
 //! Ray acceleration: one bottom-level structure per shape (a BVH over a mesh's triangles, or an
-//! analytic sphere / disk), a merged static level over the meshes nobody edits, and a top level
-//! over *proxy groups*.
+//! analytic sphere / disk), and a static level: one tree over the merged triangles of the
+//! meshes nobody edits and the joint boxes of the *proxy groups*, which the top level keeps.
 //!
-//! A group is one object together with its proxies (later issues add those): it has a joint
-//! box over all its representations, and a ray that reaches that box asks the caller which
-//! representation to test. Primary rays and unedited scenes always test representation 0, the
-//! original. Moving a proxy changes only the top level.
+//! A group is one object together with its proxies: it has a joint box over all its
+//! representations, and a ray that reaches that box asks the caller which representation to
+//! test. Primary rays and unedited scenes always test representation 0, the original. Moving a
+//! proxy refits the boxes above its group's leaf; the merged triangles are not rebuilt.
 
 mod blas;
 pub mod bvh2;
@@ -93,8 +93,9 @@ impl Accel {
             scene.shapes.iter().map(|s| s.shape.clone()).collect(),
             width,
         ));
-        let merged = StaticLevel::new(source, scene.shapes.len(), width);
+        let mut merged = StaticLevel::new(source, scene.shapes.len(), width);
         let top = TopLevel::build(&blas, reps, &|g| merged.contains(g));
+        merged.sync(top.traced_boxes());
         Self { blas, merged, top }
     }
 
@@ -108,25 +109,45 @@ impl Accel {
         &self.top
     }
 
-    /// Replace the representations of a group and rebuild the top level.
+    /// Replace the representations of a group and rebuild the top level (a group that was
+    /// traced already is refitted in the static level, not rebuilt).
     pub fn set_representations(&mut self, group: GroupId, reps: Vec<Representation>) {
-        if reps.len() != 1 || reps[0].to_world.is_some() {
-            self.merged.remove(group);
-        }
-        self.build_bottoms(&reps);
-        let merged = &self.merged;
-        self.top
-            .set_representations(&self.blas, group, reps, &|g| merged.contains(g));
+        self.update(vec![(group, reps)], []);
     }
 
     /// Trace group `group` through the top level (out of the merged static hierarchy), so that
     /// queries can skip or choose it.
     pub fn make_dynamic(&mut self, group: GroupId) {
-        if self.merged.contains(group) {
-            self.merged.remove(group);
-            self.build_bottoms(self.top.group(group));
+        self.update(vec![], [group]);
+    }
+
+    /// [`Self::set_representations`] for each of `reps` and [`Self::make_dynamic`] for each of
+    /// `dynamic`, with one rebuild of the levels for all of them.
+    pub fn update(
+        &mut self,
+        reps: Vec<(GroupId, Vec<Representation>)>,
+        dynamic: impl IntoIterator<Item = GroupId>,
+    ) {
+        let mut changed = false;
+        for (group, reps) in reps {
+            if reps.len() != 1 || reps[0].to_world.is_some() {
+                self.merged.remove(group);
+            }
+            self.build_bottoms(&reps);
+            self.top.replace(group, reps);
+            changed = true;
+        }
+        for group in dynamic {
+            if self.merged.contains(group) {
+                self.merged.remove(group);
+                self.build_bottoms(self.top.group(group));
+                changed = true;
+            }
+        }
+        if changed {
             let merged = &self.merged;
             self.top.rebuild(&self.blas, &|g| merged.contains(g));
+            self.merged.sync(self.top.traced_boxes());
         }
     }
 
@@ -177,12 +198,9 @@ impl Accel {
         ray: &Ray,
         choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice,
     ) -> Option<Hit> {
-        let near = self.merged.intersect(ray);
-        let limited = Ray {
-            t_max: near.map_or(ray.t_max, |h| h.t),
-            ..*ray
-        };
-        self.top.intersect(&self.blas, &limited, choose).or(near)
+        let (top, blas) = (&self.top, &*self.blas);
+        self.merged
+            .intersect(ray, |g, t_max| top.visit(blas, ray, g, t_max, choose))
     }
 
     /// Closest hit on representation `rep` of group `g` alone, whatever else lies in front.
@@ -203,7 +221,9 @@ impl Accel {
         ray: &Ray,
         choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice,
     ) -> bool {
-        self.merged.occluded(ray) || self.top.occluded(&self.blas, ray, choose)
+        let (top, blas) = (&self.top, &*self.blas);
+        self.merged
+            .occluded(ray, |g| top.visit_occluded(blas, ray, g, choose))
     }
 }
 

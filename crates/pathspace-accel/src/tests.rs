@@ -415,3 +415,55 @@ fn the_caller_is_asked_in_the_groups_whose_box_the_ray_reaches() {
         assert!(reached > 100 && missed > 100, "{n}: {reached} {missed}");
     }
 }
+
+/// A proxy moved again and again (the static level's group leaf refitted, not rebuilt) is
+/// traced where it now lies, among merged meshes, in trees of both widths: the same hits as
+/// brute force over the scene with that mesh moved.
+#[test]
+fn a_proxy_moved_again_and_again_is_traced_where_it_lies() {
+    let ball = |c: Vec3| Shape::Mesh(Arc::new(sphere_mesh(c, 1.0, 8)));
+    let centers = [
+        Vec3::ZERO,
+        Vec3::new(3.0, 0.0, 0.0),
+        Vec3::new(0.0, 3.0, 0.0),
+    ];
+    let scene = scene_of(centers.map(ball).to_vec());
+    for width in [Width::Best, Width::Four] {
+        let mut accel = Accel::build_with(&scene, width);
+        let g = GroupId(2);
+        let original = accel.top_level().group(g)[0].clone();
+        let mut rng = Pcg32::new(5, 9);
+        let mut proxy_hits = 0;
+        for step in 0..6 {
+            let offset = Vec3::new(step as f32, -0.5 * step as f32, 0.3 * step as f32);
+            let proxy = Representation {
+                to_world: Some(Transform::translate(offset)),
+                ..original.clone()
+            };
+            accel.set_representations(g, vec![original.clone(), proxy]);
+            let mut moved = centers;
+            moved[2] += offset;
+            let reference = scene_of(moved.map(ball).to_vec());
+            for k in 0..300 {
+                // Towards a ball's middle (well inside its outline), the moved one's old place
+                // among them, from anywhere around.
+                let aim = [moved[0], moved[1], moved[2], centers[2]][k % 4];
+                let target = aim + square_to_uniform_sphere(rng.next_2d()) * 0.4;
+                let o = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 16.0
+                    - Vec3::splat(8.0);
+                let ray = Ray::new(o, (target - o).normalize());
+                let got = accel.intersect_with(&ray, &mut |_, _| Some(1));
+                let want = brute(&reference, &ray);
+                match (got.map(|h| h.t), want) {
+                    (Some(a), Some(b)) => assert!((a - b).abs() < 1e-3, "{a} vs {b}, {ray:?}"),
+                    (None, None) => {}
+                    other => panic!("step {step}: {other:?} for {ray:?}"),
+                }
+                proxy_hits += usize::from(got.is_some_and(|h| h.rep == 1));
+                let blocked = accel.occluded_with(&ray, &mut |_, _| Some(1));
+                assert_eq!(blocked, want.is_some(), "step {step}: {ray:?}");
+            }
+        }
+        assert!(proxy_hits > 300, "{proxy_hits}");
+    }
+}

@@ -1,12 +1,10 @@
-//! The top level: a BVH over proxy groups. Each leaf entry is a group — one object
-//! and its proxies — with a joint box over all its representations; the caller decides per ray
-//! which representation to test once the ray reaches that box (paper §5.2, appendix A).
+//! The top level: the proxy groups. Each group — one object and its proxies — has a joint box
+//! over all its representations, a leaf of the static level's tree; the caller decides per ray
+//! which representation to test once the ray reaches that box (paper §5.2, appendix A), and
+//! this level traces it.
 
 use crate::blas::Bottoms;
-use crate::bvh2::{BoxA, Bvh2};
-use crate::bvh4::Bvh4;
 use crate::{Hit, RepChoice};
-use pathspace_math::glam::Vec3A;
 use pathspace_math::{Bounds3, Ray, Transform, Vec3};
 use pathspace_scene::ObjectId;
 
@@ -27,19 +25,6 @@ pub struct Representation {
     pub shape: u32,
 }
 
-/// The top level's tree over the traced groups.
-#[derive(Clone)]
-enum GroupTree {
-    /// Everything is in the merged static level (no proxies, moves or shadow links).
-    Empty,
-    /// One group (often an analytic shape): its joint box alone. (A wide tree of one group
-    /// is a bare leaf, which its traversal visits without testing the box, and a ray must
-    /// pick in a group only once it reaches that box.)
-    One(u32, BoxA),
-    /// Four-wide: a scene has a handful of traced groups, whose boxes one node tests together.
-    Wide(Bvh4),
-}
-
 /// Top-level BVH over groups.
 #[derive(Clone)]
 pub struct TopLevel {
@@ -47,8 +32,7 @@ pub struct TopLevel {
     /// Each group's representations' world boxes.
     rep_bounds: Vec<Vec<Bounds3>>,
     group_bounds: Vec<Bounds3>,
-    /// Tree over the traced groups; its primitive `k` is group `traced[k]`.
-    tree: GroupTree,
+    /// The groups traced through this level (not merged), in group order.
     traced: Vec<u32>,
     world: Bounds3,
 }
@@ -79,7 +63,6 @@ impl TopLevel {
             groups,
             rep_bounds: vec![],
             group_bounds: vec![],
-            tree: GroupTree::Empty,
             traced: vec![],
             world: Bounds3::EMPTY,
         };
@@ -115,19 +98,12 @@ impl TopLevel {
         self.world
     }
 
-    /// Replace a group's representations and rebuild the hierarchy.
-    pub(crate) fn set_representations(
-        &mut self,
-        blas: &Bottoms,
-        g: GroupId,
-        reps: Vec<Representation>,
-        merged: &dyn Fn(GroupId) -> bool,
-    ) {
+    /// Replace a group's representations; [`Self::rebuild`] brings the boxes up to date.
+    pub(crate) fn replace(&mut self, g: GroupId, reps: Vec<Representation>) {
         self.groups[g.0 as usize] = reps;
-        self.rebuild(blas, merged);
     }
 
-    /// Recompute joint boxes and rebuild the tree (cheap: one entry per object).
+    /// Recompute the joint boxes and the traced groups (cheap: one entry per object).
     pub(crate) fn rebuild(&mut self, blas: &Bottoms, merged: &dyn Fn(GroupId) -> bool) {
         self.rep_bounds = (self.groups.iter())
             .map(|reps| reps.iter().map(|r| rep_bounds(blas, r)).collect())
@@ -142,48 +118,14 @@ impl TopLevel {
         self.traced = (0..self.groups.len() as u32)
             .filter(|&g| !self.group_bounds[g as usize].is_empty() && !merged(GroupId(g)))
             .collect();
-        let boxes: Vec<Bounds3> = self
-            .traced
-            .iter()
-            .map(|&g| self.group_bounds[g as usize])
-            .collect();
-        self.tree = match self.traced[..] {
-            [] => GroupTree::Empty,
-            [g] => GroupTree::One(g, BoxA::new(&boxes[0])),
-            // One group per leaf: the leaf's box is the group's joint box.
-            _ => GroupTree::Wide(Bvh4::from_bvh2(&Bvh2::build(&boxes, 1))),
-        };
     }
 
-    /// Walk the tree, calling `leaf(group, ray_t_max)` for each group whose joint box the ray
-    /// reaches; `leaf` returns a new t_max (closest hit) or `None` to stop (any hit).
-    #[inline(always)]
-    fn traverse(&self, ray: &Ray, mut leaf: impl FnMut(GroupId, f32) -> Option<f32>) {
-        match &self.tree {
-            GroupTree::Empty => {}
-            GroupTree::One(g, b) => {
-                let inv_d = Vec3A::from(ray.d).recip();
-                if b.hit(Vec3A::from(ray.o), inv_d, ray.t_max).is_some() {
-                    leaf(GroupId(*g), ray.t_max);
-                }
-            }
-            GroupTree::Wide(bvh) => self.traverse_wide(bvh, ray, leaf),
-        }
-    }
-
-    /// [`Self::traverse`] through the wide tree, out of line: its traversal stack takes a
-    /// large frame, which the one-group case (every ray of a scene without proxies, where an
-    /// analytic shape is the only traced group) would otherwise set up on each ray.
-    #[inline(never)]
-    fn traverse_wide(
-        &self,
-        bvh: &Bvh4,
-        ray: &Ray,
-        mut leaf: impl FnMut(GroupId, f32) -> Option<f32>,
-    ) {
-        bvh.traverse(ray, |k, t_max| {
-            leaf(GroupId(self.traced[k as usize]), t_max)
-        })
+    /// The traced groups and their joint boxes, in group order: the static level's group
+    /// leaves.
+    pub(crate) fn traced_boxes(&self) -> Vec<(u32, Bounds3)> {
+        (self.traced.iter())
+            .map(|&g| (g, self.group_bounds[g as usize]))
+            .collect()
     }
 
     fn local_ray(ray: &Ray, rep: &Representation) -> Ray {
@@ -197,37 +139,47 @@ impl TopLevel {
         }
     }
 
-    /// Closest hit.
-    pub(crate) fn intersect(
+    /// Closest hit before `t_max` on the representation of group `g` that `choose` picks, once
+    /// the ray has reached the group's joint box.
+    #[inline(always)]
+    pub(crate) fn visit(
         &self,
         blas: &Bottoms,
         ray: &Ray,
+        g: GroupId,
+        t_max: f32,
         choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice,
     ) -> Option<Hit> {
-        if self.traced.is_empty() {
-            return None;
-        }
-        let mut best: Option<Hit> = None;
-        self.traverse(ray, |g, t_max| {
-            let reps = &self.groups[g.0 as usize];
-            if let Some(ri) = choose(g, reps) {
-                let rep = &reps[ri as usize];
-                let mut local = Self::local_ray(ray, rep);
-                local.t_max = t_max;
-                if let Some((t, prim, u, v)) = blas.get(rep.blas).intersect(&local) {
-                    best = Some(Hit {
-                        t,
-                        prim,
-                        uv: (u, v),
-                        group: g,
-                        rep: ri,
-                    });
-                    return Some(t);
-                }
-            }
-            Some(t_max)
-        });
-        best
+        let reps = &self.groups[g.0 as usize];
+        let ri = choose(g, reps)?;
+        let rep = &reps[ri as usize];
+        let mut local = Self::local_ray(ray, rep);
+        local.t_max = t_max;
+        let (t, prim, u, v) = blas.get(rep.blas).intersect(&local)?;
+        Some(Hit {
+            t,
+            prim,
+            uv: (u, v),
+            group: g,
+            rep: ri,
+        })
+    }
+
+    /// Whether the representation of group `g` that `choose` picks blocks the ray, once the
+    /// ray has reached the group's joint box.
+    #[inline(always)]
+    pub(crate) fn visit_occluded(
+        &self,
+        blas: &Bottoms,
+        ray: &Ray,
+        g: GroupId,
+        choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice,
+    ) -> bool {
+        let reps = &self.groups[g.0 as usize];
+        choose(g, reps).is_some_and(|ri| {
+            let rep = &reps[ri as usize];
+            blas.get(rep.blas).occluded(&Self::local_ray(ray, rep))
+        })
     }
 
     /// Closest hit on representation `ri` of group `g` alone.
@@ -247,30 +199,5 @@ impl TopLevel {
             group: g,
             rep: ri,
         })
-    }
-
-    /// Any hit before `ray.t_max`.
-    pub(crate) fn occluded(
-        &self,
-        blas: &Bottoms,
-        ray: &Ray,
-        choose: &mut impl FnMut(GroupId, &[Representation]) -> RepChoice,
-    ) -> bool {
-        if self.traced.is_empty() {
-            return false;
-        }
-        let mut hit = false;
-        self.traverse(ray, |g, t_max| {
-            let reps = &self.groups[g.0 as usize];
-            if let Some(ri) = choose(g, reps) {
-                let rep = &reps[ri as usize];
-                if blas.get(rep.blas).occluded(&Self::local_ray(ray, rep)) {
-                    hit = true;
-                    return None;
-                }
-            }
-            Some(t_max)
-        });
-        hit
     }
 }

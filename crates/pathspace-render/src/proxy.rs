@@ -355,21 +355,17 @@ impl RenderScene {
             mask |= 1 << i;
         }
         let table = ProxyTable::new(owners, mask);
-        for (g, r) in reps.into_iter().enumerate() {
-            if let Some(r) = r {
-                out.accel.set_representations(GroupId(g as u32), r);
-            }
-        }
+        let reps = (reps.into_iter().enumerate())
+            .filter_map(|(g, r)| Some((GroupId(g as u32), r?)))
+            .collect();
         out.proxies = table;
         out.links = LinkTable::new(edits, self.scene.objects.len());
         let shadowless: Vec<u32> = out.links.all_shadowless().collect();
-        for (g, _) in shapes
-            .iter()
-            .enumerate()
+        let linked = (shapes.iter().enumerate())
             .filter(|(_, s)| shadowless.contains(&s.object.0))
-        {
-            out.accel.make_dynamic(GroupId(g as u32));
-        }
+            .map(|(g, _)| GroupId(g as u32));
+        // One rebuild of the acceleration levels for every group that changed.
+        out.accel.update(reps, linked);
         Ok(out)
     }
 }
