@@ -51,6 +51,9 @@ pub enum Blas {
 /// of the merged one) waits until the mesh gets proxies or moves.
 pub(crate) struct Bottoms {
     shapes: Vec<Shape>,
+    /// Each shape's object-space bounds, found once (a mesh's takes a pass over its
+    /// vertices, and the top level asks for them at every change of a group).
+    bounds: Vec<Bounds3>,
     width: Width,
     built: Vec<std::sync::OnceLock<Blas>>,
 }
@@ -59,8 +62,10 @@ impl Bottoms {
     /// Bottom levels for `shapes` (in scene order), none built yet.
     pub(crate) fn new(shapes: Vec<Shape>, width: Width) -> Self {
         let built = shapes.iter().map(|_| std::sync::OnceLock::new()).collect();
+        let bounds = shapes.iter().map(Shape::bounds).collect();
         Self {
             shapes,
+            bounds,
             width,
             built,
         }
@@ -75,7 +80,7 @@ impl Bottoms {
 
     /// Shape `i`'s object-space bounds, which are its bottom level's, without building it.
     pub(crate) fn bounds(&self, i: u32) -> Bounds3 {
-        self.shapes[i as usize].bounds()
+        self.bounds[i as usize]
     }
 }
 
@@ -205,6 +210,9 @@ const MAX_LEAF_TRIANGLES: usize = 4;
 pub struct TriangleBvh {
     tree: Wide,
     packets: Vec<TriPacket>,
+    /// Per node, the lanes under which a group leaf hangs ([`build_level`]): the paths a
+    /// refit of the groups' boxes walks.
+    group_lanes: Vec<u8>,
 }
 
 #[derive(Clone, Debug)]
@@ -221,10 +229,11 @@ impl TriangleBvh {
         let f = |reference: u32, _| {
             (reference & GROUP_LEAF != 0).then(|| boxes[(reference & !GROUP_LEAF) as usize])
         };
+        let lanes = &self.group_lanes;
         match &mut self.tree {
-            Wide::Four(b) => b.refit_leaves(&f),
+            Wide::Four(b) => b.refit_leaves(lanes, &f),
             #[cfg(target_arch = "x86_64")]
-            Wide::Eight(b) => b.refit_leaves(&f),
+            Wide::Eight(b) => b.refit_leaves(lanes, &f),
         }
     }
 
@@ -325,7 +334,18 @@ pub(crate) fn build_level(tris: Vec<TriAccel>, groups: &[Bounds3], width: Width)
         packets.push(TriPacket::new(&leaf));
         (packets.len() - 1) as u32
     });
-    TriangleBvh { tree, packets }
+    let is_group = |reference: u32| reference & GROUP_LEAF != 0;
+    let group_lanes = match &tree {
+        _ if groups.is_empty() => vec![],
+        Wide::Four(b) => b.lanes_to(&is_group),
+        #[cfg(target_arch = "x86_64")]
+        Wide::Eight(b) => b.lanes_to(&is_group),
+    };
+    TriangleBvh {
+        tree,
+        packets,
+        group_lanes,
+    }
 }
 
 /// The closest triangle hit of a ray.

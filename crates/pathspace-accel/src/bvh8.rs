@@ -136,21 +136,57 @@ impl Bvh8 {
         }
     }
 
+    /// Whether a lane of `node` holds no child (an inverted box).
+    fn lane_empty(&self, node: &Node8, lane: usize) -> bool {
+        array(node.min[0])[lane] > array(node.max[0])[lane]
+    }
+
+    /// Per node, the lanes under which some leaf `pick(reference)` is true: the paths that
+    /// [`Self::refit_leaves`] walks.
+    pub fn lanes_to(&self, pick: &impl Fn(u32) -> bool) -> Vec<u8> {
+        let mut marked = vec![0u8; self.nodes.len()];
+        if !self.nodes.is_empty() {
+            self.mark(0, pick, &mut marked);
+        }
+        marked
+    }
+
+    fn mark(&self, n: usize, pick: &impl Fn(u32) -> bool, marked: &mut [u8]) -> bool {
+        let node = &self.nodes[n];
+        for lane in 0..8 {
+            let below = match node.count[lane] {
+                0 if !self.lane_empty(node, lane) => {
+                    self.mark(node.child[lane] as usize, pick, marked)
+                }
+                0 => false,
+                _ => pick(node.child[lane]),
+            };
+            marked[n] |= u8::from(below) << lane;
+        }
+        marked[n] != 0
+    }
+
     /// Recompute the boxes of the leaves for which `f(reference, count)` gives a new one, and
-    /// of every node above them (a refit: the tree's shape stays).
-    pub fn refit_leaves(&mut self, f: &impl Fn(u32, u32) -> Option<Bounds3>) {
+    /// of the nodes above them (a refit: the tree's shape stays), walking only the lanes
+    /// `marked` marks (from [`Self::lanes_to`] for those leaves).
+    pub fn refit_leaves(&mut self, marked: &[u8], f: &impl Fn(u32, u32) -> Option<Bounds3>) {
         match self.root_leaf {
             Some((first, count)) => {
                 if let Some(b) = f(first, count) {
                     self.bounds = Some(b);
                 }
             }
-            None if !self.nodes.is_empty() => self.bounds = Some(self.refit_node(0, f)),
+            None if !self.nodes.is_empty() => self.bounds = Some(self.refit_node(0, marked, f)),
             None => {}
         }
     }
 
-    fn refit_node(&mut self, n: usize, f: &impl Fn(u32, u32) -> Option<Bounds3>) -> Bounds3 {
+    fn refit_node(
+        &mut self,
+        n: usize,
+        marked: &[u8],
+        f: &impl Fn(u32, u32) -> Option<Bounds3>,
+    ) -> Bounds3 {
         let node = self.nodes[n];
         let (mut min, mut max) = (node.min.map(array), node.max.map(array));
         let mut total = Bounds3::EMPTY;
@@ -164,7 +200,8 @@ impl Bvh8 {
                 max: pathspace_math::Vec3::new(max[0][lane], max[1][lane], max[2][lane]),
             };
             let b = match node.count[lane] {
-                0 => self.refit_node(node.child[lane] as usize, f),
+                _ if marked[n] & (1 << lane) == 0 => old(),
+                0 => self.refit_node(node.child[lane] as usize, marked, f),
                 c => f(node.child[lane], c as u32).unwrap_or_else(old),
             };
             for axis in 0..3 {
