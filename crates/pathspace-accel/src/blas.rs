@@ -323,15 +323,20 @@ pub(crate) fn build_level(tris: Vec<TriAccel>, groups: &[Bounds3], width: Width)
         Wide::Four(Bvh4::from_bvh2(b))
     };
     let mut tree = wide(&binary);
-    let indices = tree.indices().to_vec();
+    // The joined tree's leaf order holds the triangles first, then the groups.
+    let (ordered, slots): (Vec<TriAccel>, Vec<u32>) = {
+        let (t, g) = tree.indices().split_at(n as usize);
+        let ordered = t.iter().map(|&i| tris[i as usize]).collect();
+        (ordered, g.iter().map(|&i| i - n).collect())
+    };
     let mut packets = vec![];
     tree.remap_leaves(|first, count| {
-        let prims = &indices[first as usize..(first + count) as usize];
-        if prims[0] >= n {
-            return GROUP_LEAF | (prims[0] - n);
+        if first >= n {
+            return GROUP_LEAF | slots[(first - n) as usize];
         }
-        let leaf: Vec<TriAccel> = prims.iter().map(|&i| tris[i as usize]).collect();
-        packets.push(TriPacket::new(&leaf));
+        packets.push(TriPacket::new(
+            &ordered[first as usize..(first + count) as usize],
+        ));
         (packets.len() - 1) as u32
     });
     let is_group = |reference: u32| reference & GROUP_LEAF != 0;
