@@ -1,4 +1,5 @@
-//! Prints SPPM phase timings on the caustic box (profiling aid). With `RESTART=1` every
+//! Prints SPPM phase timings on the caustic box (profiling aid): the fastest of `N`
+//! iterations (30) per phase, then each phase's mean and a whole iteration's. With `RESTART=1` every
 //! iteration is the first of a restarted render (as after each change in the editor), with its
 //! eye pass replayed from the eye-pass cache.
 use pathspace_render::{
@@ -80,6 +81,7 @@ fn main() {
         sppm.set_eye_cache(EyeCache::with_budget(256 << 20));
     }
     let mut sum = [0.0f64; 5];
+    let (mut mean, mut wall) = ([0.0f64; 5], 0.0f64);
     let n: usize = std::env::var("N").map_or(30, |v| v.parse().unwrap());
     for i in 0..n + 2 {
         if restart && i > 0 {
@@ -87,10 +89,15 @@ fn main() {
             sppm = fresh().with_edits(frame.clone());
             sppm.set_eye_cache(cache);
         }
+        let start = std::time::Instant::now();
         sppm.iterate();
         let t = sppm.timings();
         if i >= 2 {
+            wall += start.elapsed().as_secs_f64() / n as f64;
             let v = [t.eye, t.grid, t.photons, t.update, t.deposit];
+            for k in 0..5 {
+                mean[k] += v[k] / n as f64;
+            }
             for k in 0..5 {
                 sum[k] = if i == 2 { v[k] } else { sum[k].min(v[k]) };
             }
@@ -105,6 +112,16 @@ fn main() {
         sum[4] * 1e3,
         sum[3] * 1e3,
         1.0 / tot
+    );
+    println!(
+        "mean: eye {:.1} ms grid {:.1} ms photons {:.1} ms (deposits {:.1}) update {:.1} ms, iteration {:.1} ms  => {:.2} it/s",
+        mean[0] * 1e3,
+        mean[1] * 1e3,
+        mean[2] * 1e3,
+        mean[4] * 1e3,
+        mean[3] * 1e3,
+        wall * 1e3,
+        1.0 / wall
     );
     if restart {
         println!("eye passes replayed: {}", sppm.eye_passes_reused());
