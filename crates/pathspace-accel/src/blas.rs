@@ -231,9 +231,9 @@ impl TriangleBvh {
         };
         let lanes = &self.group_lanes;
         match &mut self.tree {
-            Wide::Four(b) => b.refit_leaves(lanes, &f),
+            Wide::Four(b) => crate::refit::refit_leaves(b, lanes, &f),
             #[cfg(target_arch = "x86_64")]
-            Wide::Eight(b) => b.refit_leaves(lanes, &f),
+            Wide::Eight(b) => crate::refit::refit_leaves(b, lanes, &f),
         }
     }
 
@@ -342,9 +342,9 @@ pub(crate) fn build_level(tris: Vec<TriAccel>, groups: &[Bounds3], width: Width)
     let is_group = |reference: u32| reference & GROUP_LEAF != 0;
     let group_lanes = match &tree {
         _ if groups.is_empty() => vec![],
-        Wide::Four(b) => b.lanes_to(&is_group),
+        Wide::Four(b) => crate::refit::lanes_to(b, &is_group),
         #[cfg(target_arch = "x86_64")]
-        Wide::Eight(b) => b.lanes_to(&is_group),
+        Wide::Eight(b) => crate::refit::lanes_to(b, &is_group),
     };
     TriangleBvh {
         tree,

@@ -4,6 +4,7 @@
 
 use crate::blas::LeafVisitor;
 use crate::bvh2::{Bvh2, ROBUST_EXIT};
+use crate::refit::{Lane, WideNodes};
 use crate::stack::{self, Entry};
 use arrayvec::ArrayVec;
 use pathspace_math::glam::{BVec4A, Vec4};
@@ -124,82 +125,6 @@ impl Bvh4 {
         }
     }
 
-    /// Whether a lane of `node` holds no child.
-    fn lane_empty(&self, node: &Node4, lane: usize) -> bool {
-        node.valid & (1 << lane) == 0
-    }
-
-    /// Per node, the lanes under which some leaf `pick(reference)` is true: the paths that
-    /// [`Self::refit_leaves`] walks.
-    pub fn lanes_to(&self, pick: &impl Fn(u32) -> bool) -> Vec<u8> {
-        let mut marked = vec![0u8; self.nodes.len()];
-        if !self.nodes.is_empty() {
-            self.mark(0, pick, &mut marked);
-        }
-        marked
-    }
-
-    fn mark(&self, n: usize, pick: &impl Fn(u32) -> bool, marked: &mut [u8]) -> bool {
-        let node = &self.nodes[n];
-        for lane in 0..4 {
-            let below = match node.count[lane] {
-                0 if !self.lane_empty(node, lane) => {
-                    self.mark(node.child[lane] as usize, pick, marked)
-                }
-                0 => false,
-                _ => pick(node.child[lane]),
-            };
-            marked[n] |= u8::from(below) << lane;
-        }
-        marked[n] != 0
-    }
-
-    /// Recompute the boxes of the leaves for which `f(reference, count)` gives a new one, and
-    /// of the nodes above them (a refit: the tree's shape stays), walking only the lanes
-    /// `marked` marks (from [`Self::lanes_to`] for those leaves).
-    pub fn refit_leaves(&mut self, marked: &[u8], f: &impl Fn(u32, u32) -> Option<Bounds3>) {
-        match self.root_leaf {
-            Some((first, count)) => {
-                if let Some(b) = f(first, count) {
-                    self.bounds = Some(b);
-                }
-            }
-            None if !self.nodes.is_empty() => self.bounds = Some(self.refit_node(0, marked, f)),
-            None => {}
-        }
-    }
-
-    fn refit_node(
-        &mut self,
-        n: usize,
-        marked: &[u8],
-        f: &impl Fn(u32, u32) -> Option<Bounds3>,
-    ) -> Bounds3 {
-        let node = self.nodes[n];
-        let mut total = Bounds3::EMPTY;
-        for lane in 0..4 {
-            if node.valid & (1 << lane) == 0 {
-                continue;
-            }
-            let old = || Bounds3 {
-                min: Vec3::new(node.min[0][lane], node.min[1][lane], node.min[2][lane]),
-                max: Vec3::new(node.max[0][lane], node.max[1][lane], node.max[2][lane]),
-            };
-            let b = match node.count[lane] {
-                _ if marked[n] & (1 << lane) == 0 => old(),
-                0 => self.refit_node(node.child[lane] as usize, marked, f),
-                c => f(node.child[lane], c).unwrap_or_else(old),
-            };
-            let nd = &mut self.nodes[n];
-            for axis in 0..3 {
-                nd.min[axis][lane] = b.min[axis];
-                nd.max[axis][lane] = b.max[axis];
-            }
-            total = total.union(b);
-        }
-        total
-    }
-
     /// Visit leaves (front to back where `V::ORDERED`): `leaf.visit(reference, count, t_max)`
     /// gets the leaf's reference (its first index into `indices`, or what
     /// [`Self::remap_leaves`] made of it) and returns the new t_max, or `None` to stop.
@@ -258,6 +183,37 @@ impl Bvh4 {
                 (node.child[lane], node.count[lane], tmin[lane])
             });
         }
+    }
+}
+
+impl WideNodes for Bvh4 {
+    const WIDTH: usize = 4;
+    fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+    fn lane(&self, n: usize, lane: usize) -> Option<Lane> {
+        let node = &self.nodes[n];
+        (node.valid & (1 << lane) != 0).then(|| Lane {
+            child: node.child[lane],
+            count: node.count[lane],
+            bounds: Bounds3 {
+                min: Vec3::new(node.min[0][lane], node.min[1][lane], node.min[2][lane]),
+                max: Vec3::new(node.max[0][lane], node.max[1][lane], node.max[2][lane]),
+            },
+        })
+    }
+    fn set_lane_bounds(&mut self, n: usize, lane: usize, b: Bounds3) {
+        let node = &mut self.nodes[n];
+        for axis in 0..3 {
+            node.min[axis][lane] = b.min[axis];
+            node.max[axis][lane] = b.max[axis];
+        }
+    }
+    fn root_leaf(&self) -> Option<(u32, u32)> {
+        self.root_leaf
+    }
+    fn set_bounds(&mut self, b: Bounds3) {
+        self.bounds = Some(b);
     }
 }
 

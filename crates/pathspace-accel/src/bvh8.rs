@@ -5,10 +5,11 @@
 
 use crate::blas::LeafVisitor;
 use crate::bvh2::{Bvh2, ROBUST_EXIT};
+use crate::refit::{Lane, WideNodes};
 use crate::stack::{self, Entry};
 use arrayvec::ArrayVec;
 use pathspace_math::glam::Vec3A;
-use pathspace_math::{Bounds3, Ray};
+use pathspace_math::{Bounds3, Ray, Vec3};
 use std::arch::x86_64::*;
 
 /// Eight child boxes in structure-of-arrays layout plus their references.
@@ -55,6 +56,41 @@ fn lanes(v: [f32; 8]) -> __m256 {
 fn array(v: __m256) -> [f32; 8] {
     // SAFETY: as in `lanes`, the other way.
     unsafe { std::mem::transmute::<__m256, [f32; 8]>(v) }
+}
+
+impl WideNodes for Bvh8 {
+    const WIDTH: usize = 8;
+    fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+    fn lane(&self, n: usize, lane: usize) -> Option<Lane> {
+        let node = &self.nodes[n];
+        let (min, max) = (node.min.map(array), node.max.map(array));
+        // An empty lane has an inverted box.
+        (min[0][lane] <= max[0][lane]).then(|| Lane {
+            child: node.child[lane],
+            count: node.count[lane] as u32,
+            bounds: Bounds3 {
+                min: Vec3::new(min[0][lane], min[1][lane], min[2][lane]),
+                max: Vec3::new(max[0][lane], max[1][lane], max[2][lane]),
+            },
+        })
+    }
+    fn set_lane_bounds(&mut self, n: usize, lane: usize, b: Bounds3) {
+        let node = &mut self.nodes[n];
+        let (mut min, mut max) = (node.min.map(array), node.max.map(array));
+        for axis in 0..3 {
+            min[axis][lane] = b.min[axis];
+            max[axis][lane] = b.max[axis];
+        }
+        (node.min, node.max) = (min.map(lanes), max.map(lanes));
+    }
+    fn root_leaf(&self) -> Option<(u32, u32)> {
+        self.root_leaf
+    }
+    fn set_bounds(&mut self, b: Bounds3) {
+        self.bounds = Some(b);
+    }
 }
 
 impl Bvh8 {
@@ -134,85 +170,6 @@ impl Bvh8 {
                 }
             }
         }
-    }
-
-    /// Whether a lane of `node` holds no child (an inverted box).
-    fn lane_empty(&self, node: &Node8, lane: usize) -> bool {
-        array(node.min[0])[lane] > array(node.max[0])[lane]
-    }
-
-    /// Per node, the lanes under which some leaf `pick(reference)` is true: the paths that
-    /// [`Self::refit_leaves`] walks.
-    pub fn lanes_to(&self, pick: &impl Fn(u32) -> bool) -> Vec<u8> {
-        let mut marked = vec![0u8; self.nodes.len()];
-        if !self.nodes.is_empty() {
-            self.mark(0, pick, &mut marked);
-        }
-        marked
-    }
-
-    fn mark(&self, n: usize, pick: &impl Fn(u32) -> bool, marked: &mut [u8]) -> bool {
-        let node = &self.nodes[n];
-        for lane in 0..8 {
-            let below = match node.count[lane] {
-                0 if !self.lane_empty(node, lane) => {
-                    self.mark(node.child[lane] as usize, pick, marked)
-                }
-                0 => false,
-                _ => pick(node.child[lane]),
-            };
-            marked[n] |= u8::from(below) << lane;
-        }
-        marked[n] != 0
-    }
-
-    /// Recompute the boxes of the leaves for which `f(reference, count)` gives a new one, and
-    /// of the nodes above them (a refit: the tree's shape stays), walking only the lanes
-    /// `marked` marks (from [`Self::lanes_to`] for those leaves).
-    pub fn refit_leaves(&mut self, marked: &[u8], f: &impl Fn(u32, u32) -> Option<Bounds3>) {
-        match self.root_leaf {
-            Some((first, count)) => {
-                if let Some(b) = f(first, count) {
-                    self.bounds = Some(b);
-                }
-            }
-            None if !self.nodes.is_empty() => self.bounds = Some(self.refit_node(0, marked, f)),
-            None => {}
-        }
-    }
-
-    fn refit_node(
-        &mut self,
-        n: usize,
-        marked: &[u8],
-        f: &impl Fn(u32, u32) -> Option<Bounds3>,
-    ) -> Bounds3 {
-        let node = self.nodes[n];
-        let (mut min, mut max) = (node.min.map(array), node.max.map(array));
-        let mut total = Bounds3::EMPTY;
-        for lane in 0..8 {
-            // Empty lanes keep their inverted box.
-            if min[0][lane] > max[0][lane] {
-                continue;
-            }
-            let old = || Bounds3 {
-                min: pathspace_math::Vec3::new(min[0][lane], min[1][lane], min[2][lane]),
-                max: pathspace_math::Vec3::new(max[0][lane], max[1][lane], max[2][lane]),
-            };
-            let b = match node.count[lane] {
-                _ if marked[n] & (1 << lane) == 0 => old(),
-                0 => self.refit_node(node.child[lane] as usize, marked, f),
-                c => f(node.child[lane], c as u32).unwrap_or_else(old),
-            };
-            for axis in 0..3 {
-                min[axis][lane] = b.min[axis];
-                max[axis][lane] = b.max[axis];
-            }
-            total = total.union(b);
-        }
-        let nd = &mut self.nodes[n];
-        (nd.min, nd.max) = (min.map(lanes), max.map(lanes));
-        total
     }
 
     /// Visit leaves front to back: `leaf.visit(reference, count, t_max)` returns the new

@@ -12,6 +12,7 @@ pub mod bvh2;
 pub mod bvh4;
 #[cfg(target_arch = "x86_64")]
 pub mod bvh8;
+mod refit;
 mod stack;
 mod static_level;
 mod tlas;
