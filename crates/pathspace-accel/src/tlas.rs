@@ -25,7 +25,8 @@ pub struct Representation {
     pub shape: u32,
 }
 
-/// Top-level BVH over groups.
+/// The groups, their representations and boxes (the boxes of the traced ones are leaves of
+/// the static level's tree).
 #[derive(Clone)]
 pub struct TopLevel {
     groups: Vec<Vec<Representation>>,
@@ -53,7 +54,7 @@ fn rep_bounds(blas: &Bottoms, rep: &Representation) -> Bounds3 {
 
 impl TopLevel {
     /// Build over groups of representations.
-    /// Groups for which `merged` is true are traced elsewhere and left out of the tree.
+    /// Groups for which `merged` is true are merged triangles of the static level, not traced.
     pub(crate) fn build(
         blas: &Bottoms,
         groups: Vec<Vec<Representation>>,
