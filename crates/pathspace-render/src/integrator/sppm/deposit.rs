@@ -17,17 +17,37 @@ use pathspace_math::{Rgb, Vec3, prefetch};
 use pathspace_paths::{Direction, RegionBits, Token};
 use rayon::prelude::*;
 
-/// A photon at a diffuse or glossy vertex, kept until the deposit phase.
+/// A photon at a diffuse or glossy vertex, kept until the deposit phase. One cache line:
+/// the sort writes each landing to a slot of its own, and at 72 bytes most slots straddled
+/// two lines.
 #[derive(Clone, Copy)]
+#[repr(align(64))]
 pub struct Landing {
     /// Where and how it landed.
     pub hit: PhotonHit,
     /// Its hash-grid bucket.
     pub bucket: u32,
-    /// Index of the light sub-path's edit state in its chunk's list (`u32::MAX`: none).
+    /// The light sub-path's edit state: its index in its chunk's list, and (set by the sort)
+    /// the chunk in the top [`CHUNK_BITS`] bits; `u32::MAX`: none.
     pub linked: u32,
-    /// The chunk of photons it belongs to (set by the sort).
-    pub chunk: u16,
+}
+
+/// Bits of [`Landing::linked`] that hold the chunk (the photon pass's chunks per round).
+const CHUNK_BITS: u32 = 4;
+/// The index part of [`Landing::linked`].
+const INDEX_MASK: u32 = u32::MAX >> CHUNK_BITS;
+
+const _: () = assert!(std::mem::size_of::<Landing>() == 64);
+const _: () = assert!(super::photon::CHUNKS <= 1 << CHUNK_BITS);
+
+impl Landing {
+    /// The light sub-path's edit state among each chunk's `linked` states.
+    #[inline]
+    fn linked<'l, 'a>(&self, linked: &'l [Vec<EditState<'a>>]) -> Option<&'l EditState<'a>> {
+        let chunk = (self.linked >> (32 - CHUNK_BITS)) as usize;
+        // `u32::MAX` names an index past every list (each holds fewer than 2^28 states).
+        linked.get(chunk)?.get((self.linked & INDEX_MASK) as usize)
+    }
 }
 
 /// The landings of one chunk of photons, in photon order.
@@ -47,13 +67,12 @@ impl Landing {
             wi: Vec3::ZERO,
             inv_cos: 0.0,
             power: Rgb::ZERO,
-            on_proxy: None,
+            on_proxy: PhotonHit::ORIGINAL,
             segments: 0,
             state: None,
         },
         bucket: 0,
         linked: u32::MAX,
-        chunk: 0,
     };
 }
 
@@ -78,6 +97,7 @@ impl Landings {
         let linked = match linked {
             Some(e) => {
                 states.push(*e);
+                debug_assert!(states.len() < INDEX_MASK as usize);
                 states.len() as u32 - 1
             }
             None => u32::MAX,
@@ -87,7 +107,6 @@ impl Landings {
             hit,
             bucket,
             linked,
-            chunk: 0,
         });
     }
 }
@@ -125,7 +144,7 @@ pub(super) fn deposit_sorted(
                 grid.prefetch_entries(ph.bucket);
             }
             if let Some(ph) = landings.get(i) {
-                if let Some(l) = linked[ph.chunk as usize].get(ph.linked as usize) {
+                if let Some(l) = ph.linked(linked) {
                     prefetch(l);
                 }
                 let next = &mut found[i % 2];
@@ -141,8 +160,8 @@ pub(super) fn deposit_sorted(
             let Some(ph) = i.checked_sub(1).map(|j| &landings[j]) else {
                 continue;
             };
-            let linked = linked[ph.chunk as usize]
-                .get(ph.linked as usize)
+            let linked = ph
+                .linked(linked)
                 .map(|l| (l, l.choices.needs(cx.table), l.alive()));
             let mut memo: Option<ClassMemo> = None;
             let mut matches = [None, None];
@@ -163,7 +182,7 @@ pub(super) fn deposit_sorted(
 
 /// The landings of `batch` copied into `sorted` in space order, stable in photon order (so
 /// that the deposits read them in sequence and neighbours share grid entries and visible
-/// points in cache), each marked with its chunk.
+/// points in cache), each edit state's index marked with its chunk.
 fn sort_spatially(batch: &[Landings], scratch: &mut SortScratch, sorted: &mut Vec<Landing>) {
     let sort = KeyRanges::new(SpaceKey::KEYS as usize);
     let plan = sort.plan(scratch, batch.iter().map(|c| &c.keys[..]).collect());
@@ -172,9 +191,13 @@ fn sort_spatially(batch: &[Landings], scratch: &mut SortScratch, sorted: &mut Ve
     let parts = split_mut(sorted, &plan.slots);
     let mut starts = vec![];
     sort.place(&plan, &mut starts, parts, |part, slot, (c, i)| {
+        let l = &batch[c].landings[i];
         part[slot] = Landing {
-            chunk: c as u16,
-            ..batch[c].landings[i]
+            linked: match l.linked {
+                u32::MAX => u32::MAX,
+                index => index | (c as u32) << (32 - CHUNK_BITS),
+            },
+            ..*l
         };
     });
 }
@@ -329,7 +352,7 @@ fn deposit_at<'s>(
     // The camera sees originals only: a photon on a proxy lights a
     // visible point only where the proxy lies on its original (an
     // identity proxy), never the other surfaces near a moved copy.
-    if ph.on_proxy.is_some_and(|o| o != vp.object) {
+    if ph.on_proxy != PhotonHit::ORIGINAL && ph.on_proxy != vp.object {
         return;
     }
     // The joined path: photon segments plus the eye's, as max_depth counts them.

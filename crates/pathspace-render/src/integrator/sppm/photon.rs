@@ -15,6 +15,7 @@ use pathspace_edit::FrameEdits;
 use pathspace_math::ray::spawn_ray;
 use pathspace_math::{Pcg32, Ray, Rgb, Vec3};
 use pathspace_paths::{Direction, Event, Kind, MAX_PATH, MatchState, PathPrefix, Token};
+use pathspace_scene::ObjectId;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
@@ -30,14 +31,21 @@ pub struct PhotonHit {
     /// unit of geometric area; kept instead of the normal: the deposit needs nothing else
     /// of it, and the landings are copied when sorted).
     pub inv_cos: f32,
-    /// The object it landed on, when it landed on a proxy (`None`: on an original).
-    pub on_proxy: Option<pathspace_scene::ObjectId>,
+    /// The object it landed on, when it landed on a proxy ([`PhotonHit::ORIGINAL`]: on an
+    /// original). Not an `Option`, which would take eight bytes: a landing is then one
+    /// cache line.
+    pub on_proxy: ObjectId,
     /// Power arriving.
     pub power: Rgb,
     /// Segments from the light to here.
     pub segments: u32,
     /// The layers' state after the vertices before this one.
     pub state: Option<MatchState>,
+}
+
+impl PhotonHit {
+    /// [`PhotonHit::on_proxy`] of a photon that landed on an original (no object has this id).
+    pub const ORIGINAL: ObjectId = ObjectId(u32::MAX);
 }
 
 /// A photon at a vertex, as offered to the visible points.
@@ -137,7 +145,11 @@ pub fn trace_photon<'a>(
                     p: si.p,
                     wi: si.wo,
                     inv_cos: 1.0 / si.wo.dot(si.ng).abs().max(1e-8),
-                    on_proxy: (si.rep != 0).then_some(si.object),
+                    on_proxy: if si.rep != 0 {
+                        si.object
+                    } else {
+                        PhotonHit::ORIGINAL
+                    },
                     power: arriving,
                     segments: depth,
                     state: walk.class.map(|c| c.state),
@@ -166,7 +178,7 @@ pub fn trace_photon<'a>(
 }
 
 /// Fixed number of photon chunks per round (deterministic merge order).
-const CHUNKS: u64 = 16;
+pub(super) const CHUNKS: u64 = 16;
 /// Most photons traced before their landings deposit (bounds the memory they take).
 const ROUND: u64 = 1 << 16;
 /// Photons between cancellation checks.
