@@ -345,7 +345,8 @@ impl Sppm {
             return false;
         }
         let t1 = Instant::now();
-        let spare = self.records.as_mut().map_or(vec![], |r| r.take_spare(16));
+        let chunks = photon::CHUNKS as usize;
+        let spare = (self.records.as_mut()).map_or(vec![], |r| r.take_spare(chunks));
         let pool = std::mem::take(&mut self.deposit_pool);
         let Some((deposits, blocks, (grid_s, deposit_s))) =
             self.photon_pass(cancel, progress, spare, pool)

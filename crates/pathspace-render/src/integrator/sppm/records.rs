@@ -74,6 +74,25 @@ impl RecordBlock {
         self.path_start.push(self.position.len() as u32);
     }
 
+    /// An empty block with room for as many vertices and paths as `like` holds, and an
+    /// eighth more. A pass's blocks are filled in one go: grown from nothing, each array
+    /// doubled its way to its size, and every step copied it into fresh memory, whose first
+    /// touch (a page fault, 2–3 µs a page on a virtual machine) cost more than the copy.
+    pub fn with_room_of(like: &RecordBlock) -> Self {
+        let room = |n: usize| n + n / 8;
+        let vertices = room(like.position.len());
+        let mut path_start = Vec::with_capacity(room(like.path_start.len()));
+        path_start.push(0);
+        Self {
+            path_start,
+            position: Vec::with_capacity(vertices),
+            power: Vec::with_capacity(vertices),
+            token: Vec::with_capacity(vertices),
+            flags: Vec::with_capacity(vertices),
+            ..Default::default()
+        }
+    }
+
     /// Empty the block for reuse by `iteration`, standing for `emitted` photons; the storage
     /// is kept.
     pub fn reset(&mut self, iteration: u32, emitted: u64) {
@@ -151,6 +170,10 @@ pub struct PathRecords {
     blocks: VecDeque<RecordBlock>,
     budget: usize,
     last_pass: usize,
+    /// The storage of the blocks the last pass pushed out (emptied), for the next pass's
+    /// blocks: a budget smaller than a pass drops most of every pass, and allocating those
+    /// blocks anew each pass cost copies and page faults.
+    spare: Vec<RecordBlock>,
 }
 
 impl PathRecords {
@@ -160,6 +183,7 @@ impl PathRecords {
             blocks: VecDeque::new(),
             budget,
             last_pass: 0,
+            spare: vec![],
         }
     }
 
@@ -168,19 +192,28 @@ impl PathRecords {
         self.budget
     }
 
-    /// Add the newest pass, dropping the oldest blocks while over budget.
+    /// Add the newest pass, dropping the oldest blocks while over budget (the storage of as
+    /// many as the pass has blocks is kept for the next one).
     pub fn push(&mut self, pass: Vec<RecordBlock>) {
         self.last_pass = pass.iter().map(|b| b.bytes()).sum();
+        let keep = pass.len();
         self.blocks.extend(pass);
         while self.blocks.len() > 1 && self.bytes() > self.budget {
-            self.blocks.pop_front();
+            let mut b = self.blocks.pop_front().expect("more than one");
+            if self.spare.len() < keep {
+                b.reset(0, 0);
+                self.spare.push(b);
+            }
         }
     }
 
-    /// Make room for a pass as large as the last one: the oldest blocks that would be dropped
-    /// are returned (emptied) so that their storage is reused, up to `n` of them.
+    /// Blocks for a pass of `n` of them, as large as the last one: the storage of blocks
+    /// already dropped, then of the oldest blocks that would be dropped to make room for it
+    /// (emptied), and the rest new blocks with room for what the last pass's blocks held
+    /// ([`RecordBlock::with_room_of`]; none while no pass is held).
     pub fn take_spare(&mut self, n: usize) -> Vec<RecordBlock> {
-        let mut spare = vec![];
+        let mut spare = std::mem::take(&mut self.spare);
+        spare.truncate(n);
         while spare.len() < n
             && !self.blocks.is_empty()
             && self.bytes() + self.last_pass > self.budget
@@ -189,12 +222,19 @@ impl PathRecords {
             b.reset(0, 0);
             spare.push(b);
         }
+        // The last pass's blocks, in the order its chunks filled them.
+        let last = self.blocks.len().saturating_sub(n);
+        let fresh = (self.blocks.range(last..).skip(spare.len()))
+            .map(RecordBlock::with_room_of)
+            .collect::<Vec<_>>();
+        spare.extend(fresh);
         spare
     }
 
     /// Drop everything.
     pub fn clear(&mut self) {
         self.blocks.clear();
+        self.spare.clear();
     }
 
     /// The retained passes, oldest first.
@@ -288,11 +328,46 @@ mod tests {
         assert_eq!(r.emitted(), 200);
         // Three vertices and one path offset per record.
         assert!((r.bytes_per_record() - (3 * VERTEX_BYTES + 4) as f64).abs() < 0.1);
-        // Making room for the next pass hands back the oldest block's storage.
+        // Making room for the next pass hands back the storage of the block the last pass
+        // pushed out, then the oldest block's.
         let spare = r.take_spare(16);
-        assert_eq!(spare.len(), 1);
-        assert_eq!((spare[0].paths(), spare[0].emitted), (0, 0));
+        assert_eq!(spare.len(), 2);
+        assert!(spare.iter().all(|b| (b.paths(), b.emitted) == (0, 0)));
+        assert!(spare[0].position.capacity() >= 300);
         assert_eq!(r.blocks().next().map(|b| b.iteration), Some(4));
+    }
+
+    /// While the budget holds every pass, the blocks for the next one are new, one per block
+    /// of the last pass, each with room for what that block held (so that filling it
+    /// reallocates nothing); once over budget, the oldest blocks are recycled first.
+    #[test]
+    fn new_blocks_have_room_for_what_the_last_pass_held() {
+        let mut r = PathRecords::new(usize::MAX);
+        assert!(r.take_spare(4).is_empty());
+        r.push(vec![block(0, 7)]);
+        r.push((1..=4).map(|k| block(1, 10 * k)).collect());
+        let spare = r.take_spare(4);
+        assert_eq!(spare.len(), 4);
+        for (k, b) in (1..).zip(&spare) {
+            assert_eq!((b.paths(), b.records(), b.bytes()), (0, 0, 4));
+            // Three vertices per path.
+            assert!(b.position.capacity() >= 30 * k && b.flags.capacity() >= 30 * k);
+            assert!(b.path_start.capacity() > 10 * k);
+        }
+        assert_eq!(
+            r.blocks().count(),
+            5,
+            "nothing is dropped while within budget"
+        );
+        // Room for two passes like the last: the oldest block is recycled, three are new.
+        let pass: Vec<_> = (1..=4).map(|k| block(1, 10 * k)).collect();
+        let mut r = PathRecords::new(2 * pass.iter().map(RecordBlock::bytes).sum::<usize>());
+        r.push(vec![block(0, 7)]);
+        r.push(pass);
+        let spare = r.take_spare(4);
+        assert_eq!(spare.len(), 4);
+        assert_eq!(r.blocks().count(), 4);
+        assert!(spare[1].position.capacity() >= 60 && spare[3].position.capacity() >= 120);
     }
 
     #[test]
