@@ -13,7 +13,7 @@ pub struct SurfaceInteraction {
     pub ng: Vec3,
     /// Shading frame (its `n` is the shading normal).
     pub frame: Frame,
-    /// Texture coordinates.
+    /// Texture coordinates (zero on a sphere or disk whose material is untextured).
     pub uv: Vec2,
     /// Direction towards where the ray came from (unit, world).
     pub wo: Vec3,

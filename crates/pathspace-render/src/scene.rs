@@ -124,7 +124,10 @@ impl RenderScene {
                 };
                 (p, ng, n, uv, dpdu)
             }
-            analytic => self.analytic_geometry(analytic, ray, hit),
+            analytic => {
+                let m = shape.material.0 as usize;
+                self.analytic_geometry(analytic, ray, hit, self.materials[m].reads_uv())
+            }
         };
         if let Some(t) = &rep.to_world {
             p = t.point(p);
@@ -150,13 +153,17 @@ impl RenderScene {
     }
 
     /// Position, geometric and shading normal, uv and dp/du at a hit on a sphere or a disk
-    /// (object space unless the representation's transform applies after).
+    /// (object space unless the representation's transform applies after). The uv is zero
+    /// unless `with_uv`: only textured materials read it, and its inverse trigonometric
+    /// functions were 2% of an SPPM iteration on a scene with a glass sphere (Mitsuba skips
+    /// it the same way, by ray flags).
     #[inline(never)]
     fn analytic_geometry(
         &self,
         shape: &Shape,
         ray: &Ray,
         hit: &Hit,
+        with_uv: bool,
     ) -> (Vec3, Vec3, Vec3, Vec2, Vec3) {
         match shape {
             Shape::Sphere {
@@ -168,20 +175,28 @@ impl RenderScene {
                 let dir = local.normalize();
                 let p = *center + dir * *radius;
                 let n = if *flip_normals { -dir } else { dir };
-                let uv = Vec2::new(
-                    (dir.y.atan2(dir.x) / (2.0 * PI)).rem_euclid(1.0),
-                    dir.z.clamp(-1.0, 1.0).acos() / PI,
-                );
+                let uv = if with_uv {
+                    Vec2::new(
+                        (dir.y.atan2(dir.x) / (2.0 * PI)).rem_euclid(1.0),
+                        dir.z.clamp(-1.0, 1.0).acos() / PI,
+                    )
+                } else {
+                    Vec2::ZERO
+                };
                 (p, n, n, uv, Vec3::new(-dir.y, dir.x, 0.0))
             }
             Shape::Disk { to_world } => {
                 let (x, y) = hit.uv;
                 let p = to_world.point(Vec3::new(x, y, 0.0));
                 let n = to_world.normal(Vec3::Z).normalize();
-                let uv = Vec2::new(
-                    (x * x + y * y).sqrt(),
-                    (y.atan2(x) / (2.0 * PI)).rem_euclid(1.0),
-                );
+                let uv = if with_uv {
+                    Vec2::new(
+                        (x * x + y * y).sqrt(),
+                        (y.atan2(x) / (2.0 * PI)).rem_euclid(1.0),
+                    )
+                } else {
+                    Vec2::ZERO
+                };
                 (p, n, n, uv, to_world.vector(Vec3::X))
             }
             Shape::Mesh(_) => unreachable!("triangles are handled inline"),

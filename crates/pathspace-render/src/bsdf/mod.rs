@@ -266,6 +266,12 @@ impl MaterialParams {
         &self.material
     }
 
+    /// Whether the BSDF depends on texture coordinates (some parameter is textured).
+    #[inline]
+    pub fn reads_uv(&self) -> bool {
+        self.uniform.is_none()
+    }
+
     /// The BSDF at texture coordinates `uv`.
     #[inline]
     pub fn bsdf(&self, uv: Vec2) -> Bsdf {
