@@ -6,11 +6,18 @@ use pathspace_math::{Rgb, Vec3, safe_sqrt, sqr};
 /// and relative IOR `eta` = int/ext. Returns (R, cos_theta_t (signed), eta_it, eta_ti).
 #[inline]
 pub fn fresnel_dielectric(cos_theta_i: f32, eta: f32) -> (f32, f32, f32, f32) {
+    fresnel_dielectric_inv(cos_theta_i, eta, 1.0 / eta)
+}
+
+/// [`fresnel_dielectric`] with `inv_eta` = 1 / `eta` given (a BSDF that keeps it saves a
+/// division per evaluation).
+#[inline]
+pub fn fresnel_dielectric_inv(cos_theta_i: f32, eta: f32, inv_eta: f32) -> (f32, f32, f32, f32) {
     let outside = cos_theta_i >= 0.0;
     let (eta_it, eta_ti) = if outside {
-        (eta, 1.0 / eta)
+        (eta, inv_eta)
     } else {
-        (1.0 / eta, eta)
+        (inv_eta, eta)
     };
     let cos_theta_t_sqr = 1.0 - sqr(eta_ti) * (1.0 - sqr(cos_theta_i));
     let ci = cos_theta_i.abs();

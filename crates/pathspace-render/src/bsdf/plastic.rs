@@ -14,7 +14,7 @@
 //! the base (as `plastic` does) where Mitsuba 3 tabulates a rough one; at the usual roughness
 //! the difference is far below a percent of the diffuse term.
 
-use super::fresnel::{fresnel_dielectric, reflect, reflect_about};
+use super::fresnel::{fresnel_dielectric_inv, reflect, reflect_about};
 use super::microfacet::Microfacet;
 use pathspace_math::sampling::{square_to_cosine_hemisphere, square_to_cosine_hemisphere_pdf};
 use pathspace_math::{INV_PI, Rgb, Vec2, Vec3};
@@ -22,38 +22,66 @@ use pathspace_math::{INV_PI, Rgb, Vec2, Vec3};
 /// Evaluated parameters of a plastic at one point.
 #[derive(Clone, Copy, Debug)]
 pub struct Plastic {
-    /// Base albedo.
-    pub diffuse: Rgb,
+    /// The base's albedo with its internal scattering: diffuse / (1 − `fdr_int`), or
+    /// diffuse / (1 − diffuse · `fdr_int`) per channel with Mitsuba's `nonlinear` (the
+    /// same at every evaluation, so kept instead of the diffuse reflectance).
+    pub base_albedo: Rgb,
     /// Coat multiplier.
     pub specular: Rgb,
     /// Coat IOR (int/ext).
     pub eta: f32,
+    /// 1 / `eta`.
+    inv_eta: f32,
     /// Diffuse Fresnel reflectance seen from inside the coat.
     pub fdr_int: f32,
     /// Probability weight of sampling the coat.
     pub specular_weight: f32,
-    /// Mitsuba's `nonlinear`.
-    pub nonlinear: bool,
     /// `Some` for `roughplastic`.
     pub rough: Option<Microfacet>,
 }
 
 impl Plastic {
-    fn base(&self, wo: Vec3, wi: Vec3) -> Rgb {
-        let d = self.diffuse;
-        let d = if self.nonlinear {
-            d / (Rgb::ONE - d * self.fdr_int)
+    /// A plastic with base albedo `diffuse` (`rough`: `Some` for `roughplastic`).
+    pub fn new(
+        diffuse: Rgb,
+        specular: Rgb,
+        eta: f32,
+        fdr_int: f32,
+        specular_weight: f32,
+        nonlinear: bool,
+        rough: Option<Microfacet>,
+    ) -> Self {
+        let base_albedo = if nonlinear {
+            diffuse / (Rgb::ONE - diffuse * fdr_int)
         } else {
-            d / (1.0 - self.fdr_int)
+            diffuse / (1.0 - fdr_int)
         };
-        let t_o = 1.0 - fresnel_dielectric(wo.z, self.eta).0;
-        let t_i = 1.0 - fresnel_dielectric(wi.z, self.eta).0;
-        d * (INV_PI * wi.z * t_o * t_i / (self.eta * self.eta))
+        Self {
+            base_albedo,
+            specular,
+            eta,
+            inv_eta: 1.0 / eta,
+            fdr_int,
+            specular_weight,
+            rough,
+        }
+    }
+
+    /// Dielectric Fresnel reflectance of the coat at `cos_theta`.
+    #[inline]
+    fn fresnel(&self, cos_theta: f32) -> f32 {
+        fresnel_dielectric_inv(cos_theta, self.eta, self.inv_eta).0
+    }
+
+    fn base(&self, wo: Vec3, wi: Vec3) -> Rgb {
+        let t_o = 1.0 - self.fresnel(wo.z);
+        let t_i = 1.0 - self.fresnel(wi.z);
+        self.base_albedo * (INV_PI * wi.z * t_o * t_i / (self.eta * self.eta))
     }
 
     /// Probability of sampling the coat given `wo`.
     fn coat_probability(&self, wo: Vec3) -> f32 {
-        let f = fresnel_dielectric(wo.z, self.eta).0;
+        let f = self.fresnel(wo.z);
         let ps = f * self.specular_weight;
         let pd = (1.0 - f) * (1.0 - self.specular_weight);
         if ps + pd > 0.0 { ps / (ps + pd) } else { 0.0 }
@@ -69,7 +97,7 @@ impl Plastic {
             Some(mf) => {
                 let h = (wo + wi).normalize();
                 let d = mf.d(h);
-                let f = fresnel_dielectric(wo.dot(h), self.eta).0;
+                let f = self.fresnel(wo.dot(h));
                 self.specular * (f * d * mf.g(wo, wi, h) / (4.0 * wo.z))
             }
         };
@@ -99,7 +127,7 @@ impl Plastic {
         if u1 < ps {
             match &self.rough {
                 None => {
-                    let f = fresnel_dielectric(wo.z, self.eta).0;
+                    let f = self.fresnel(wo.z);
                     Some(PlasticSample::SmoothCoat {
                         wi: reflect(wo),
                         weight: self.specular * (f / ps),
@@ -133,4 +161,27 @@ pub enum PlasticSample {
         /// Probability of choosing the coat.
         pdf: f32,
     },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plastic_base_albedo_follows_mitsuba() {
+        let d = Rgb::new(0.6, 0.2, 0.0);
+        let linear = Plastic::new(d, Rgb::ONE, 1.5, 0.4, 0.5, false, None);
+        // d / (1 − F_dr,int): 0.6 / 0.6, 0.2 / 0.6, 0.
+        let want = [1.0, 1.0 / 3.0, 0.0];
+        for (got, want) in linear.base_albedo.to_array().into_iter().zip(want) {
+            assert!((got - want).abs() < 1e-6, "{got} against {want}");
+        }
+        let nonlinear = Plastic::new(d, Rgb::ONE, 1.5, 0.4, 0.5, true, None);
+        // d / (1 − d F_dr,int), per channel: 0.6 / 0.76, 0.2 / 0.92, 0.
+        let want = [0.6 / 0.76, 0.2 / 0.92, 0.0];
+        for (got, want) in nonlinear.base_albedo.to_array().into_iter().zip(want) {
+            assert!((got - want).abs() < 1e-6, "{got} against {want}");
+        }
+        assert_eq!(linear.inv_eta, 1.0 / 1.5);
+    }
 }

@@ -539,11 +539,9 @@ fn reference_albedo(bsdf: &Bsdf, wo: Vec3) -> (Rgb, f64) {
                 None => (p.specular * f, 0.0),
                 Some(mf) => microfacet_albedo(mf, wo, dielectric(p.eta), p.specular, Rgb::ZERO),
             };
-            let base = if p.nonlinear {
-                p.diffuse * (1.0 - p.fdr_int) / (Rgb::ONE - p.diffuse * p.fdr_int)
-            } else {
-                p.diffuse
-            } * (1.0 - f);
+            // d, or d (1 − F_dr,int) / (1 − d F_dr,int) with `nonlinear` (which
+            // `plastic_base_albedo_follows_mitsuba` checks `base_albedo` against).
+            let base = p.base_albedo * (1.0 - p.fdr_int) * (1.0 - f);
             // The identity holds for the exact integrals; `fdr_int` is a quadrature.
             let fdr_ext = fresnel::fresnel_diffuse_reflectance(p.eta);
             let identity = ((1.0 - fdr_ext) / (p.eta * p.eta) / (1.0 - p.fdr_int) - 1.0).abs();
