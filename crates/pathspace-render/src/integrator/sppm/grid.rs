@@ -34,10 +34,12 @@ pub struct HashGrid {
     pairs: Vec<(Vec<u32>, Vec<u32>)>,
     /// The sort's storage.
     scratch: SortScratch,
+    /// Whether the CPU has AVX2: a photon then tests eight entries at once.
+    avx2: bool,
 }
 
-/// Entries past the last one: a 4-wide load from the last entry reads three more.
-const PAD: usize = 3;
+/// Entries past the last one: an 8-wide load from the last entry reads seven more.
+const PAD: usize = 7;
 
 /// Parts the points are split into to find their buckets in parallel (a fixed number: the
 /// entries' order must not depend on the thread count).
@@ -88,6 +90,7 @@ impl HashGrid {
             .fold((Bounds3::EMPTY, 0.0f32, 0usize), |a, b| {
                 (a.0.union(b.0), a.1.max(b.1), a.2 + b.2)
             });
+        self.avx2 = avx2();
         let size = (2 * live_n).max(1).next_power_of_two();
         let cell = (2.0 * max_r).max(1e-6);
         self.origin = if bounds.is_empty() {
@@ -197,6 +200,19 @@ impl HashGrid {
             self.starts[b as usize] as usize,
             self.starts[b as usize + 1] as usize,
         );
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is true only where `rebuild` found the CPU to have AVX2, the
+            // feature `within_avx2` is compiled for.
+            unsafe { self.within_avx2(start, end, p, &mut f) };
+            return;
+        }
+        self.within_sse(start, end, p, &mut f);
+    }
+
+    /// [`HashGrid::for_each_within`] over entries `start..end`, four at a time.
+    #[inline(always)]
+    fn within_sse(&self, start: usize, end: usize, p: Vec3, f: &mut impl FnMut(u32)) {
         let (px, py, pz) = (Vec4::splat(p.x), Vec4::splat(p.y), Vec4::splat(p.z));
         for i in (start..end).step_by(4) {
             // Four entries as columns; transposed, the rows are x, y, z and r² by lane.
@@ -216,6 +232,64 @@ impl HashGrid {
             }
         }
     }
+    /// [`HashGrid::for_each_within`] over entries `start..end`, eight at a time: the same
+    /// sums in the same order, so the same points in the same order.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn within_avx2(&self, start: usize, end: usize, p: Vec3, f: &mut impl FnMut(u32)) {
+        use std::arch::x86_64::*;
+        let (px, py, pz) = (
+            _mm256_set1_ps(p.x),
+            _mm256_set1_ps(p.y),
+            _mm256_set1_ps(p.z),
+        );
+        let n = end - start;
+        // `PAD` entries follow the last one, so that every 8 entries from one in the range
+        // are in bounds: one bounds check per register, not eight.
+        let (points, index) = (&self.points[start..end + PAD], &self.index[start..end]);
+        let mut j = 0;
+        while j < n {
+            let e: &[Vec4; 8] = points[j..j + 8].try_into().expect("eight entries");
+            let e = e.map(__m128::from);
+            // Entries k and k + 4 share a register; a 4×4 transpose within each 128-bit half
+            // (as `_MM_TRANSPOSE4_PS`) gives x, y, z and r² of entries 0–7 by lane.
+            let row = |k: usize| _mm256_set_m128(e[k + 4], e[k]);
+            let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
+            let (t0, t1) = (_mm256_unpacklo_ps(r0, r1), _mm256_unpacklo_ps(r2, r3));
+            let (t2, t3) = (_mm256_unpackhi_ps(r0, r1), _mm256_unpackhi_ps(r2, r3));
+            let x = _mm256_shuffle_ps::<0x44>(t0, t1);
+            let y = _mm256_shuffle_ps::<0xee>(t0, t1);
+            let z = _mm256_shuffle_ps::<0x44>(t2, t3);
+            let rr = _mm256_shuffle_ps::<0xee>(t2, t3);
+            let (dx, dy, dz) = (
+                _mm256_sub_ps(x, px),
+                _mm256_sub_ps(y, py),
+                _mm256_sub_ps(z, pz),
+            );
+            let d2 = _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                _mm256_mul_ps(dz, dz),
+            );
+            let mut hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(d2, rr)) as u32;
+            if n - j < 8 {
+                hit &= (1 << (n - j)) - 1;
+            }
+            while hit != 0 {
+                let lane = hit.trailing_zeros() as usize;
+                hit &= hit - 1;
+                f(index[j + lane]);
+            }
+            j += 8;
+        }
+    }
+}
+
+/// Whether this CPU can run the 8-wide entry test (std caches the answer).
+fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 #[cfg(test)]
@@ -278,6 +352,52 @@ mod tests {
             found_some += !found.is_empty() as usize;
         }
         assert!(found_some > 500, "{found_some}");
+    }
+
+    /// The 8-wide test finds the same points in the same order as the 4-wide one, over
+    /// ranges of entries that end at every offset within a register, with the queries at
+    /// entries just past a range's end (which neither may report).
+    #[test]
+    fn both_entry_tests_find_the_same_points_in_the_same_order() {
+        let pts = points(3000);
+        let mut grid = HashGrid::default();
+        grid.rebuild(&pts);
+        if !grid.avx2 {
+            eprintln!("no AVX2 on this CPU: the 4-wide test is the only one");
+            return;
+        }
+        let n = grid.index.len() - super::PAD;
+        let mut rng = Pcg32::new(7, 1);
+        let mut compared = 0;
+        for k in 0..4000 {
+            let start = (rng.next_f32() * n as f32) as usize % n;
+            let end = (start + k % 41).min(n);
+            // On an entry past the end, on one in the range, or anywhere.
+            let on = match k % 3 {
+                0 => end + k % 9,
+                1 => start + k % (end - start).max(1),
+                _ => n,
+            };
+            let q = match grid.points.get(on) {
+                Some(e) if on < n => e.truncate(),
+                _ => Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 4.4 - 2.2,
+            };
+            let (mut wide, mut narrow) = (vec![], vec![]);
+            // SAFETY: the CPU has AVX2 (`grid.avx2`).
+            unsafe { grid.within_avx2(start, end, q, &mut |i| wide.push(i)) };
+            grid.within_sse(start, end, q, &mut |i| narrow.push(i));
+            assert_eq!(wide, narrow, "entries {start}..{end}, query {q}");
+            let inside: Vec<u32> = (start..end)
+                .filter(|&e| {
+                    let p = grid.points[e];
+                    (p.truncate() - q).length_squared() <= p.w
+                })
+                .map(|e| grid.index[e])
+                .collect();
+            assert_eq!(narrow, inside, "entries {start}..{end}, query {q}");
+            compared += !wide.is_empty() as usize;
+        }
+        assert!(compared > 500, "{compared}");
     }
 
     /// The grid is the same whatever the thread count that builds it.
