@@ -214,24 +214,30 @@ impl HashGrid {
     #[inline(always)]
     fn within_sse(&self, start: usize, end: usize, p: Vec3, f: &mut impl FnMut(u32)) {
         let (px, py, pz) = (Vec4::splat(p.x), Vec4::splat(p.y), Vec4::splat(p.z));
-        for i in (start..end).step_by(4) {
+        let n = end - start;
+        // In bounds as in `within_avx2`.
+        let (points, index) = (&self.points[start..end + PAD], &self.index[start..end]);
+        let mut j = 0;
+        while j < n {
             // Four entries as columns; transposed, the rows are x, y, z and r² by lane.
-            let [e0, e1, e2, e3] = [0, 1, 2, 3].map(|k| self.points[i + k]);
+            let &[e0, e1, e2, e3] = <&[Vec4; 4]>::try_from(&points[j..j + 4]).expect("four");
             let m = Mat4::from_cols(e0, e1, e2, e3).transpose();
             let (dx, dy, dz) = (m.x_axis - px, m.y_axis - py, m.z_axis - pz);
             // The same sum, in the same order, as `Vec3::length_squared`.
             let d2 = dx * dx + dy * dy + dz * dz;
             let mut hit = d2.cmple(m.w_axis).bitmask();
-            if end - i < 4 {
-                hit &= (1 << (end - i)) - 1;
+            if n - j < 4 {
+                hit &= (1 << (n - j)) - 1;
             }
             while hit != 0 {
                 let lane = hit.trailing_zeros() as usize;
                 hit &= hit - 1;
-                f(self.index[i + lane]);
+                f(index[j + lane]);
             }
+            j += 4;
         }
     }
+
     /// [`HashGrid::for_each_within`] over entries `start..end`, eight at a time: the same
     /// sums in the same order, so the same points in the same order.
     #[cfg(target_arch = "x86_64")]
