@@ -376,10 +376,22 @@ fn deposit_at<'s>(
     // Proxies: each lobe's joined path is valid or not.
     let mut wlobe = [1.0f32; 2];
     if let Some(linked) = linked {
-        let Some(w) = proxy_weights(cx, ph, linked, pixel, vp, &lobes, matches) else {
-            return;
+        // Most deposits (seven in ten on the caustic box with four proxies) are decided by
+        // the joined picks and the light side's live filters alone: inline, without the
+        // call.
+        let (_, light_needs, alive) = linked;
+        let eye = &cx.vp_proxies[pixel as usize];
+        wlobe = match light_needs
+            .join(&eye.needs)
+            .map(|n| (n.decided(*alive), n.weight))
+        {
+            Some((Some(true), w)) => [w; 2],
+            Some((Some(false), _)) => return,
+            _ => match proxy_weights(cx, ph, linked, pixel, vp, &lobes, matches) {
+                Some(w) => w,
+                None => return,
+            },
         };
-        wlobe = w;
         f = Rgb::ZERO;
         // An unused lobe's value is zero and adds nothing.
         for ((lobe, &fk), &w) in lobes.lobes.iter().zip(&lobes.f).zip(&wlobe) {
