@@ -225,15 +225,7 @@ impl HashGrid {
             let (dx, dy, dz) = (m.x_axis - px, m.y_axis - py, m.z_axis - pz);
             // The same sum, in the same order, as `Vec3::length_squared`.
             let d2 = dx * dx + dy * dy + dz * dz;
-            let mut hit = d2.cmple(m.w_axis).bitmask();
-            if n - j < 4 {
-                hit &= (1 << (n - j)) - 1;
-            }
-            while hit != 0 {
-                let lane = hit.trailing_zeros() as usize;
-                hit &= hit - 1;
-                f(index[j + lane]);
-            }
+            each_hit(d2.cmple(m.w_axis).bitmask(), 4, &index[j..], f);
             j += 4;
         }
     }
@@ -276,17 +268,25 @@ impl HashGrid {
                 _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
                 _mm256_mul_ps(dz, dz),
             );
-            let mut hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(d2, rr)) as u32;
-            if n - j < 8 {
-                hit &= (1 << (n - j)) - 1;
-            }
-            while hit != 0 {
-                let lane = hit.trailing_zeros() as usize;
-                hit &= hit - 1;
-                f(index[j + lane]);
-            }
+            let hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(d2, rr)) as u32;
+            each_hit(hit, 8, &index[j..], f);
             j += 8;
         }
+    }
+}
+
+/// Call `f` with the pixel index of each entry of `index` (the bucket's entries from the
+/// register's first on) whose lane is set in `hit`, of a register of `lanes` entries: lanes
+/// past the bucket's end, which read the next bucket's entries or the padding, are left out.
+#[inline(always)]
+fn each_hit(mut hit: u32, lanes: usize, index: &[u32], f: &mut impl FnMut(u32)) {
+    if index.len() < lanes {
+        hit &= (1 << index.len()) - 1;
+    }
+    while hit != 0 {
+        let lane = hit.trailing_zeros() as usize;
+        hit &= hit - 1;
+        f(index[lane]);
     }
 }
 
