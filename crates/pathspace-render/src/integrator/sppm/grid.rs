@@ -34,7 +34,9 @@ pub struct HashGrid {
     pairs: Vec<(Vec<u32>, Vec<u32>)>,
     /// The sort's storage.
     scratch: SortScratch,
-    /// Whether the CPU has AVX2: a photon then tests eight entries at once.
+    /// Whether the CPU has AVX2: a photon then tests eight entries at once (read only on
+    /// x86-64).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     avx2: bool,
 }
 
