@@ -198,3 +198,47 @@ fn spot_falloff_is_linear_in_angle_between_beam_and_cutoff() {
     assert!((f(15.0) - 0.5).abs() < 1e-4);
     assert_eq!(f(25.0), 0.0);
 }
+
+/// A hit on a sphere carries its uv (u from the azimuth, v from the polar angle) where the
+/// material is textured, and zero where nothing reads it (untextured spheres skip the inverse
+/// trigonometry).
+#[test]
+fn sphere_hits_carry_uv_where_the_material_is_textured() {
+    use pathspace_math::{Ray, Vec3};
+    use pathspace_scene::{Bitmap, Material, Texture};
+    use std::sync::Arc;
+    let xml = format!(
+        r#"<scene version="3.0.0">{}
+           <shape type="sphere"><point name="center" x="-2" y="0" z="0"/><float name="radius" value="1"/>
+               <bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf></shape>
+           <shape type="sphere"><point name="center" x="2" y="0" z="0"/><float name="radius" value="1"/>
+               <bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf></shape></scene>"#,
+        camera_xml("0,0,-8", "0,0,0", "0,1,0", 40.0)
+    );
+    let mut loaded = pathspace_scene::io::load_mitsuba_str(&xml, Path::new("uv.xml"), &[]).unwrap();
+    // The second sphere's material becomes a texture (a 2×1 image: red, then green).
+    let img = image::RgbImage::from_fn(2, 1, |x, _| {
+        image::Rgb([255 * (1 - x as u8), 255 * x as u8, 0])
+    });
+    let textured = loaded.shapes[1].material.0 as usize;
+    assert_ne!(textured, loaded.shapes[0].material.0 as usize);
+    loaded.materials[textured] = Material::Diffuse {
+        reflectance: Texture::Bitmap(Arc::new(Bitmap::from_image(img.into(), false))),
+    };
+    let s = RenderScene::new(loaded);
+    // Straight down onto each sphere's top: the direction +y from its centre, so
+    // u = atan2(1, 0) / 2π = 1/4 and v = acos(0) / π = 1/2.
+    let top = |x: f32| {
+        s.intersect(&Ray::new(Vec3::new(x, 5.0, 0.0), Vec3::NEG_Y))
+            .expect("the ray meets the sphere")
+    };
+    let (plain, textured) = (top(-2.0), top(2.0));
+    assert!((plain.p - Vec3::new(-2.0, 1.0, 0.0)).length() < 1e-4);
+    assert!((textured.p - Vec3::new(2.0, 1.0, 0.0)).length() < 1e-4);
+    assert_eq!(plain.uv, Vec2::ZERO);
+    assert!(
+        (textured.uv - Vec2::new(0.25, 0.5)).length() < 1e-5,
+        "{}",
+        textured.uv
+    );
+}
